@@ -100,7 +100,8 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
     let dynamics = dynamics::build(&plan, &mut low, &values).map_err(err)?;
     plan::check_finite(&low, &reactions.functions, &[]).map_err(err)?;
     plan::check_finite(&low, &dynamics.functions, &[]).map_err(err)?;
-    let stages = stages::build(&low, &plan, &reactions, &dynamics);
+    let forms = stages::affine_forms(&mut low, &plan, &reactions, &dynamics);
+    let stages = stages::build(&low, &plan, &reactions, &dynamics, &forms);
     let input = emit::Input::new(&low, &plan, &reactions, &dynamics, &stages);
     let out = emit::emit(&input, &model_source.name);
     Ok(Generated {

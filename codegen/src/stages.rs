@@ -38,6 +38,14 @@
 //!   (`v.global_motion`, what reads no acceleration, levels 0) computed once per
 //!   positions and velocities and read by the global generalized forces too, and
 //!   the stage (level 2) at each solve's accelerations.
+//! - A field of the reaction solve's member stage or global stage that is affine
+//!   in the accelerations (the bodies' inertial terms are) is computed as its part
+//!   at rest plus each acceleration times its coefficient
+//!   ([`crate::sym::Graph::affine_in`], [`affine_forms`]): the part at rest and the
+//!   coefficients read no acceleration, so the motion (the global motion) holds
+//!   them, and each iterate of the free coordinates' accelerations computes the
+//!   sums alone, where it computed the whole stage again. The fields keep their
+//!   names and readers; their values move in the last bits.
 //! - The **frame** (a member's bodies' motions, joints' geometry and loads, which a
 //!   sample's checks compute all together) has a prelude and a member stage too
 //!   (`FramePrelude`, `FrameMember`) of what reads the positions, velocities and
@@ -65,7 +73,7 @@ use crate::naming::{Namer, heights, model_names};
 use crate::plan::{Function, Kind, Plan, Ret, Signature};
 use crate::reactions::Reactions;
 use crate::sym::{Graph, Node, NodeId, Sym};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// One stage: the struct it fills and the nodes it holds, in evaluation order
 /// (by height, then canonical order).
@@ -544,30 +552,90 @@ struct Cx<'a> {
     functions: Vec<&'a Function>,
 }
 
+impl<'a> Cx<'a> {
+    fn new(
+        low: &'a Lowerer<'a>,
+        plan: &'a Plan,
+        reactions: &'a Reactions,
+        dynamics: &'a Dynamics,
+    ) -> Cx<'a> {
+        Cx {
+            low,
+            plan,
+            functions: plan
+                .functions
+                .iter()
+                .chain(&reactions.functions)
+                .chain(&dynamics.functions)
+                .collect(),
+        }
+    }
+}
+
+/// The affine forms in the accelerations of the fields of the reaction solve's
+/// member stages and global stage ([`Graph::affine_in`]), by field: what [`build`]
+/// computes those fields as. Found before the stages, since the forms are new
+/// nodes of the graph.
+pub fn affine_forms(
+    low: &mut Lowerer,
+    plan: &Plan,
+    reactions: &Reactions,
+    dynamics: &Dynamics,
+) -> BTreeMap<NodeId, NodeId> {
+    let fields: BTreeSet<NodeId> = {
+        let cx = Cx::new(low, plan, reactions, dynamics);
+        let mut by_level = vec![BTreeSet::new(); 4];
+        for f in 0..low.model.families.len() {
+            for (kind, calls, funcs) in family_groups(&cx, f) {
+                if kind != Group::Reactions {
+                    continue;
+                }
+                let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
+                let level = family_levels(&cx, &all, calls);
+                for x in &funcs {
+                    reads(&low.g, &roots_of(x), &level, 3, &mut by_level);
+                }
+            }
+        }
+        let globals = global_functions(&cx, reactions);
+        let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();
+        let level = global_levels(&cx, &all);
+        for x in &globals {
+            reads(&low.g, &roots_of(x), &level, 3, &mut by_level);
+        }
+        std::mem::take(&mut by_level[2])
+    };
+    let accelerations: Vec<Sym> = (0..low.model.coords.len())
+        .map(|k| Sym::Coord {
+            coord: k as u32,
+            order: 2,
+        })
+        .collect();
+    fields
+        .into_iter()
+        .filter_map(|n| low.g.affine_in(n, &accelerations).map(|form| (n, form)))
+        .collect()
+}
+
 /// Finds the stages of the functions the earlier passes made: the last pass
 /// before emission.
-pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynamics) -> Stages {
-    let cx = Cx {
-        low,
-        plan,
-        functions: plan
-            .functions
+pub fn build(
+    low: &Lowerer,
+    plan: &Plan,
+    reactions: &Reactions,
+    dynamics: &Dynamics,
+    forms: &BTreeMap<NodeId, NodeId>,
+) -> Stages {
+    let cx = Cx::new(low, plan, reactions, dynamics);
+    // The node a stage's field is computed as: its affine form where it has one.
+    let computed = |fields: &[NodeId]| -> Vec<NodeId> {
+        fields
             .iter()
-            .chain(&reactions.functions)
-            .chain(&dynamics.functions)
-            .collect(),
+            .map(|n| forms.get(n).copied().unwrap_or(*n))
+            .collect()
     };
     let mut stages = Stages::default();
     let mut new_functions = Vec::new();
-    let block_functions: BTreeSet<String> = reactions
-        .scopes
-        .iter()
-        .flat_map(|s| {
-            s.blocks
-                .iter()
-                .flat_map(|b| [b.coefficients.clone(), b.rhs.clone()])
-        })
-        .collect();
     for f in 0..low.model.families.len() {
         let index = low.model.families[f].index.clone();
         let ident = crate::naming::index_ident(low.model, f);
@@ -578,7 +646,12 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             if funcs.is_empty() {
                 continue;
             }
-            let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
+            let mut all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
+            // The affine forms the member stage computes its fields as are levelled
+            // with the functions' nodes.
+            if calls == Calls::Reactions {
+                all = with_forms(&low.g, all, forms);
+            }
             let mut level = family_levels(&cx, &all, calls);
             // A member's kinematic node that one entity alone computes stays in that
             // entity's function: an edit of the entity changes its own function.
@@ -621,7 +694,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             // stage from the motion and the prelude, the motion (or the rates'
             // states tier, which no member stage reads) from the prelude.
             let member: Vec<NodeId> = ordered(g, &by_level[2]);
-            reads(g, &member, &level, 2, &mut by_level);
+            let member_computed = computed(&member);
+            reads(g, &member_computed, &level, 2, &mut by_level);
             // A shared motion's fields are the reaction solve's: what they read is
             // computed there.
             let motion: Vec<NodeId> = ordered(g, &by_level[1]);
@@ -650,6 +724,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             new_functions.push(stage_function(
                 &cx,
                 &stages.stages[pre_stage],
+                &stages.stages[pre_stage].fields,
                 Signature::Prelude(f),
                 format!(
                     "What the members' {group} share at one instant: computed once, read by every member"
@@ -681,12 +756,14 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                         .map(|r| (&stages.stages[r.stage], r.binding))
                         .collect();
                     let names = field_names(&cx, &fields, &given);
+                    let computed = computed(&fields);
                     stages
                         .stages
                         .push(scope.stage(prefix, holder, fields, names));
                     new_functions.push(stage_function(
                         &cx,
                         &stages.stages[k],
+                        &computed,
                         Signature::Member(f),
                         match (holder, calls) {
                             (Holder::Motion(_), _) => "What one member's reaction blocks, sums and friction share that reads no acceleration: computed once per member and positions and velocities, read by every solve and every iterate of the accelerations".into(),
@@ -715,6 +792,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     new_functions.push(stage_function(
                         &cx,
                         &stages.stages[k],
+                        &stages.stages[k].fields,
                         Signature::Prelude(f),
                         format!("What the members' {group} share that reads the global states: computed at every call, before the members' calls read it"),
                     ));
@@ -734,16 +812,12 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         }
     }
     // The global reaction blocks and friction share the global bodies' kinematics.
-    let globals: Vec<&Function> = cx
-        .functions
-        .iter()
-        .copied()
-        .filter(|x| {
-            x.family.is_none() && (block_functions.contains(&x.name) || x.kind == Kind::Friction)
-        })
-        .collect();
+    let globals = global_functions(&cx, reactions);
     if !globals.is_empty() {
+        // The affine forms the global stage computes its fields as are levelled
+        // with the blocks' nodes.
         let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();
+        let all = with_forms(&low.g, all, forms);
         let level = global_levels(&cx, &all);
         let g = &low.g;
         let mut by_level = vec![BTreeSet::new(); 4];
@@ -752,7 +826,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         }
         // The stage computes its fields from the motion.
         let stage = ordered(g, &by_level[2]);
-        reads(g, &stage, &level, 2, &mut by_level);
+        reads(g, &computed(&stage), &level, 2, &mut by_level);
         let motion = ordered(g, &by_level[0]);
         let tiers = [
             (
@@ -781,6 +855,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 .map(|r| (&stages.stages[r.stage], r.binding))
                 .collect();
             let names = field_names(&cx, &fields, &given);
+            let computed = computed(&fields);
             stages.stages.push(Stage {
                 function: function.into(),
                 type_name: camel(function),
@@ -793,6 +868,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             new_functions.push(stage_function(
                 &cx,
                 &stages.stages[k],
+                &computed,
                 Signature::GlobalStage,
                 doc.into(),
             ));
@@ -817,6 +893,38 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
     }
     stages.functions = new_functions;
     stages
+}
+
+/// `roots` and the affine forms of the nodes under them.
+fn with_forms(g: &Graph, mut roots: Vec<NodeId>, forms: &BTreeMap<NodeId, NodeId>) -> Vec<NodeId> {
+    let under: std::collections::HashSet<NodeId> = g.topo(&roots).into_iter().collect();
+    roots.extend(
+        forms
+            .iter()
+            .filter(|(n, _)| under.contains(n))
+            .map(|(_, form)| *form),
+    );
+    roots
+}
+
+/// The global reaction blocks and friction.
+fn global_functions<'a>(cx: &Cx<'a>, reactions: &Reactions) -> Vec<&'a Function> {
+    let block_functions: BTreeSet<String> = reactions
+        .scopes
+        .iter()
+        .flat_map(|s| {
+            s.blocks
+                .iter()
+                .flat_map(|b| [b.coefficients.clone(), b.rhs.clone()])
+        })
+        .collect();
+    cx.functions
+        .iter()
+        .copied()
+        .filter(|x| {
+            x.family.is_none() && (block_functions.contains(&x.name) || x.kind == Kind::Friction)
+        })
+        .collect()
 }
 
 /// The stages function `x` reads, of `inner`: all of them, except for a block's
@@ -854,9 +962,16 @@ fn reads_of(
         .collect()
 }
 
-/// The function that computes a stage: its fields, as a struct. Field names are
-/// given by the emitter's schedule of this function.
-fn stage_function(cx: &Cx, stage: &Stage, signature: Signature, doc: String) -> Function {
+/// The function that computes a stage: its fields, as a struct, each as the node
+/// `computed` holds for it (itself, or its affine form). Field names are given by
+/// the emitter's schedule of this function.
+fn stage_function(
+    cx: &Cx,
+    stage: &Stage,
+    computed: &[NodeId],
+    signature: Signature,
+    doc: String,
+) -> Function {
     let span = match stage.family {
         Some(f) => cx.low.model.families[f].span,
         None => cx
@@ -878,7 +993,7 @@ fn stage_function(cx: &Cx, stage: &Stage, signature: Signature, doc: String) -> 
             stage
                 .names
                 .iter()
-                .zip(&stage.fields)
+                .zip(computed)
                 .map(|(name, n)| (name.clone(), Ret::Scalar(*n)))
                 .collect(),
         ),

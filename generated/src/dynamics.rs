@@ -33,36 +33,36 @@ pub fn generalized_i(
     let t_6948f = w[7] * p.g * mot.V * p.rho
         - mem.t_18b3e * mot.V * p.rho * w[5];
     let t_cec12 = w[0] * pre.cos_theta * mot.t_b99f9 * pre.t_c551c
-        + w[2] * mem.t_32a04 * mem.t_5d6f8 * own.Mp
-        + w[0] * p.Ac * mem.t_4769d * pre.sin_theta * mot.t_a1fa9
-        + w[2] * own.MCR * mem.t_ed6a1 * mem.t_f02bd
-        + w[2] * own.MCR * mem.t_e787d * mem.t_fc233
-        + mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9 * mem.t_ed66a
-        + mot.t_08e7a * w[0] * p.Ac * pre.sin_theta * mem.t_b28ef
+        + w[2] * mem.t_32a04 * mot.t_5d6f8 * own.Mp
+        + w[0] * p.Ac * mot.t_4769d * pre.sin_theta * mot.t_a1fa9
+        + w[2] * own.MCR * mem.t_ed6a1 * mot.t_f02bd
+        + w[2] * own.MCR * mem.t_e787d * mot.t_fc233
+        + mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9 * mot.t_ed66a
+        + mot.t_08e7a * w[0] * p.Ac * pre.sin_theta * mot.t_b28ef
         + mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * mem.t_377d0 * pre.t_59546 * pre.cos_theta
-        + w[0] * mot.t_7622c * pre.sin_theta * mem.t_b28ef * mot.A_port
-        + mem.t_4b1eb * mot.V * p.rho * w[5] * mem.t_ed66a
+        + w[0] * mot.t_7622c * pre.sin_theta * mot.t_b28ef * mot.A_port
+        + mem.t_4b1eb * mot.V * p.rho * w[5] * mot.t_ed66a
         + mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mem.t_5a72e * pre.sin_theta
         + pre.t_16ab9 * mot.V * p.rho * mot.t_b0c6a * w[5] * p.r * mem.t_c2bdf
-        + w[2] * mem.t_26776 * mem.t_2f17c * own.Mp
+        + w[2] * mem.t_26776 * mot.t_2f17c * own.Mp
         - mot.t_05b70 * w[0]
         - w[0] * mot.t_52b73 * pre.t_88450 * pre.sin_theta * mot.t_b99f9
         - mem.t_2f95b * mem.t_83a69 * w[5]
         - w[2] * mem.t_2f95b * mem.t_8c14d
         - w[0] * mot.t_a94db
         - w[0] * pre.sin_theta * pre.t_b94d3 * mot.t_b99f9
-        - mot.t_061d1 * pre.sin_theta * p.rho * mem.t_b28ef * w[5] * mot.t_d62a9
-        - t_6948f * mem.t_b28ef
-        - t_1ec33 * mem.t_4769d
-        - mot.t_08e7a * w[0] * p.Ac * pre.cos_theta * mem.t_ed66a
+        - mot.t_061d1 * pre.sin_theta * p.rho * mot.t_b28ef * w[5] * mot.t_d62a9
+        - t_6948f * mot.t_b28ef
+        - t_1ec33 * mot.t_4769d
+        - mot.t_08e7a * w[0] * p.Ac * pre.cos_theta * mot.t_ed66a
         - mem.t_5a72e * w[5] * mem.t_e8407
-        - w[0] * p.Ac * mem.t_5d6f8 * pre.cos_theta * mot.t_a1fa9
+        - w[0] * p.Ac * mot.t_5d6f8 * pre.cos_theta * mot.t_a1fa9
         - w[0] * mem.t_2f95b * mot.t_a5559
-        - w[0] * pre.cos_theta * mot.t_7622c * mot.A_port * mem.t_ed66a
+        - w[0] * pre.cos_theta * mot.t_7622c * mot.A_port * mot.t_ed66a
         - w[0] * pre.t_6614c * mot.t_b19b8
         - w[2] * mem.t_5a72e * mem.t_d8fc6
         - mot.t_0718c * w[0] * mem.t_2f95b
-        - t_2fbc0 * mem.t_7d9ee
+        - t_2fbc0 * mot.t_7d9ee
         - mem.t_377d0 * mem.t_a60a6 * w[5]
         - mem.t_0dab2 * w[2] * mem.t_4810f
         - w[2] * mem.t_7ff67 * mem.t_af2e9
@@ -72,23 +72,23 @@ pub fn generalized_i(
     let t_f63b7 = pre.t_08f12 * mem.t_4b1eb * mot.V * pre.sin_theta * p.rho * w[5] * p.r * mot.t_cfc17
         + pre.t_08f12 * pre.sin_theta * mem.t_a60a6 * w[5]
         + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * mot.t_b99f9
-        + w[2] * mem.t_26776 * own.Mp * mem.t_f00c0
-        + w[0] * p.Ac * pre.sin_theta * mem.t_9bbab * mot.t_a1fa9
+        + w[2] * mem.t_26776 * own.Mp * mot.t_f00c0
+        + w[0] * p.Ac * pre.sin_theta * mot.t_9bbab * mot.t_a1fa9
         + pre.t_08f12 * mot.V * p.rho * mot.t_b0c6a * w[5] * p.r * mem.t_c2bdf
         + pre.t_08f12 * w[2] * pre.sin_theta * mem.t_a5c32
-        + w[2] * own.MCR * mem.t_a59d1 * mem.t_ed6a1
-        + w[2] * mem.t_21a0e * own.MCR * mem.t_e787d
-        + w[2] * mem.t_32a04 * mem.t_45222 * own.Mp
+        + w[2] * own.MCR * mot.t_a59d1 * mem.t_ed6a1
+        + w[2] * mot.t_21a0e * own.MCR * mem.t_e787d
+        + w[2] * mem.t_32a04 * mot.t_45222 * own.Mp
         - pre.t_08f12 * w[2] * pre.cos_theta * mem.t_d8fc6
         - w[2] * mem.t_733cb * mem.t_83ca3
         - pre.t_08f12 * pre.cos_theta * w[5] * mem.t_e8407
         - mem.t_0dab2 * w[2] * mem.t_90ab3
         - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * mot.t_b99f9
         - pre.t_08f12 * t_6948f * pre.cos_theta * p.r * mot.t_cfc17
-        - w[0] * p.Ac * mem.t_45222 * pre.cos_theta * mot.t_a1fa9
+        - w[0] * p.Ac * mot.t_45222 * pre.cos_theta * mot.t_a1fa9
         - w[2] * mem.t_7ff67 * mem.t_a6898
-        - t_2fbc0 * mem.t_60c66
-        - t_1ec33 * mem.t_9bbab;
+        - t_2fbc0 * mot.t_60c66
+        - t_1ec33 * mot.t_9bbab;
     [t_f63b7, t_cec12]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
@@ -113,18 +113,18 @@ pub fn generalized_inertia_i(
     i: usize,
 ) -> [f64; 4] {
     let own = p.member_i(i);
-    let t_038d9 = pre.t_08f12 * mot.V * pre.sin_theta * p.rho * w[5] * p.r * mot.t_cfc17 * mem.t_ed66a;
-    let t_194e6 = w[2] * mem.t_2f17c * own.Mp * mem.t_f00c0;
+    let t_038d9 = pre.t_08f12 * mot.V * pre.sin_theta * p.rho * w[5] * p.r * mot.t_cfc17 * mot.t_ed66a;
+    let t_194e6 = w[2] * mot.t_2f17c * own.Mp * mot.t_f00c0;
     let t_4e46b = pre.t_08f12 * pre.t_16ab9 * mem.t_b0c6a_sq * mot.V * p.rho * w[5] * pre.r_sq;
-    let t_7b5d0 = w[2] * own.MCR * mem.t_a59d1 * mem.t_f02bd;
-    let t_8c966 = w[2] * mem.t_4769d * mem.t_9bbab * own.Mp;
-    let t_b6602 = pre.t_08f12 * pre.cos_theta * mot.V * p.rho * mem.t_b28ef * w[5] * p.r * mot.t_cfc17;
-    let t_c50a5 = w[2] * mem.t_45222 * mem.t_5d6f8 * own.Mp;
-    let t_de3e4 = w[2] * mem.t_21a0e * own.MCR * mem.t_fc233;
-    let t_f9db4 = w[2] * mem.t_60c66 * mem.t_7d9ee * own.MCR;
+    let t_7b5d0 = w[2] * own.MCR * mot.t_a59d1 * mot.t_f02bd;
+    let t_8c966 = w[2] * mot.t_4769d * mot.t_9bbab * own.Mp;
+    let t_b6602 = pre.t_08f12 * pre.cos_theta * mot.V * p.rho * mot.t_b28ef * w[5] * p.r * mot.t_cfc17;
+    let t_c50a5 = w[2] * mot.t_45222 * mot.t_5d6f8 * own.Mp;
+    let t_de3e4 = w[2] * mot.t_21a0e * own.MCR * mot.t_fc233;
+    let t_f9db4 = w[2] * mot.t_60c66 * mot.t_7d9ee * own.MCR;
     let t_3386e = w[2] * mem.t_a59d1_sq * own.MCR
         + w[2] * own.Ip33 * pre.t_08f12_sq
-        + mot.t_cfc17_sq * mot.V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + mem.t_cfc17_sq * mot.V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
         + w[2] * own.MCR * mem.t_60c66_sq
         + mem.t_b0c6a_sq * mot.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
         + 0.5 * mot.V * p.rho * w[5] * pre.rp_sq * pre.t_08f12_sq
@@ -132,26 +132,26 @@ pub fn generalized_inertia_i(
         + w[2] * mem.t_f00c0_sq * own.Mp
         + w[2] * mem.t_45222_sq * own.Mp
         + w[2] * own.Mp * mem.t_9bbab_sq
-        + pre.cos_theta_sq * mot.t_cfc17_sq * mot.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        - w[2] * mem.t_5a31f * mem.t_90ab3
-        - mem.t_0832a * w[2] * mem.t_a6898
-        - w[2] * mem.t_733cb * mem.t_b34cc;
+        + pre.cos_theta_sq * mem.t_cfc17_sq * mot.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        - w[2] * mot.t_5a31f * mem.t_90ab3
+        - mot.t_0832a * w[2] * mem.t_a6898
+        - w[2] * mem.t_733cb * mot.t_b34cc;
     let t_53676 = t_038d9
-        + pre.t_08f12 * w[2] * mem.t_7b345 * pre.sin_theta
+        + pre.t_08f12 * w[2] * mot.t_7b345 * pre.sin_theta
         + t_194e6
         + t_4e46b
         + t_7b5d0
         + t_8c966
-        + pre.t_08f12 * mem.t_8466d * pre.sin_theta * w[5]
+        + pre.t_08f12 * mot.t_8466d * pre.sin_theta * w[5]
         + t_b6602
         + t_c50a5
         + t_de3e4
         + t_f9db4
-        - pre.t_08f12 * mem.t_5ee4c * pre.cos_theta * w[5]
-        - w[2] * mem.t_72bac * mem.t_a6898
-        - w[2] * mem.t_90ab3 * mem.t_9a0d0
-        - w[2] * mem.t_733cb * mem.t_f47d5
-        - pre.t_08f12 * w[2] * mem.t_3e8ab * pre.cos_theta;
+        - pre.t_08f12 * mot.t_5ee4c * pre.cos_theta * w[5]
+        - w[2] * mot.t_72bac * mem.t_a6898
+        - w[2] * mem.t_90ab3 * mot.t_9a0d0
+        - w[2] * mem.t_733cb * mot.t_f47d5
+        - pre.t_08f12 * w[2] * mot.t_3e8ab * pre.cos_theta;
     let t_e5b52 = t_038d9
         + t_194e6
         + t_4e46b
@@ -165,9 +165,9 @@ pub fn generalized_inertia_i(
         + pre.t_08f12 * w[2] * mem.t_5a72e * pre.cos_theta * own.Ip33
         - 0.5 * pre.t_08f12 * mem.t_377d0 * mot.V * pre.sin_theta * p.rho * w[5] * pre.rp_sq
         - pre.t_08f12 * w[2] * mem.t_377d0 * pre.sin_theta * own.Ip33
-        - mem.t_0832a * w[2] * mem.t_af2e9
-        - w[2] * mem.t_7ea6a * mem.t_b34cc
-        - w[2] * mem.t_4810f * mem.t_5a31f;
+        - mot.t_0832a * w[2] * mem.t_af2e9
+        - w[2] * mem.t_7ea6a * mot.t_b34cc
+        - w[2] * mem.t_4810f * mot.t_5a31f;
     let t_8e25a = w[2] * own.MCR * mem.t_f02bd_sq
         + mot.V * p.rho * w[5] * mem.t_b28ef_sq
         + w[2] * own.Mp * mem.t_2f17c_sq
@@ -177,15 +177,15 @@ pub fn generalized_inertia_i(
         + w[2] * mem.t_7d9ee_sq * own.MCR
         + mem.t_ed66a_sq * mot.V * p.rho * w[5]
         + w[2] * mem.t_fc233_sq * own.MCR
-        - mem.t_377d0 * mem.t_8466d * w[5]
-        - w[2] * mem.t_72bac * mem.t_af2e9
-        - w[2] * mem.t_4810f * mem.t_9a0d0
-        - w[2] * mem.t_7ea6a * mem.t_f47d5
-        - w[2] * mem.t_3e8ab * mem.t_5a72e
-        - mem.t_044f8 * mem.t_2f95b * w[5]
-        - mem.t_5a72e * mem.t_5ee4c * w[5]
-        - w[2] * mem.t_377d0 * mem.t_7b345
-        - w[2] * mem.t_2f95b * mem.t_c72c6;
+        - mem.t_377d0 * mot.t_8466d * w[5]
+        - w[2] * mot.t_72bac * mem.t_af2e9
+        - w[2] * mem.t_4810f * mot.t_9a0d0
+        - w[2] * mem.t_7ea6a * mot.t_f47d5
+        - w[2] * mot.t_3e8ab * mem.t_5a72e
+        - mot.t_044f8 * mem.t_2f95b * w[5]
+        - mem.t_5a72e * mot.t_5ee4c * w[5]
+        - w[2] * mem.t_377d0 * mot.t_7b345
+        - w[2] * mem.t_2f95b * mot.t_c72c6;
     [t_3386e, t_53676, t_e5b52, t_8e25a]
 }
 /// Dynamics `generalized slots over i`, one of the family over `i`.
@@ -240,7 +240,7 @@ pub fn generalized_slots_i(
 /// constraints. At rest accelerations and with every reaction slot at zero: the whole force adds
 /// the inertia times the accelerations and each slot times its coefficients.
 ///
-/// From `dynamics generalized forces global`. Operations: 1907.
+/// From `dynamics generalized forces global`. Operations: 970.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -253,221 +253,103 @@ pub fn generalized_global(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 2] {
+    let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_d_sq = theta_d.powi(2);
+    let cos_phi_sq = gmo.cos_phi.powi(2);
+    let t_9387e_sq = gmo.t_9387e.powi(2);
     let t_488ea_sq = gmo.t_488ea.powi(2);
-    let t_8c8ed = -(gmo.cos_theta * p.L3 * gmo.cos_gamma5);
-    let t_a6e0f = -(gmo.sin_theta * p.L3 * gmo.cos_gamma5);
+    let sin_phi_sq = gmo.sin_phi.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_748d1_sq = gmo.t_748d1.powi(2);
+    let t_82e3f_sq = gmo.t_82e3f.powi(2);
+    let t_6c290_sq = gmo.t_6c290.powi(2);
     let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
     let t_67896_sq = gmo.t_67896.powi(2);
-    let t_db46b = -(gmo.cos_theta * p.L3 * gmo.sin_gamma5);
-    let t_e1760 = gmo.sin_theta * p.L3 * gmo.sin_gamma5;
-    let t_8ed64 = if gmo.abs_cv_offset > 0.0 {
-        -(p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9)
+    let t_3879b = gmo.t_952c8 + gmo.t_9cb6b + gmo.t_deeea;
+    let t_40cea = gmo.t_1734b + gmo.t_5007b;
+    let t_9f0d8 = gmo.t_477d0 + gmo.t_77a9b + gmo.t_98fbd;
+    let t_cc9d2 = gmo.t_2a4db + gmo.t_6e770 + gmo.t_bb0cb;
+    let t_d0d77 = gmo.t_3d87d + gmo.t_9996f + gmo.t_c69d5 + gmo.t_f5536;
+    let t_db62a = gmo.t_a1bcd + gmo.t_a798a + gmo.t_efec9;
+    let t_e4786 = gmo.t_659bb + gmo.t_abf71 + gmo.t_b33d1;
+    let t_e843e = gmo.t_1b1e4 + gmo.t_2e183 + gmo.t_61bb2;
+    let t_fd946 = gmo.t_0987b + gmo.t_4b8d8 + gmo.t_a40b4;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_1fa7e = gmo.t_2a717 + gmo.t_c7278 + gmo.t_ed0fb;
+    let t_45bff = gmo.t_66486 + gmo.t_be326 + gmo.t_c9c30;
+    let t_4a513 = gmo.t_27c61 + gmo.t_7777d + gmo.t_cdda9;
+    let t_c5e79 = gmo.t_5d408 + gmo.t_86bf0;
+    let t_f4cf4 = gmo.t_045f7 + gmo.t_07dde + gmo.t_e14b6;
+    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + cos_phi_sq);
+    let beta1 = if abs_cv_offset > 0.0 {
+        (gmo.L_KI * gmo.sin_theta).atan2(p.Ry + gmo.cos_theta * gmo.L_KI)
     } else {
-        -(p.Ry * gmo.t_6e500)
+        0.5 * theta
     };
-    let t_08f12 = if gmo.cv_exact > 0.0 { gmo.t_56169 * gmo.t_67896 * gmo.t_acac4 * gmo.t_b785a } else { 1.0 };
-    let t_11809 = gmo.t_03f31 + gmo.t_2f988 + gmo.t_b19c7 + gmo.t_e2703 + gmo.t_ef7a2;
-    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_b785a)
-        - gmo.t_8b23c * gmo.t_b785a * gmo.t_bd797 * t_67896_sq
-        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * gmo.t_b785a;
-    let t_b09c8 = gmo.t_67896.powi(3) * gmo.t_9387e_sq * gmo.t_b785a
-        + gmo.t_67896 * gmo.t_748d1_sq * gmo.t_b785a
-        + gmo.t_67896 * gmo.t_9387e_sq * t_488ea_sq * gmo.t_b785a;
-    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_67896_sq
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * gmo.t_b785a
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
-    let t_d66cf = if gmo.abs_cv_offset > 0.0 { gmo.t_1b19d + gmo.t_8f92d } else { gmo.t_ef007 };
-    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
-        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a;
-    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a)
-        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a);
-    let t_4407a = t_08f12 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
-        - t_08f12 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd;
-    let t_5dec9 = if gmo.abs_cv_offset > 0.0 {
-        gmo.t_457b6 + gmo.t_22736 * (gmo.t_46e44 + gmo.t_5ea7f)
-    } else {
-        0.0
-    };
-    let t_9fa20 = t_08f12 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
-        - t_08f12 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd;
-    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
-        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a * t_67896_sq
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a
-        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_e6321 = if gmo.abs_cv_offset > 0.0 {
-        gmo.t_22736 * (gmo.sin_theta_sq * gmo.L_KI_sq + gmo.t_05160 * gmo.cos_theta * gmo.L_KI)
-    } else {
-        0.5
-    };
-    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
-            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
-            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
-            - gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a * t_67896_sq)
-        * gmo.t_82e3f
-        * gmo.sin_theta;
-    let t_847ae = -((t_8c8ed
-            + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * p.L3 * gmo.t_e3333
-            + t_e1760)
-        * (w[7] * p.g * p.MAC
-            - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6] * p.MAC));
-    let t_b39f9 = -((w[7] * p.MRAM * p.g
-            - p.MRAM * (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6])
-        * (gmo.t_48cda * gmo.t_ad507 * p.L3 * gmo.t_e3333 + t_8c8ed + t_e1760));
-    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
-    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-        - gmo.t_488ea * gmo.t_9387e * t_e6321;
-    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * t_e6321
-        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_be062 = w[7] * p.g * p.Mos - w[4] * (gmo.t_f286e + gmo.t_f636d) * p.Mos;
+    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * t_b785a)
+        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq
+        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * t_b785a;
+    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * t_b785a
+        - gmo.t_488ea * gmo.t_67896 * t_9387e_sq * gmo.sin_phi * t_b785a;
+    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+        - gmo.t_488ea * gmo.t_9387e * gmo.t_e6321;
+    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * gmo.t_e6321
+        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
-    let t_72833 = (gmo.t_69ec9 + gmo.t_9d776 + gmo.t_ad606 - gmo.t_488ea * t_5dec9 * gmo.sin_phi) * gmo.cos_phi
-        + gmo.t_3a035
-        + gmo.t_9a480
-        + gmo.t_c150b;
+    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
+        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
+    let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * (gmo.t_67896 * gmo.t_748d1 * t_e6321
-                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * (gmo.t_67896 * gmo.t_748d1 * gmo.t_e6321
+                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.t_9387e
-        + (-(gmo.t_488ea * gmo.t_748d1 * t_e6321)
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+        + (-(gmo.t_488ea * gmo.t_748d1 * gmo.t_e6321)
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.t_67896
             * gmo.t_9387e
-        - gmo.t_488ea * gmo.sin_phi * gmo.t_748d1_sq * gmo.cos_phi * gmo.t_b785a * t_e6321;
+        - gmo.t_488ea * gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_b582f = gmo.t_69026 * t_cf7f9
-        + gmo.t_9387e_sq * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321
+        + t_9387e_sq * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321
         - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
     let t_c00f7 = gmo.t_16a23
-            * (gmo.t_67896 * gmo.t_6c290 * t_e6321
-                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321)
-        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-                - gmo.t_488ea * gmo.t_6c290 * t_e6321)
+            * (gmo.t_67896 * gmo.t_6c290 * gmo.t_e6321
+                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321)
+        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                - gmo.t_488ea * gmo.t_6c290 * gmo.t_e6321)
             * gmo.t_bd797
-        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * t_e6321)
-                - gmo.cos_phi.powi(2) * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.t_b785a * t_e6321)
-        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * t_e6321
-                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * gmo.t_e6321)
+                - cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a * gmo.t_e6321)
+        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.t_e6321
+                + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.cos_phi;
-    let t_71668 = -((w[7] * p.g * p.Mim2
-            - (gmo.t_bf661
-                    + gmo.t_fafa6
-                    - gmo.t_17c41 * t_5dec9 * gmo.t_67896
-                    - gmo.t_488ea * t_d66cf)
-                * p.Mim2
-                * w[3])
-        * (-(gmo.t_17c41 * gmo.t_67896 * t_e6321) - gmo.t_488ea * t_8ed64));
-    let t_371af = gmo.t_748d1_sq * t_e6321 + t_3c0af * gmo.t_9387e;
-    let t_72341 = gmo.t_0105c
-        + gmo.t_097e7
-        + gmo.t_5f386
-        + gmo.t_e6d6f
-        - gmo.t_67896 * t_72833 * gmo.t_748d1 * gmo.t_b785a
-        - gmo.t_488ea * t_5dec9 * gmo.t_9387e;
+    let t_371af = t_748d1_sq * gmo.t_e6321 + t_3c0af * gmo.t_9387e;
     let t_80fe4 = gmo.t_67896 * t_96d1d
         + t_3c0af * gmo.t_488ea * gmo.t_748d1
-        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321;
+        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
     let t_965d8 = t_3c0af * gmo.t_67896 * gmo.t_748d1
         - gmo.t_488ea * t_96d1d
-        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321;
-    let t_dbe6f = gmo.t_1ae12
-        + t_5dec9 * gmo.t_67896 * gmo.t_9387e
-        + gmo.t_868bb
-        + gmo.t_b11a5
-        + gmo.t_e756e
-        - gmo.t_488ea * t_72833 * gmo.t_748d1 * gmo.t_b785a;
-    let t_16ab9 = if gmo.cv_exact > 0.0 {
-        let t_33558 = -(gmo.t_488ea * gmo.t_56169 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * gmo.t_6c290_sq * t_e6321)
+        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
+    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_33558 = -(gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321)
             - gmo.t_8b23c
-                * (gmo.t_488ea * gmo.t_56169 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-                    - gmo.t_371bd * (1.0 - t_e6321) * gmo.t_6c290);
-        t_33558 * gmo.t_acac4
+                * (gmo.t_488ea * cos_t_6bfe1 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290);
+        t_33558 * t_acac4
     } else {
         0.0
     };
-    let t_359e9 = gmo.t_37b4d
-        + gmo.t_16a23
-            * (gmo.t_34213
-                + t_5dec9 * gmo.t_67896 * gmo.t_6c290
-                + gmo.t_dbd0a
-                + gmo.t_dde7c
-                + gmo.t_e9f41
-                - gmo.t_488ea * t_72833 * gmo.t_8b23c * gmo.t_b785a)
-        + gmo.t_79518
-        + gmo.t_a0211
-        + gmo.t_a4967
-        + (gmo.t_17b0a
-                + gmo.t_77398
-                + gmo.t_b816e
-                + gmo.t_d35f4
-                - gmo.t_67896 * t_72833 * gmo.t_8b23c * gmo.t_b785a
-                - gmo.t_488ea * t_5dec9 * gmo.t_6c290)
-            * gmo.t_bd797
-        + gmo.t_e8a0b
-        - gmo.t_56769 * gmo.t_6c290 * t_72833 * gmo.t_b785a;
-    let t_8471d = gmo.t_0f910
-        + gmo.t_22226
-        + gmo.t_36722
-        + gmo.t_46b63
-        + gmo.t_6dc31
-        + gmo.t_995f1
-        + gmo.t_c241d
-        + gmo.t_fb383
-        + gmo.t_69026 * t_dbe6f
-        - gmo.t_488ea * t_72341 * gmo.t_9387e * gmo.cos_phi
-        - gmo.t_488ea * t_72833 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
-    let t_ccc4f = (gmo.t_010a7
-                + t_5dec9 * gmo.t_67896 * gmo.t_748d1
-                + gmo.t_488ea * t_72833 * gmo.t_9387e * gmo.t_b785a
-                + gmo.t_b1360
-                + gmo.t_b8d0a
-                + gmo.t_d9151)
-            * gmo.t_488ea
-            * gmo.t_9387e
-        + gmo.t_3c57a
-        + t_72833 * gmo.t_748d1_sq * gmo.t_b785a
-        + gmo.t_4d91b
-        + gmo.t_552cb
-        + gmo.t_5f17d
-        + gmo.t_6917f
-        + gmo.t_67896
-            * gmo.t_9387e
-            * (gmo.t_9b5f7
-                + gmo.t_67896 * t_72833 * gmo.t_9387e * gmo.t_b785a
-                + gmo.t_deefd
-                + gmo.t_f5d35
-                + gmo.t_ffa8c
-                - gmo.t_488ea * t_5dec9 * gmo.t_748d1)
-        + gmo.t_d95c1;
-    let t_d505b = (gmo.t_097e9
-                + gmo.t_3486d
-                + gmo.t_5bdd1
-                + gmo.t_5d326
-                + gmo.t_8911e
-                + gmo.t_8c3af
-                + gmo.t_94bef
-                + gmo.t_488ea * t_72833 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a
-                - t_5dec9 * gmo.t_67896 * gmo.t_9387e * gmo.cos_phi)
-            * gmo.sin_phi
-        + gmo.cos_phi
-            * (gmo.t_0387f
-                + gmo.t_3f53f
-                + gmo.t_54e35
-                + t_5dec9 * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-                + gmo.t_ab5d1
-                + gmo.t_ba03d
-                + gmo.t_dacb4
-                + gmo.t_f8eac
-                - gmo.t_488ea * t_72833 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a)
-        + gmo.t_61203
-        + gmo.t_6df2e;
-    let t_e94bb = gmo.t_15cd7 + gmo.t_67896 * t_dbe6f + gmo.t_e5c17 - gmo.t_488ea * t_72341;
+    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a;
     let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
         + gmo.t_488ea
             * gmo.t_6c290
@@ -475,35 +357,13 @@ pub fn generalized_global(
             * gmo.sin_phi
             * gmo.sin_theta
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * t_e6321
-        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * gmo.t_b785a * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
+        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a * gmo.t_e6321
         - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
         - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
     let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_3f9d2 = gmo.t_1c6a9
-        + gmo.t_2012f
-        + gmo.t_3cc09
-        + gmo.t_5981f
-        + gmo.t_a1001
-        + gmo.t_d9fc7
-        + gmo.t_67896 * gmo.t_9387e * t_d505b
-        + t_8471d * gmo.sin_phi
-        - t_11809 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi;
-    let t_410d4 = gmo.t_488ea * gmo.t_9387e * t_d505b
-        + t_11809 * gmo.t_69026
-        + gmo.t_927f0
-        + gmo.t_93f55
-        + gmo.t_bb1e9;
-    let t_99576 = gmo.t_5caa8
-        + t_11809 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
-        + gmo.t_aa021
-        + gmo.t_cbde7
-        + gmo.t_cbf35
-        + gmo.t_d0a0f
-        + t_8471d * gmo.cos_phi
-        - gmo.t_748d1 * t_d505b;
     let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
         + gmo.t_488ea
             * gmo.t_67896
@@ -511,8 +371,8 @@ pub fn generalized_global(
             * gmo.sin_phi
             * gmo.t_a1dec
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
+            * t_b785a
+            * gmo.t_e6321
         - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
         - gmo.t_488ea
             * gmo.t_6c290
@@ -520,41 +380,29 @@ pub fn generalized_global(
             * gmo.t_82e3f
             * gmo.sin_phi
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
-    let t_cd9d8 = gmo.t_11d61
-        + gmo.t_3cca4
-        + gmo.t_af710
-        + gmo.t_67896 * t_ccc4f
-        + gmo.t_e1b4d
-        + gmo.t_e70dd
-        + gmo.t_e78af
-        + gmo.t_488ea * gmo.t_748d1 * t_e94bb
-        - gmo.t_488ea * t_5dec9 * gmo.t_748d1 * gmo.t_9387e;
+    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
+        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
-    let t_ebceb = gmo.t_67896 * gmo.t_748d1 * t_e94bb
-        + gmo.t_3793f
-        + gmo.t_389a5
-        + gmo.t_7b5e2
-        + gmo.t_dd088
-        + gmo.t_ed786
-        + gmo.t_fd3f9
-        - t_5dec9 * gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e
-        - gmo.t_488ea * t_ccc4f;
-    let t_f3eda = gmo.t_396f6 + gmo.t_9387e * t_e94bb + t_5dec9 * gmo.t_748d1_sq + gmo.t_d2d3f;
+    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * t_b785a * t_67896_sq
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_b785a
+        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
     let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_e6321
+        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e6321
         + gmo.cos_theta
             * gmo.t_82e3f
             * t_488ea_sq
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e6321
         - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
         - gmo.t_488ea
             * gmo.t_67896
@@ -563,338 +411,44 @@ pub fn generalized_global(
             * gmo.sin_phi
             * gmo.sin_theta
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
+            * t_b785a
+            * gmo.t_e6321
         - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
         - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
-    let t_7470f = gmo.inv_Mos
-        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
-            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
-            - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd
-            - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30)
-        * p.barrel_unbalance;
-    let t_f42f9 = if gmo.cv_exact > 0.0 {
-        let t_850d1 = gmo.t_220ea
-            + gmo.t_83e60
-            + gmo.t_8c8c7
-            + gmo.t_56169 * t_72833 * gmo.t_b785a * gmo.t_6c290_sq
-            + gmo.t_d884c
-            - (gmo.t_15564
-                    + gmo.t_2a12a
-                    + gmo.t_371bd * t_5dec9 * gmo.t_6c290
-                    + gmo.t_37e4f
-                    + gmo.t_ab329
-                    - gmo.t_56169 * t_72833 * gmo.t_8b23c * gmo.t_b785a)
-                * gmo.t_8b23c;
-        gmo.t_0a063 + t_850d1 * gmo.t_acac4
-    } else {
-        0.0
-    };
+    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
+            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+            - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
+        * gmo.t_82e3f
+        * gmo.sin_theta;
     let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
         - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
-    let t_1eca1 = gmo.t_67896 * gmo.t_748d1 * t_ebceb
-        + gmo.t_488ea * gmo.t_748d1 * t_cd9d8
-        + gmo.t_9387e * t_f3eda;
+    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
     let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
         + t_30bfb * gmo.t_67896 * gmo.t_6c290
         + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
-    let t_94c8e = gmo.t_67896 * gmo.t_9387e * t_ebceb
-        + gmo.t_488ea * gmo.t_9387e * t_cd9d8
-        - gmo.t_748d1 * t_f3eda;
     let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
         + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
         + gmo.t_a1dec * t_ff47e;
-    let t_b94d3 = t_7470f - p.rOSz * gmo.cos_theta;
-    let t_c551c = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
-                + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30
-                + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd
-                - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
-            * gmo.inv_Mos
-            * p.barrel_unbalance
-        - p.rOSz * gmo.sin_theta;
-    let t_d3fee = gmo.t_67896 * t_cd9d8 - gmo.t_488ea * t_ebceb;
     let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
         + t_30bfb * gmo.cos_theta * gmo.t_a1dec
-        + t_16ab9 * gmo.t_82e3f_sq;
-    let t_0259b = gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * t_f42f9
-        + gmo.t_2c8e7
-        + gmo.t_32a50
-        + gmo.t_488ea * t_72833 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
-        + gmo.t_6636e
-        + gmo.t_68d97
-        + gmo.t_6ea05
-        + gmo.t_76bf6
-        + gmo.t_97a48
-        + gmo.t_af0d0
-        + gmo.t_caa35
-        + gmo.t_ce795
-        + gmo.t_d1132
-        + gmo.t_d8586
-        + gmo.t_df9e1
-        + gmo.t_e7e5f
-        - t_5dec9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec
-        - gmo.t_6c290 * t_72833 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a
-        - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec * t_f42f9;
-    let t_381bd = gmo.t_013cd
-        + gmo.t_0ce77
-        + gmo.t_3c49c
-        + gmo.t_3c8b9
-        + gmo.t_57c8a
-        + gmo.t_5d3f4
-        + gmo.t_63d98
-        + gmo.t_8c9d8
-        + gmo.t_9e4a0
-        + gmo.t_a0399
-        + gmo.t_a3bca
-        + gmo.t_ca239
-        + gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec * t_f42f9
-        + gmo.t_ed39a
-        + gmo.t_f2817
-        + gmo.t_6c290 * t_72833 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
-        - gmo.t_67896 * t_72833 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
-        - gmo.t_488ea * t_5dec9 * gmo.t_6c290 * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * t_f42f9;
-    let t_435e2 = gmo.t_1e2b9 + gmo.cos_theta * gmo.t_a1dec * t_f42f9 + gmo.t_a699f + gmo.t_ba9f6;
-    let t_9e9d7 = gmo.t_098e9
-        + gmo.t_0f40d
-        + gmo.t_15084
-        + gmo.t_1b26c
-        + gmo.t_1e603
-        + gmo.t_3c48c
-        + gmo.t_47006
-        + gmo.t_4a439
-        + gmo.t_488ea * t_5dec9 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta
-        + t_5dec9 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
-        + gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec * t_f42f9
-        + gmo.t_5e2b0
-        + gmo.t_69223
-        + gmo.t_6bed9
-        + gmo.t_6c6ae
-        + gmo.t_6d9bd
-        + gmo.t_81ddd
-        + gmo.t_83f88
-        + gmo.t_8c00d
-        + gmo.t_8d253
-        + gmo.t_93edb
-        + gmo.t_67896 * t_72833 * gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a
-        + gmo.t_9fc5a
-        + gmo.t_d2bf0
-        + gmo.t_e38d3
-        + gmo.t_e8658
-        - gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec * t_f42f9
-        - gmo.t_488ea * t_72833 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a;
-    let t_d0d77 = gmo.t_3d87d
-        + gmo.t_9996f
-        - gmo.t_a1dec * gmo.t_e2edd * t_f42f9
-        - gmo.t_82e3f * gmo.t_c3f30 * t_f42f9;
-    let t_d2301 = gmo.t_2ea68 + gmo.t_48643 + gmo.sin_theta * gmo.t_a1dec * t_f42f9 + gmo.t_9b0af;
-    let t_10160 = p.Ic13
-            * (gmo.t_488ea * gmo.sin_phi * gmo.t_9387e * t_99576
-                + t_410d4 * gmo.t_69026
-                - t_3f9d2 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi)
-        + gmo.t_5b8fa
-        + gmo.t_a926f;
-    let t_27bfa = gmo.t_4a172 + t_1eca1 * p.Iim213 + p.Iim233 * t_d3fee + gmo.t_cc472;
-    let t_2c7c6 = gmo.t_096e9
-        + p.Ic11 * (t_3f9d2 * gmo.sin_phi + t_99576 * gmo.cos_phi)
-        + gmo.t_fe82d;
-    let t_31e5c = gmo.t_936c3
-        + gmo.t_cebcb
-        + p.Ic12
-            * (t_3f9d2 * gmo.t_67896 * gmo.t_9387e
-                + t_410d4 * gmo.t_488ea * gmo.t_9387e
-                - gmo.t_748d1 * t_99576);
-    let t_3dbe0 = p.Iim222 * t_94c8e + gmo.t_bd941 + gmo.t_cc9d9;
-    let t_64aae = gmo.t_269a9 + gmo.t_9772e + t_1eca1 * p.Iim113 + p.Iim133 * t_d3fee;
-    let t_6614c = gmo.t_82e3f_sq + t_08643 * gmo.t_a1dec;
+        + t_16ab9 * t_82e3f_sq;
+    let t_6614c = t_82e3f_sq + t_08643 * gmo.t_a1dec;
     let t_88450 = gmo.cos_theta * t_e3b03
         + t_08643 * gmo.t_82e3f * gmo.sin_theta
         - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec;
-    let t_ae47c = gmo.t_1d4e5 + t_1eca1 * p.Iim111 + gmo.t_97c95 + p.Iim113 * t_d3fee;
     let t_b681d = t_08643 * gmo.cos_theta * gmo.t_82e3f
         - gmo.sin_theta * t_e3b03
         - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec;
-    let t_c339e = p.Iim211 * t_1eca1 + gmo.t_1ba0f + gmo.t_5a202 + p.Iim213 * t_d3fee;
-    let t_d415f = p.Iim122 * t_94c8e + gmo.t_5e585 + gmo.t_6aba3;
-    let t_31e21 = gmo.t_0022e
-        + t_381bd * gmo.t_82e3f * gmo.sin_theta
-        + gmo.t_18833
-        + gmo.t_39ff4
-        + gmo.t_3d59a
-        + t_0259b * gmo.cos_theta * gmo.t_82e3f
-        + t_9e9d7 * gmo.t_a1dec
-        + gmo.t_c7de1;
-    let t_32e43 = gmo.t_4ff00
-        + gmo.t_ca3ef
-        + gmo.cos_theta * (gmo.t_5f9b7 + gmo.t_65497 + gmo.t_88f2c - gmo.t_82e3f * gmo.sin_theta * t_f42f9)
-        - (gmo.t_7e02a + gmo.t_960a0 + gmo.t_d629e - gmo.cos_theta * gmo.t_82e3f * t_f42f9) * gmo.sin_theta;
-    let t_61e8b = gmo.t_4f4c3
-        + gmo.t_660e7
-        + t_435e2 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.sin_theta * gmo.t_a1dec * t_d2301
-        + gmo.t_82e3f_sq * t_f42f9
-        + gmo.t_e0c22
-        + gmo.t_ea930
-        + gmo.t_fea98;
-    let t_64a38 = gmo.t_01518
-        + gmo.t_1835c
-        + gmo.t_1b836
-        + gmo.t_249e6
-        + gmo.t_488ea * gmo.t_6c290 * t_d2301
-        + t_435e2 * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_82e3f * gmo.t_8b23c * t_f42f9
-        + gmo.t_cc9a3
-        + gmo.t_f97c1;
-    let t_c5e79 = gmo.inv_Mos
-            * (gmo.t_1a875
-                + gmo.t_6504b
-                + gmo.t_7c92f
-                + gmo.t_9cf86
-                + gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30 * t_f42f9
-                + gmo.t_f1822
-                + gmo.t_ff2a3
-                - gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd * t_f42f9)
-            * p.barrel_unbalance
-        + gmo.t_86bf0;
-    let t_3879b = t_10160 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi
-        - t_2c7c6 * gmo.sin_phi
-        - t_31e5c * gmo.t_67896 * gmo.t_9387e;
-    let t_40cea = -(t_31e5c * gmo.t_488ea * gmo.t_9387e) - t_10160 * gmo.t_69026;
-    let t_9f0d8 = t_27bfa * gmo.t_488ea
-        - t_3dbe0 * gmo.t_67896 * gmo.t_9387e
-        - gmo.t_67896 * gmo.t_748d1 * t_c339e;
-    let t_ca660 = -(w[4]
-        * ((gmo.t_064da
-                    + gmo.t_80dd6
-                    + gmo.t_8aa46
-                    + gmo.t_95510
-                    + gmo.t_dc20d
-                    + gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30 * t_f42f9
-                    + gmo.t_fbff1
-                    - gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd * t_f42f9)
-                * gmo.inv_Mos
-                * p.barrel_unbalance
-            + gmo.t_f636d)
-        * p.Mos);
-    let t_cc9d2 = -(gmo.t_488ea * gmo.t_748d1 * t_ae47c)
-        - t_64aae * gmo.t_67896
-        - gmo.t_488ea * gmo.t_9387e * t_d415f;
-    let t_e4786 = t_31e5c * gmo.t_748d1
-        - t_2c7c6 * gmo.cos_phi
-        - t_10160 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e;
-    let t_e843e = -(t_27bfa * gmo.t_67896)
-        - gmo.t_488ea * gmo.t_748d1 * t_c339e
-        - t_3dbe0 * gmo.t_488ea * gmo.t_9387e;
-    let t_fd946 = gmo.t_488ea * t_64aae
-        - gmo.t_67896 * gmo.t_748d1 * t_ae47c
-        - gmo.t_67896 * gmo.t_9387e * t_d415f;
-    let t_24438 = gmo.t_215f3
-        + gmo.t_3aa14
-        + gmo.t_3d34a
-        + t_359e9 * gmo.t_82e3f * gmo.sin_theta
-        + gmo.t_16a23 * t_64a38
-        + gmo.t_b58e8
-        + t_31e21 * gmo.t_488ea * gmo.t_6c290
-        + gmo.t_fcadf;
-    let t_2ce81 = t_359e9 * gmo.t_a1dec
-        + gmo.t_2ecda
-        + gmo.t_99d9a
-        + gmo.t_d63a8
-        + gmo.t_56769 * t_64a38
-        - t_31e21 * gmo.t_8b23c;
-    let t_616ea = gmo.t_4b173 + gmo.t_4fb50 + t_32e43 * gmo.t_a1dec;
-    let t_8f15c = t_61e8b * gmo.cos_theta
-        + gmo.t_16fc3
-        + gmo.t_3192d
-        + gmo.t_3dd9e
-        + gmo.t_5db70
-        + gmo.t_75d35
-        + t_32e43 * gmo.t_82e3f * gmo.sin_theta
-        + gmo.t_d296e;
-    let t_9a8a0 = t_359e9 * gmo.cos_theta * gmo.t_82e3f
-        + t_64a38 * gmo.t_bd797
-        + gmo.t_2665c
-        + gmo.t_61462
-        + gmo.t_9b6c4
-        + t_31e21 * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_d046d
-        + gmo.t_d60ea;
-    let t_be062 = t_ca660 + w[7] * p.g * p.Mos;
-    let t_bf472 = gmo.t_0c049
-        + gmo.t_59a66
-        + gmo.t_8ba1d
-        + gmo.t_9f90a
-        + gmo.t_a2365
-        + t_32e43 * gmo.cos_theta * gmo.t_82e3f
-        + gmo.t_e53fc
-        - t_61e8b * gmo.sin_theta;
-    let t_1726f = t_8f15c * gmo.sin_theta * gmo.t_a1dec
-        + gmo.cos_theta * gmo.t_a1dec * t_bf472
-        - t_616ea * gmo.t_82e3f;
-    let t_23e71 = gmo.cos_theta * gmo.t_82e3f * t_bf472
-        + gmo.t_82e3f * t_8f15c * gmo.sin_theta
-        + t_616ea * gmo.t_a1dec;
-    let t_591cb = gmo.cos_theta * t_8f15c - gmo.sin_theta * t_bf472;
-    let t_09809 = p.Ic13 * (gmo.t_16a23 * t_24438 + t_2ce81 * gmo.t_56769 + t_9a8a0 * gmo.t_bd797)
-        + gmo.t_bde7d
-        + gmo.t_e5eec;
-    let t_16cc1 = p.Ios23 * t_591cb
-        + t_23e71 * p.Ios12
-        + gmo.t_a897d
-        + t_1726f * p.Ios22
-        + gmo.t_f4b84;
-    let t_28370 = gmo.t_16e3c
-        + gmo.t_30493
-        + t_23e71 * p.Ios11
-        + t_1726f * p.Ios12
-        + t_591cb * p.Ios13;
-    let t_538a6 = gmo.t_3f5e9
-        + p.Ic11
-            * (t_24438 * gmo.t_82e3f * gmo.sin_theta
-                + t_2ce81 * gmo.t_a1dec
-                + gmo.cos_theta * gmo.t_82e3f * t_9a8a0)
-        + gmo.t_c6ebd;
-    let t_bc9c3 = t_591cb * p.Ios33
-        + gmo.t_86b03
-        + p.Ios23 * t_1726f
-        + t_23e71 * p.Ios13
-        + gmo.t_da7e8;
-    let t_e7a07 = gmo.t_66437
-        + p.Ic12
-            * (gmo.t_67896 * gmo.t_6c290 * t_9a8a0
-                + t_24438 * gmo.t_488ea * gmo.t_6c290
-                - t_2ce81 * gmo.t_8b23c)
-        + gmo.t_fc89e;
-    let t_1fa7e = gmo.sin_theta * t_bc9c3
-        - t_16cc1 * gmo.cos_theta * gmo.t_a1dec
-        - t_28370 * gmo.cos_theta * gmo.t_82e3f;
-    let t_45bff = -(t_28370 * gmo.t_82e3f * gmo.sin_theta)
-        - gmo.cos_theta * t_bc9c3
-        - t_16cc1 * gmo.sin_theta * gmo.t_a1dec;
-    let t_4a513 = -(gmo.t_488ea * gmo.t_6c290 * t_e7a07)
-        - t_09809 * gmo.t_16a23
-        - t_538a6 * gmo.t_82e3f * gmo.sin_theta;
-    let t_db62a = gmo.t_8b23c * t_e7a07 - t_09809 * gmo.t_56769 - t_538a6 * gmo.t_a1dec;
-    let t_f4cf4 = -(t_09809 * gmo.t_bd797)
-        - t_538a6 * gmo.cos_theta * gmo.t_82e3f
-        - gmo.t_67896 * gmo.t_6c290 * t_e7a07;
-    let t_870b6 = gmo.t_488ea * t_b09c8 * w[3] * t_fd946
+    let t_870b6 = gmo.t_488ea * gmo.t_b09c8 * w[3] * t_fd946
         + t_08f12 * w[4] * t_1fa7e * gmo.sin_theta
         + t_08f12 * w[1] * gmo.t_75c28 * gmo.sin_theta
-        + gmo.t_488ea * t_9f0d8 * t_b09c8 * w[3]
-        + w[4]
-            * gmo.inv_Mos
-            * (-(t_08f12 * gmo.t_82e3f * gmo.t_c3f30) - t_08f12 * gmo.t_a1dec * gmo.t_e2edd)
-            * barrel_unbalance_sq
-            * t_d0d77
-        + w[1] * gmo.inv_Mos * gmo.t_8333a * gmo.sin_theta * t_9fa20 * p.barrel_unbalance
-        + gmo.inv_MMS
-            * (-(gmo.t_97fa5 * gmo.cos_phi) - gmo.t_78ff9 * gmo.sin_phi)
-            * w[3]
-            * p.shaft_unbalance.powi(2)
-            * (gmo.t_322c0 + gmo.t_fe40a)
-        + w[4] * t_4407a * p.barrel_unbalance * t_c5e79
-        - gmo.t_67896 * t_b09c8 * w[3] * t_e843e
+        + gmo.t_488ea * t_9f0d8 * gmo.t_b09c8 * w[3]
+        + w[4] * gmo.inv_Mos * gmo.t_49a87 * barrel_unbalance_sq * t_d0d77
+        + w[1] * gmo.inv_Mos * gmo.t_8333a * gmo.sin_theta * gmo.t_9fa20 * p.barrel_unbalance
+        + gmo.inv_MMS * gmo.t_c3c8c * w[3] * p.shaft_unbalance.powi(2) * (gmo.t_322c0 + gmo.t_fe40a)
+        + w[4] * gmo.t_4407a * p.barrel_unbalance * t_c5e79
+        - gmo.t_67896 * gmo.t_b09c8 * w[3] * t_e843e
         - (t_5662f * gmo.t_82e3f * gmo.sin_theta
                 + gmo.t_16a23 * t_b15f3
                 + t_086b4 * gmo.t_488ea * gmo.t_6c290)
@@ -906,15 +460,15 @@ pub fn generalized_global(
             * w[3]
             * t_f4cf4
         - t_40cea * (gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[3]
-        - w[1] * t_4407a * gmo.inv_Mos * gmo.cos_theta * gmo.t_8333a * p.barrel_unbalance
-        - gmo.t_67896 * t_b09c8 * t_cc9d2 * w[3]
+        - w[1] * gmo.t_4407a * gmo.inv_Mos * gmo.cos_theta * gmo.t_8333a * p.barrel_unbalance
+        - gmo.t_67896 * gmo.t_b09c8 * t_cc9d2 * w[3]
         - (gmo.cos_phi * t_bd5ba
                 + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
                 - t_3f00e * gmo.t_748d1)
             * w[3]
             * t_e4786
         - t_08f12 * w[4] * t_45bff * gmo.cos_theta
-        - gmo.inv_Mos * t_9fa20 * p.barrel_unbalance * t_be062
+        - gmo.inv_Mos * gmo.t_9fa20 * p.barrel_unbalance * t_be062
         - t_3879b
             * w[3]
             * (gmo.sin_phi * t_bd5ba
@@ -934,26 +488,15 @@ pub fn generalized_global(
                 - theta_d_sq * p.Mc2 * gmo.L_KI * gmo.sin_theta * w[3])
         + p.MRAM
             * (gmo.t_72955 + gmo.t_7a4e4 + gmo.t_96388 + gmo.t_c926b + gmo.t_ff658)
-            * (gmo.t_48cda * gmo.t_ad507 * gmo.t_c4386 * p.L3 + t_a6e0f + t_db46b)
+            * gmo.t_950c9
             * w[6]
-        + w[4]
-            * gmo.inv_Mos
-            * (-(t_16ab9 * gmo.t_82e3f * gmo.t_c3f30) - t_16ab9 * gmo.t_a1dec * gmo.t_e2edd)
-            * barrel_unbalance_sq
-            * t_d0d77
-        + theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI_sq * w[3]
-        + (w[7] * p.Mim1 * p.g
-                - p.Mim1 * w[3] * (gmo.t_b4182 - p.rim1z * t_5dec9 * gmo.t_67896))
+        + w[4] * gmo.inv_Mos * gmo.t_48fd9 * barrel_unbalance_sq * t_d0d77
+        + theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI.powi(2) * w[3]
+        + (w[7] * p.Mim1 * p.g - p.Mim1 * w[3] * (gmo.t_08e8a + gmo.t_b4182))
             * p.rim1z
             * gmo.t_67896
-            * t_e6321
-        + (gmo.t_2fee4
-                + gmo.t_4d67e
-                + gmo.t_67896 * t_d66cf
-                - gmo.t_17c41 * gmo.t_488ea * t_5dec9)
-            * (gmo.t_67896 * t_8ed64 - gmo.t_17c41 * gmo.t_488ea * t_e6321)
-            * p.Mim2
-            * w[3]
+            * gmo.t_e6321
+        + (gmo.t_2fee4 + gmo.t_4d67e + gmo.t_c3abb + gmo.t_f66ea) * gmo.t_757fc * p.Mim2 * w[3]
         + p.IAC11
             * gmo.t_48cda
             * w[6]
@@ -961,34 +504,32 @@ pub fn generalized_global(
             * gmo.inv_Lac
             * (gmo.t_2390d + gmo.t_2bc8e)
             * p.L3
-        + t_71668
-        + w[4] * p.Mos * t_c551c * t_c5e79
+        + w[4] * p.Mos * gmo.t_c551c * t_c5e79
         + w[0] * gmo.PDg * p.A_hose * gmo.sin_theta * gmo.cos_theta_L * p.rvpz
-        + t_847ae
         + theta_d_sq * p.Mvp * gmo.cos_theta * gmo.sin_theta * w[6] * p.rvpz.powi(2)
         + w[0] * p.A_hose * gmo.sin_theta * gmo.cos_theta_L * gmo.PSg * p.rvpz
         + gmo.cos_theta
             * (w[7] * p.g * p.Mvp
                 - theta_d_sq * p.Mvp * gmo.sin_theta * w[6] * p.rvpz)
             * p.rvpz
-        + w[1] * gmo.t_8333a * gmo.sin_theta * t_b94d3
-        + t_b39f9
+        + w[1] * gmo.t_8333a * gmo.sin_theta * gmo.t_b94d3
         + (gmo.t_086dc + gmo.t_31449 + gmo.t_6aad2 + gmo.t_96388 + gmo.t_ff658)
             * w[6]
-            * (t_a6e0f
-                + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * gmo.t_c4386 * p.L3
-                + t_db46b)
+            * gmo.t_9d64f
             * p.MAC
         - w[4] * t_45bff * t_88450
         - t_40cea * gmo.t_488ea * gmo.t_9387e * w[3] * t_f9f94
         - w[0] * gmo.t_9a137
         - w[0] * gmo.cos_theta * gmo.PDg * p.A_hose * gmo.sin_theta_L * p.rvpz
-        - t_b94d3 * t_be062
-        - (t_3dbe0 * gmo.t_748d1 - gmo.t_9387e * t_c339e) * t_371af * w[3]
+        - gmo.t_b94d3 * t_be062
+        - (gmo.t_2c505 + gmo.t_9085e) * t_371af * w[3]
         - w[4] * t_1fa7e * t_b681d
         - w[0] * gmo.t_7ba66
-        - w[4] * t_6614c * (t_16cc1 * gmo.t_82e3f - t_28370 * gmo.t_a1dec)
+        - w[4] * t_6614c * (gmo.t_310be + gmo.t_c8808)
         - w[1] * gmo.t_75c28 * t_b681d
+        - (w[7] * p.g * p.Mim2
+                - (gmo.t_08e3a + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6) * p.Mim2 * w[3])
+            * gmo.t_e8352
         - gmo.t_0a6e2 * w[1] * t_88450
         - t_965d8 * w[3] * t_fd946
         - w[3]
@@ -996,12 +537,10 @@ pub fn generalized_global(
             * (t_274bc * gmo.t_bd797
                 + gmo.cos_theta * gmo.t_82e3f * t_c00f7
                 + gmo.t_67896 * gmo.t_6c290 * t_b8966)
-        - p.Mim1
-            * gmo.t_488ea
-            * p.rim1z
-            * (gmo.t_66501 - gmo.t_488ea * p.rim1z * t_5dec9)
-            * w[3]
-            * t_e6321
+        - gmo.t_4f855
+            * (w[7] * p.g * p.MAC
+                - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6] * p.MAC)
+        - p.Mim1 * gmo.t_488ea * p.rim1z * (gmo.t_66501 + gmo.t_f4903) * w[3] * gmo.t_e6321
         - t_80fe4 * t_cc9d2 * w[3]
         - t_4a513
             * (gmo.t_488ea * gmo.t_6c290 * t_b8966
@@ -1011,15 +550,18 @@ pub fn generalized_global(
         - (t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966)
             * w[3]
             * t_db62a
+        - (w[7] * p.MRAM * p.g
+                - p.MRAM * (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6])
+            * gmo.t_db6a5
         - (gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * w[3] * t_e4786
         - t_3879b * w[3] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)
         - t_965d8 * t_9f0d8 * w[3]
         - w[1] * gmo.t_a9cc2
-        - w[1] * gmo.cos_theta * gmo.t_8333a * t_c551c
+        - w[1] * gmo.cos_theta * gmo.t_8333a * gmo.t_c551c
         - w[1] * t_6614c * gmo.t_a1553
         - w[0] * gmo.cos_theta * p.A_hose * gmo.sin_theta_L * gmo.PSg * p.rvpz
         - t_80fe4 * w[3] * t_e843e
-        - t_371af * w[3] * (gmo.t_748d1 * t_d415f - gmo.t_9387e * t_ae47c);
+        - t_371af * w[3] * (gmo.t_241a4 + gmo.t_7b99e);
     [t_870b6, t_b60c2]
 }
 /// Dynamics `generalized inertia global`.
@@ -1027,7 +569,7 @@ pub fn generalized_global(
 /// The generalized inertia of the global bodies, loads and joints, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `dynamics generalized inertia global`. Operations: 1454.
+/// From `dynamics generalized inertia global`. Operations: 915.
 #[must_use]
 pub fn generalized_inertia_global(
     p: &crate::Params,
@@ -1041,207 +583,106 @@ pub fn generalized_inertia_global(
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
     let theta = q.theta[0];
+    let cos_phi_sq = gmo.cos_phi.powi(2);
+    let t_9387e_sq = gmo.t_9387e.powi(2);
     let t_488ea_sq = gmo.t_488ea.powi(2);
-    let t_8c8ed = -(gmo.cos_theta * p.L3 * gmo.cos_gamma5);
+    let sin_phi_sq = gmo.sin_phi.powi(2);
     let alpha_y = theta + p.eps + p.gamma5;
-    let t_a6e0f = -(gmo.sin_theta * p.L3 * gmo.cos_gamma5);
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_748d1_sq = gmo.t_748d1.powi(2);
+    let t_82e3f_sq = gmo.t_82e3f.powi(2);
+    let t_6c290_sq = gmo.t_6c290.powi(2);
     let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
     let t_67896_sq = gmo.t_67896.powi(2);
-    let t_db46b = -(gmo.cos_theta * p.L3 * gmo.sin_gamma5);
-    let t_e1760 = gmo.sin_theta * p.L3 * gmo.sin_gamma5;
+    let t_d1f4a = w[4] * gmo.t_9fa20 * p.barrel_unbalance * gmo.t_b94d3;
     let shaft_unbalance_sq = p.shaft_unbalance.powi(2);
+    let t_f4004 = w[4] * gmo.t_4407a * p.barrel_unbalance * gmo.t_c551c;
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let t_08f12 = if gmo.cv_exact > 0.0 { gmo.t_56169 * gmo.t_67896 * gmo.t_acac4 * gmo.t_b785a } else { 1.0 };
-    let t_8ed64 = if gmo.abs_cv_offset > 0.0 {
-        -(p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9)
+    let t_0254e = w[4] * gmo.inv_Mos * gmo.t_48fd9 * gmo.t_49a87 * barrel_unbalance_sq;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + cos_phi_sq);
+    let beta1 = if abs_cv_offset > 0.0 {
+        (gmo.L_KI * gmo.sin_theta).atan2(p.Ry + gmo.cos_theta * gmo.L_KI)
     } else {
-        -(p.Ry * gmo.t_6e500)
+        0.5 * theta
     };
-    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_b785a)
-        - gmo.t_8b23c * gmo.t_b785a * gmo.t_bd797 * t_67896_sq
-        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * gmo.t_b785a;
-    let t_b09c8 = gmo.t_67896.powi(3) * gmo.t_9387e_sq * gmo.t_b785a
-        + gmo.t_67896 * gmo.t_748d1_sq * gmo.t_b785a
-        + gmo.t_67896 * gmo.t_9387e_sq * t_488ea_sq * gmo.t_b785a;
-    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_67896_sq
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * gmo.t_b785a
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
-    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
-        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a;
-    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a)
-        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a);
-    let t_4407a = t_08f12 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
-        - t_08f12 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd;
-    let t_49a87 = -(t_08f12 * gmo.t_82e3f * gmo.t_c3f30) - t_08f12 * gmo.t_a1dec * gmo.t_e2edd;
-    let t_9fa20 = t_08f12 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
-        - t_08f12 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd;
-    let t_a18b2 = -(t_08f12 * gmo.t_82e3f * p.Ios13 * gmo.sin_theta)
-        - t_08f12 * gmo.cos_theta * p.Ios33
-        - t_08f12 * p.Ios23 * gmo.sin_theta * gmo.t_a1dec;
-    let t_a7e0e = t_08f12 * gmo.sin_theta * p.Ios33
-        - t_08f12 * p.Ios23 * gmo.cos_theta * gmo.t_a1dec
-        - t_08f12 * gmo.cos_theta * gmo.t_82e3f * p.Ios13;
-    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
-        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a * t_67896_sq
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a
-        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_3cfb7 = gmo.t_488ea * p.Iim133 * t_b09c8 - gmo.t_67896 * gmo.t_748d1 * t_b09c8 * p.Iim113;
-    let t_55695 = -(gmo.t_488ea * gmo.t_748d1 * p.Iim213 * t_b09c8)
-        - gmo.t_67896 * p.Iim233 * t_b09c8;
-    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
-            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
-            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
-            - gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a * t_67896_sq)
-        * gmo.t_82e3f
-        * gmo.sin_theta;
-    let t_8de79 = gmo.t_488ea * p.Iim233 * t_b09c8 - gmo.t_67896 * gmo.t_748d1 * p.Iim213 * t_b09c8;
-    let t_e28f2 = -(gmo.t_67896 * p.Iim133 * t_b09c8)
-        - gmo.t_488ea * gmo.t_748d1 * t_b09c8 * p.Iim113;
-    let t_e6321 = if gmo.abs_cv_offset > 0.0 {
-        gmo.t_22736 * (gmo.sin_theta_sq * gmo.L_KI_sq + gmo.t_05160 * gmo.cos_theta * gmo.L_KI)
-    } else {
-        0.5
-    };
-    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
-    let t_821b2 = gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e;
-    let t_ae1e6 = gmo.cos_phi * t_bd5ba
-        + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
-        - t_3f00e * gmo.t_748d1;
-    let t_d1c18 = gmo.sin_phi * t_bd5ba
-        + t_3f00e * gmo.t_67896 * gmo.t_9387e
-        - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi;
-    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-        - gmo.t_488ea * gmo.t_9387e * t_e6321;
-    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * t_e6321
-        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
-    let t_3c3a5 = t_5662f * gmo.cos_theta * gmo.t_82e3f
-        + t_086b4 * gmo.t_67896 * gmo.t_6c290
-        + t_b15f3 * gmo.t_bd797;
-    let t_3fde0 = gmo.t_67896 * gmo.t_9387e * t_d1c18
-        + gmo.t_488ea * t_821b2 * gmo.t_9387e
-        - gmo.t_748d1 * t_ae1e6;
-    let t_475f5 = t_5662f * gmo.t_82e3f * gmo.sin_theta
-        + gmo.t_16a23 * t_b15f3
-        + t_086b4 * gmo.t_488ea * gmo.t_6c290;
-    let t_66b63 = gmo.t_488ea * gmo.sin_phi * gmo.t_9387e * t_ae1e6
-        + gmo.t_69026 * t_821b2
-        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_d1c18;
-    let t_8a238 = gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c;
-    let t_b9ea9 = t_ae1e6 * gmo.cos_phi + gmo.sin_phi * t_d1c18;
+    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * t_b785a)
+        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq
+        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * t_b785a;
+    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * t_b785a
+        - gmo.t_488ea * gmo.t_67896 * t_9387e_sq * gmo.sin_phi * t_b785a;
+    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+        - gmo.t_488ea * gmo.t_9387e * gmo.t_e6321;
+    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * gmo.t_e6321
+        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
+    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
+        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
+    let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * (gmo.t_67896 * gmo.t_748d1 * t_e6321
-                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * (gmo.t_67896 * gmo.t_748d1 * gmo.t_e6321
+                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.t_9387e
-        + (-(gmo.t_488ea * gmo.t_748d1 * t_e6321)
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+        + (-(gmo.t_488ea * gmo.t_748d1 * gmo.t_e6321)
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.t_67896
             * gmo.t_9387e
-        - gmo.t_488ea * gmo.sin_phi * gmo.t_748d1_sq * gmo.cos_phi * gmo.t_b785a * t_e6321;
+        - gmo.t_488ea * gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_b582f = gmo.t_69026 * t_cf7f9
+        + t_9387e_sq * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321
+        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
+    let t_c00f7 = gmo.t_16a23
+            * (gmo.t_67896 * gmo.t_6c290 * gmo.t_e6321
+                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321)
+        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                - gmo.t_488ea * gmo.t_6c290 * gmo.t_e6321)
+            * gmo.t_bd797
+        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_f9f94 = gmo.sin_phi
+            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * gmo.t_e6321)
+                - cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a * gmo.t_e6321)
+        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.t_e6321
+                + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+            * gmo.cos_phi;
     let t_9a5cd = p.IAC11
         * p.L3.powi(2)
         * gmo.t_ad507.powi(2)
         * w[6]
         * inv_Lac_sq
         / (1.0 - (p.L4 - alpha_y.sin() * p.L3).powi(2) * inv_Lac_sq);
-    let t_b582f = gmo.t_69026 * t_cf7f9
-        + gmo.t_9387e_sq * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321
-        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
-    let t_c00f7 = gmo.t_16a23
-            * (gmo.t_67896 * gmo.t_6c290 * t_e6321
-                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321)
-        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-                - gmo.t_488ea * gmo.t_6c290 * t_e6321)
-            * gmo.t_bd797
-        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
-    let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * t_e6321)
-                - gmo.cos_phi.powi(2) * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.t_b785a * t_e6321)
-        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * t_e6321
-                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321)
-            * gmo.cos_phi;
-    let t_13065 = t_3fde0 * p.Ic12 * gmo.t_748d1
-        - p.Ic13 * gmo.t_488ea * t_66b63 * gmo.sin_phi * gmo.t_9387e
-        - p.Ic11 * gmo.cos_phi * t_b9ea9;
-    let t_348e5 = p.Ic13 * gmo.t_488ea * t_66b63 * gmo.t_9387e * gmo.cos_phi
-        - t_3fde0 * gmo.t_67896 * p.Ic12 * gmo.t_9387e
-        - p.Ic11 * gmo.sin_phi * t_b9ea9;
-    let t_612e7 = t_475f5 * gmo.t_82e3f * gmo.sin_theta
-        + t_8a238 * gmo.t_a1dec
-        + t_3c3a5 * gmo.cos_theta * gmo.t_82e3f;
-    let t_8542c = gmo.t_16a23 * t_475f5 + gmo.t_56769 * t_8a238 + t_3c3a5 * gmo.t_bd797;
-    let t_c0ef9 = t_3c3a5 * gmo.t_67896 * gmo.t_6c290
-        + t_475f5 * gmo.t_488ea * gmo.t_6c290
-        - t_8a238 * gmo.t_8b23c;
-    let t_c468b = -(t_3fde0 * gmo.t_488ea * p.Ic12 * gmo.t_9387e)
-        - p.Ic13 * t_66b63 * gmo.t_69026;
-    let t_371af = gmo.t_748d1_sq * t_e6321 + t_3c0af * gmo.t_9387e;
+    let t_371af = t_748d1_sq * gmo.t_e6321 + t_3c0af * gmo.t_9387e;
     let t_3b6cd = gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94;
     let t_80fe4 = gmo.t_67896 * t_96d1d
         + t_3c0af * gmo.t_488ea * gmo.t_748d1
-        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321;
+        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
+    let t_821b2 = gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e;
     let t_965d8 = t_3c0af * gmo.t_67896 * gmo.t_748d1
         - gmo.t_488ea * t_96d1d
-        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321;
+        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
+    let t_ae1e6 = gmo.cos_phi * t_bd5ba
+        + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
+        - t_3f00e * gmo.t_748d1;
+    let t_d1c18 = gmo.sin_phi * t_bd5ba
+        + t_3f00e * gmo.t_67896 * gmo.t_9387e
+        - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi;
     let t_ea6df = gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94;
-    let t_18599 = -(gmo.t_488ea * p.Ic12 * gmo.t_6c290 * t_c0ef9)
-        - p.Ic11 * t_612e7 * gmo.t_82e3f * gmo.sin_theta
-        - p.Ic13 * gmo.t_16a23 * t_8542c;
-    let t_2da35 = -(p.Ic11 * t_612e7 * gmo.cos_theta * gmo.t_82e3f)
-        - gmo.t_67896 * p.Ic12 * gmo.t_6c290 * t_c0ef9
-        - p.Ic13 * t_8542c * gmo.t_bd797;
-    let t_3274b = p.Ic12 * gmo.t_8b23c * t_c0ef9
-        - p.Ic13 * gmo.t_56769 * t_8542c
-        - p.Ic11 * t_612e7 * gmo.t_a1dec;
-    let t_08519 = gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * t_f9f94
-        + t_3b6cd * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
-        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_ea6df;
-    let t_09714 = gmo.t_9387e_sq * t_488ea_sq * t_f9f94
-        + gmo.t_67896 * gmo.t_9387e * t_ea6df
-        - t_3b6cd * gmo.t_748d1;
-    let t_0a61a = gmo.t_67896 * gmo.t_748d1 * t_965d8
-        + gmo.t_488ea * gmo.t_748d1 * t_80fe4
-        + t_371af * gmo.t_9387e;
-    let t_16ab9 = if gmo.cv_exact > 0.0 {
-        let t_33558 = -(gmo.t_488ea * gmo.t_56169 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * gmo.t_6c290_sq * t_e6321)
+    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_33558 = -(gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321)
             - gmo.t_8b23c
-                * (gmo.t_488ea * gmo.t_56169 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-                    - gmo.t_371bd * (1.0 - t_e6321) * gmo.t_6c290);
-        t_33558 * gmo.t_acac4
+                * (gmo.t_488ea * cos_t_6bfe1 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290);
+        t_33558 * t_acac4
     } else {
         0.0
     };
-    let t_533ce = t_3b6cd * gmo.cos_phi + gmo.sin_phi * t_ea6df;
-    let t_654d8 = gmo.t_67896 * t_80fe4 - gmo.t_488ea * t_965d8;
-    let t_71f44 = gmo.t_488ea * t_80fe4 * gmo.t_9387e
-        + gmo.t_67896 * gmo.t_9387e * t_965d8
-        - t_371af * gmo.t_748d1;
-    let t_bc753 = w[4] * gmo.inv_Mos * t_4407a.powi(2) * barrel_unbalance_sq
-        + t_3cfb7 * gmo.t_488ea * t_b09c8 * w[3]
-        + gmo.t_b5017.powi(2) * gmo.inv_MMS * w[3] * shaft_unbalance_sq
-        + w[3] * p.Ims33
-        + gmo.t_488ea * t_8de79 * t_b09c8 * w[3]
-        + w[4] * gmo.inv_Mos * t_9fa20.powi(2) * barrel_unbalance_sq
-        + gmo.inv_MMS
-            * w[3]
-            * shaft_unbalance_sq
-            * (-(gmo.t_97fa5 * gmo.cos_phi) - gmo.t_78ff9 * gmo.sin_phi).powi(2)
-        + w[4] * gmo.inv_Mos * barrel_unbalance_sq * t_49a87.powi(2)
-        + t_08f12 * w[4] * gmo.sin_theta * t_a7e0e
-        - t_348e5 * w[3] * t_d1c18
-        - t_2da35 * t_3c3a5 * w[3]
-        - t_55695 * gmo.t_67896 * t_b09c8 * w[3]
-        - gmo.t_67896 * t_b09c8 * w[3] * t_e28f2
-        - t_08f12 * w[4] * gmo.cos_theta * t_a18b2
-        - t_821b2 * t_c468b * w[3]
-        - t_3274b * t_8a238 * w[3]
-        - t_18599 * t_475f5 * w[3]
-        - t_13065 * t_ae1e6 * w[3];
+    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a;
     let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
         + gmo.t_488ea
             * gmo.t_6c290
@@ -1249,20 +690,13 @@ pub fn generalized_inertia_global(
             * gmo.sin_phi
             * gmo.sin_theta
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * t_e6321
-        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * gmo.t_b785a * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
+        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a * gmo.t_e6321
         - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
         - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
     let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_48fd9 = -(t_16ab9 * gmo.t_82e3f * gmo.t_c3f30) - t_16ab9 * gmo.t_a1dec * gmo.t_e2edd;
-    let t_54f07 = t_09714 * p.Ic12 * gmo.t_748d1
-        - t_08519 * p.Ic13 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
-        - p.Ic11 * t_533ce * gmo.cos_phi;
-    let t_5d3d8 = t_0a61a * p.Iim113 + t_654d8 * p.Iim133;
-    let t_5e060 = t_0a61a * p.Iim213 + t_654d8 * p.Iim233;
-    let t_5e6cd = t_0a61a * p.Iim211 + t_654d8 * p.Iim213;
     let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
         + gmo.t_488ea
             * gmo.t_67896
@@ -1270,8 +704,8 @@ pub fn generalized_inertia_global(
             * gmo.sin_phi
             * gmo.t_a1dec
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
+            * t_b785a
+            * gmo.t_e6321
         - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
         - gmo.t_488ea
             * gmo.t_6c290
@@ -1279,28 +713,29 @@ pub fn generalized_inertia_global(
             * gmo.t_82e3f
             * gmo.sin_phi
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
-    let t_aa088 = -(t_08519 * p.Ic13 * gmo.t_69026)
-        - t_09714 * gmo.t_488ea * p.Ic12 * gmo.t_9387e;
-    let t_affdb = t_654d8 * p.Iim113 + t_0a61a * p.Iim111;
-    let t_ca15d = t_08519 * p.Ic13 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi
-        - t_09714 * gmo.t_67896 * p.Ic12 * gmo.t_9387e
-        - p.Ic11 * t_533ce * gmo.sin_phi;
+    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
+        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
+    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * t_b785a * t_67896_sq
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_b785a
+        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
     let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_e6321
+        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e6321
         + gmo.cos_theta
             * gmo.t_82e3f
             * t_488ea_sq
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e6321
         - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
         - gmo.t_488ea
             * gmo.t_67896
@@ -1309,174 +744,129 @@ pub fn generalized_inertia_global(
             * gmo.sin_phi
             * gmo.sin_theta
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
+            * t_b785a
+            * gmo.t_e6321
         - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
         - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
-    let t_0254e = w[4] * gmo.inv_Mos * t_48fd9 * t_49a87 * barrel_unbalance_sq;
-    let t_7470f = gmo.inv_Mos
-        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
-            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
-            - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd
-            - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30)
-        * p.barrel_unbalance;
+    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
+            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+            - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
+        * gmo.t_82e3f
+        * gmo.sin_theta;
     let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
         - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
+    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
     let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
         + t_30bfb * gmo.t_67896 * gmo.t_6c290
         + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
-    let t_3ddcd = gmo.t_488ea * t_5e060
-        - t_5e6cd * gmo.t_67896 * gmo.t_748d1
-        - gmo.t_67896 * t_71f44 * p.Iim222 * gmo.t_9387e;
-    let t_5b58a = -(t_5e060 * gmo.t_67896)
-        - gmo.t_488ea * t_5e6cd * gmo.t_748d1
-        - gmo.t_488ea * t_71f44 * p.Iim222 * gmo.t_9387e;
-    let t_a7c6d = gmo.t_488ea * t_5d3d8
-        - p.Iim122 * gmo.t_67896 * t_71f44 * gmo.t_9387e
-        - gmo.t_67896 * gmo.t_748d1 * t_affdb;
     let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
         + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
         + gmo.t_a1dec * t_ff47e;
-    let t_b94d3 = t_7470f - p.rOSz * gmo.cos_theta;
-    let t_c551c = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
-                + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30
-                + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd
-                - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
-            * gmo.inv_Mos
-            * p.barrel_unbalance
-        - p.rOSz * gmo.sin_theta;
     let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
         + t_30bfb * gmo.cos_theta * gmo.t_a1dec
-        + t_16ab9 * gmo.t_82e3f_sq;
-    let t_f4474 = -(t_5d3d8 * gmo.t_67896)
-        - gmo.t_488ea * gmo.t_748d1 * t_affdb
-        - p.Iim122 * gmo.t_488ea * t_71f44 * gmo.t_9387e;
-    let t_d1f4a = w[4] * t_9fa20 * p.barrel_unbalance * t_b94d3;
-    let t_f4004 = w[4] * t_4407a * p.barrel_unbalance * t_c551c;
+        + t_16ab9 * t_82e3f_sq;
+    let t_3c3a5 = t_5662f * gmo.cos_theta * gmo.t_82e3f
+        + t_086b4 * gmo.t_67896 * gmo.t_6c290
+        + t_b15f3 * gmo.t_bd797;
+    let t_475f5 = t_5662f * gmo.t_82e3f * gmo.sin_theta
+        + gmo.t_16a23 * t_b15f3
+        + t_086b4 * gmo.t_488ea * gmo.t_6c290;
     let t_642c9 = t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966;
-    let t_6614c = gmo.t_82e3f_sq + t_08643 * gmo.t_a1dec;
+    let t_6614c = t_82e3f_sq + t_08643 * gmo.t_a1dec;
     let t_86a5d = gmo.t_488ea * gmo.t_6c290 * t_b8966
         + gmo.t_16a23 * t_274bc
         + gmo.t_82e3f * gmo.sin_theta * t_c00f7;
     let t_88450 = gmo.cos_theta * t_e3b03
         + t_08643 * gmo.t_82e3f * gmo.sin_theta
         - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec;
+    let t_8a238 = gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c;
     let t_b681d = t_08643 * gmo.cos_theta * gmo.t_82e3f
         - gmo.sin_theta * t_e3b03
         - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec;
     let t_feaf0 = t_274bc * gmo.t_bd797
         + gmo.cos_theta * gmo.t_82e3f * t_c00f7
         + gmo.t_67896 * gmo.t_6c290 * t_b8966;
-    let t_11531 = gmo.cos_theta * t_88450 - gmo.sin_theta * t_b681d;
-    let t_2a5d3 = gmo.t_bd797 * t_feaf0 + gmo.t_16a23 * t_86a5d + gmo.t_56769 * t_642c9;
-    let t_55db1 = gmo.t_488ea * gmo.t_6c290 * t_86a5d
-        + gmo.t_67896 * gmo.t_6c290 * t_feaf0
-        - t_642c9 * gmo.t_8b23c;
-    let t_7a577 = t_0254e
-        + t_371af * gmo.t_9387e * t_b09c8 * p.Iim113 * w[3]
-        + t_371af * p.Iim213 * gmo.t_9387e * t_b09c8 * w[3]
-        + t_d1f4a
-        + t_f4004
-        - w[4] * t_88450 * t_a18b2
-        - w[4]
-            * t_6614c
-            * (t_08f12 * p.Ios23 * gmo.t_82e3f - t_08f12 * p.Ios13 * gmo.t_a1dec)
-        - t_8de79 * t_965d8 * w[3]
-        - t_348e5 * w[3] * t_ea6df
-        - gmo.t_488ea * gmo.t_9387e * t_c468b * w[3] * t_f9f94
-        - t_80fe4 * w[3] * t_e28f2
-        - t_3274b * t_642c9 * w[3]
-        - t_18599 * t_86a5d * w[3]
-        - t_3cfb7 * t_965d8 * w[3]
-        - t_13065 * t_3b6cd * w[3]
-        - t_55695 * t_80fe4 * w[3]
-        - w[4] * t_a7e0e * t_b681d
-        - t_2da35 * w[3] * t_feaf0;
-    let t_7c043 = t_88450 * gmo.sin_theta * gmo.t_a1dec
-        + gmo.cos_theta * gmo.t_a1dec * t_b681d
-        - t_6614c * gmo.t_82e3f;
-    let t_9bffc = t_642c9 * gmo.t_a1dec
-        + gmo.t_82e3f * t_86a5d * gmo.sin_theta
-        + gmo.cos_theta * gmo.t_82e3f * t_feaf0;
-    let t_b5f8a = gmo.cos_theta * gmo.t_82e3f * t_b681d
-        + gmo.t_82e3f * t_88450 * gmo.sin_theta
-        + t_6614c * gmo.t_a1dec;
-    let t_3f092 = t_55db1 * p.Ic12 * gmo.t_8b23c
-        - p.Ic11 * t_9bffc * gmo.t_a1dec
-        - p.Ic13 * t_2a5d3 * gmo.t_56769;
-    let t_6774f = p.Ios23 * t_11531 + t_b5f8a * p.Ios12 + p.Ios22 * t_7c043;
-    let t_722b0 = p.Ios23 * t_7c043 + p.Ios13 * t_b5f8a + t_11531 * p.Ios33;
-    let t_af45b = -(p.Ic11 * gmo.t_82e3f * gmo.sin_theta * t_9bffc)
-        - gmo.t_488ea * t_55db1 * p.Ic12 * gmo.t_6c290
-        - p.Ic13 * gmo.t_16a23 * t_2a5d3;
-    let t_eccae = t_b5f8a * p.Ios11 + t_7c043 * p.Ios12 + t_11531 * p.Ios13;
-    let t_ed6ce = -(t_55db1 * gmo.t_67896 * p.Ic12 * gmo.t_6c290)
-        - p.Ic13 * t_2a5d3 * gmo.t_bd797
-        - p.Ic11 * gmo.cos_theta * gmo.t_82e3f * t_9bffc;
-    let t_37ee7 = t_722b0 * gmo.sin_theta
-        - gmo.cos_theta * gmo.t_82e3f * t_eccae
-        - t_6774f * gmo.cos_theta * gmo.t_a1dec;
-    let t_bc4fd = -(t_6774f * gmo.sin_theta * gmo.t_a1dec)
-        - gmo.t_82e3f * gmo.sin_theta * t_eccae
-        - t_722b0 * gmo.cos_theta;
     let t_63d0c = t_0254e
-        + t_08f12 * w[4] * t_37ee7 * gmo.sin_theta
-        + gmo.t_488ea * t_a7c6d * t_b09c8 * w[3]
-        + t_3ddcd * gmo.t_488ea * t_b09c8 * w[3]
+        + t_08f12 * w[4] * gmo.t_37ee7 * gmo.sin_theta
+        + gmo.t_488ea * gmo.t_a7c6d * gmo.t_b09c8 * w[3]
+        + gmo.t_3ddcd * gmo.t_488ea * gmo.t_b09c8 * w[3]
         + t_d1f4a
         + t_f4004
-        - gmo.t_67896 * t_b09c8 * w[3] * t_f4474
-        - t_3c3a5 * w[3] * t_ed6ce
-        - t_ca15d * w[3] * t_d1c18
-        - t_5b58a * gmo.t_67896 * t_b09c8 * w[3]
-        - t_475f5 * t_af45b * w[3]
-        - t_54f07 * t_ae1e6 * w[3]
-        - t_08f12 * w[4] * gmo.cos_theta * t_bc4fd
-        - t_3f092 * t_8a238 * w[3]
-        - t_821b2 * t_aa088 * w[3];
-    let t_d8044 = (-(gmo.t_17c41 * gmo.t_67896 * t_e6321) - gmo.t_488ea * t_8ed64).powi(2)
-            * p.Mim2
-            * w[3]
-        + (gmo.t_67896 * t_8ed64 - gmo.t_17c41 * gmo.t_488ea * t_e6321).powi(2) * p.Mim2 * w[3]
-        + w[6]
-            * p.MAC
-            * (t_8c8ed
-                + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * p.L3 * gmo.t_e3333
-                + t_e1760).powi(2)
-        + p.MRAM
-            * (gmo.t_48cda * gmo.t_ad507 * gmo.t_c4386 * p.L3 + t_a6e0f + t_db46b).powi(2)
-            * w[6]
+        - gmo.t_67896 * gmo.t_b09c8 * w[3] * gmo.t_f4474
+        - t_3c3a5 * w[3] * gmo.t_ed6ce
+        - gmo.t_ca15d * w[3] * t_d1c18
+        - gmo.t_5b58a * gmo.t_67896 * gmo.t_b09c8 * w[3]
+        - t_475f5 * gmo.t_af45b * w[3]
+        - gmo.t_54f07 * t_ae1e6 * w[3]
+        - t_08f12 * w[4] * gmo.cos_theta * gmo.t_bc4fd
+        - gmo.t_3f092 * t_8a238 * w[3]
+        - t_821b2 * gmo.t_aa088 * w[3];
+    let t_7a577 = t_0254e
+        + t_371af * gmo.t_9387e * gmo.t_b09c8 * p.Iim113 * w[3]
+        + t_371af * p.Iim213 * gmo.t_9387e * gmo.t_b09c8 * w[3]
+        + t_d1f4a
+        + t_f4004
+        - w[4] * t_88450 * gmo.t_a18b2
+        - w[4] * t_6614c * gmo.t_d9f4d
+        - gmo.t_8de79 * t_965d8 * w[3]
+        - gmo.t_348e5 * w[3] * t_ea6df
+        - gmo.t_488ea * gmo.t_9387e * gmo.t_c468b * w[3] * t_f9f94
+        - t_80fe4 * w[3] * gmo.t_e28f2
+        - gmo.t_3274b * t_642c9 * w[3]
+        - gmo.t_18599 * t_86a5d * w[3]
+        - gmo.t_3cfb7 * t_965d8 * w[3]
+        - gmo.t_13065 * t_3b6cd * w[3]
+        - gmo.t_55695 * t_80fe4 * w[3]
+        - w[4] * gmo.t_a7e0e * t_b681d
+        - gmo.t_2da35 * w[3] * t_feaf0;
+    let t_bc753 = w[4] * gmo.inv_Mos * gmo.t_4407a.powi(2) * barrel_unbalance_sq
+        + gmo.t_3cfb7 * gmo.t_488ea * gmo.t_b09c8 * w[3]
+        + gmo.t_b5017.powi(2) * gmo.inv_MMS * w[3] * shaft_unbalance_sq
+        + w[3] * p.Ims33
+        + gmo.t_488ea * gmo.t_8de79 * gmo.t_b09c8 * w[3]
+        + w[4] * gmo.inv_Mos * gmo.t_9fa20.powi(2) * barrel_unbalance_sq
+        + gmo.inv_MMS * w[3] * shaft_unbalance_sq * gmo.t_c3c8c.powi(2)
+        + w[4] * gmo.inv_Mos * barrel_unbalance_sq * gmo.t_49a87.powi(2)
+        + t_08f12 * w[4] * gmo.sin_theta * gmo.t_a7e0e
+        - gmo.t_348e5 * w[3] * t_d1c18
+        - gmo.t_2da35 * t_3c3a5 * w[3]
+        - gmo.t_55695 * gmo.t_67896 * gmo.t_b09c8 * w[3]
+        - gmo.t_67896 * gmo.t_b09c8 * w[3] * gmo.t_e28f2
+        - t_08f12 * w[4] * gmo.cos_theta * gmo.t_a18b2
+        - t_821b2 * gmo.t_c468b * w[3]
+        - gmo.t_3274b * t_8a238 * w[3]
+        - gmo.t_18599 * t_475f5 * w[3]
+        - gmo.t_13065 * t_ae1e6 * w[3];
+    let t_d8044 = gmo.t_e8352.powi(2) * p.Mim2 * w[3]
+        + gmo.t_757fc.powi(2) * p.Mim2 * w[3]
+        + w[6] * p.MAC * gmo.t_4f855.powi(2)
+        + p.MRAM * gmo.t_950c9.powi(2) * w[6]
         + p.Mvp * w[6] * p.rvpz.powi(2)
-        + w[4] * p.Mos * t_c551c.powi(2)
-        + w[4] * gmo.inv_Mos * t_48fd9.powi(2) * barrel_unbalance_sq
+        + w[4] * p.Mos * gmo.t_c551c.powi(2)
+        + w[4] * gmo.inv_Mos * gmo.t_48fd9.powi(2) * barrel_unbalance_sq
         + p.Ivp11 * w[6]
-        + (t_a6e0f
-                + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * gmo.t_c4386 * p.L3
-                + t_db46b).powi(2)
-            * w[6]
-            * p.MAC
-        + p.Mim1 * t_e6321.powi(2) * p.rim1z.powi(2) * w[3]
-        + p.MRAM
-            * w[6]
-            * (gmo.t_48cda * gmo.t_ad507 * p.L3 * gmo.t_e3333 + t_8c8ed + t_e1760).powi(2)
+        + gmo.t_9d64f.powi(2) * w[6] * p.MAC
+        + p.Mim1 * gmo.t_e6321.powi(2) * p.rim1z.powi(2) * w[3]
+        + p.MRAM * w[6] * gmo.t_db6a5.powi(2)
         + t_9a5cd
-        + w[4] * t_b94d3.powi(2) * p.Mos
-        + p.Mc2 * gmo.L_KI_sq * w[3]
-        - (t_71f44 * gmo.t_748d1 * p.Iim222 - t_5e6cd * gmo.t_9387e) * t_371af * w[3]
-        - w[4] * t_6614c * (t_6774f * gmo.t_82e3f - gmo.t_a1dec * t_eccae)
-        - t_5b58a * t_80fe4 * w[3]
-        - w[4] * t_88450 * t_bc4fd
-        - t_3ddcd * t_965d8 * w[3]
-        - t_371af * w[3] * (p.Iim122 * t_71f44 * gmo.t_748d1 - gmo.t_9387e * t_affdb)
-        - t_965d8 * t_a7c6d * w[3]
-        - gmo.t_488ea * gmo.t_9387e * t_aa088 * w[3] * t_f9f94
-        - t_3f092 * t_642c9 * w[3]
-        - w[3] * t_ed6ce * t_feaf0
-        - t_86a5d * t_af45b * w[3]
-        - t_80fe4 * w[3] * t_f4474
-        - w[4] * t_37ee7 * t_b681d
-        - t_ca15d * w[3] * t_ea6df
-        - t_3b6cd * t_54f07 * w[3];
+        + w[4] * gmo.t_b94d3.powi(2) * p.Mos
+        + p.Mc2 * gmo.L_KI.powi(2) * w[3]
+        - gmo.t_19d07 * t_371af * w[3]
+        - w[4] * t_6614c * gmo.t_abf16
+        - gmo.t_5b58a * t_80fe4 * w[3]
+        - w[4] * t_88450 * gmo.t_bc4fd
+        - gmo.t_3ddcd * t_965d8 * w[3]
+        - t_371af * w[3] * gmo.t_dbca2
+        - t_965d8 * gmo.t_a7c6d * w[3]
+        - gmo.t_488ea * gmo.t_9387e * gmo.t_aa088 * w[3] * t_f9f94
+        - gmo.t_3f092 * t_642c9 * w[3]
+        - w[3] * gmo.t_ed6ce * t_feaf0
+        - t_86a5d * gmo.t_af45b * w[3]
+        - t_80fe4 * w[3] * gmo.t_f4474
+        - w[4] * gmo.t_37ee7 * t_b681d
+        - gmo.t_ca15d * w[3] * t_ea6df
+        - t_3b6cd * gmo.t_54f07 * w[3];
     [t_bc753, t_63d0c, t_7a577, t_d8044]
 }
 /// Dynamics `generalized slots global`.
@@ -1485,11 +875,11 @@ pub fn generalized_inertia_global(
 /// the non-ideal components of its reaction slice, a row per slot and a column per coordinate: the
 /// forces' derivatives with respect to the slots.
 ///
-/// From `dynamics generalized slots global`. Operations: 1101.
+/// From `dynamics generalized slots global`. Operations: 1095.
 #[must_use]
 pub fn generalized_slots_global(
     p: &crate::Params,
-    _q: &crate::Coords,
+    q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
@@ -1498,106 +888,84 @@ pub fn generalized_slots_global(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [[f64; 2]; 46] {
+    let theta = q.theta[0];
     let t_1a4ff = -(p.rOSz * gmo.cos_theta);
     let t_69026_sq = gmo.t_69026.powi(2);
     let t_39cfe = -(p.rOSz * gmo.sin_theta);
     let t_5cfcf = -(gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec);
+    let cos_phi_sq = gmo.cos_phi.powi(2);
+    let t_9387e_sq = gmo.t_9387e.powi(2);
     let t_488ea_sq = gmo.t_488ea.powi(2);
-    let rI_2 = -(gmo.L_KI * gmo.sin_theta);
+    let sin_phi_sq = gmo.sin_phi.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_748d1_sq = gmo.t_748d1.powi(2);
+    let t_82e3f_sq = gmo.t_82e3f.powi(2);
+    let t_6c290_sq = gmo.t_6c290.powi(2);
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let t_67896_sq = gmo.t_67896.powi(2);
+    let t_e2edd = p.barrel_unbalance_phase.sin();
     let t_e5230 = -(gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec);
     let t_ebaa1 = -w[8];
-    let t_8ed64 = if gmo.abs_cv_offset > 0.0 {
-        -(p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9)
+    let half_theta = 0.5 * theta;
+    let t_09800 = t_748d1_sq * gmo.t_e6321;
+    let t_42da9 = gmo.inv_Mos * gmo.t_49a87 * p.barrel_unbalance;
+    let t_60f7c = gmo.cos_theta * gmo.L_KI;
+    let t_73a86 = -(gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321);
+    let t_937ca = gmo.L_KI * gmo.sin_theta;
+    let t_a2974 = gmo.inv_Mos * gmo.t_48fd9 * p.barrel_unbalance;
+    let rI_2 = -(gmo.L_KI * gmo.sin_theta);
+    let t_f943a = -(gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_131bc = p.Ry.powi(2) + gmo.L_KI.powi(2) + 2.0 * p.Ry * gmo.cos_theta * gmo.L_KI;
+    let t_9a889 = -(w[8] * (p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b + p.shaft_unbalance * gmo.inv_MMS * gmo.t_c3c8c));
+    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + cos_phi_sq);
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(p.Ry + t_60f7c) } else { half_theta };
+    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
+    let t_17c41 = Lim - p.IP;
+    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * t_b785a)
+        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq
+        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * t_b785a;
+    let t_8ed64 = if abs_cv_offset > 0.0 {
+        -(p.Ry * gmo.L_KI * gmo.sin_theta / t_131bc.sqrt())
     } else {
-        -(p.Ry * gmo.t_6e500)
+        -(p.Ry * half_theta.sin())
     };
-    let t_c3c8c = -(gmo.t_97fa5 * gmo.cos_phi) - gmo.t_78ff9 * gmo.sin_phi;
-    let t_08f12 = if gmo.cv_exact > 0.0 { gmo.t_56169 * gmo.t_67896 * gmo.t_acac4 * gmo.t_b785a } else { 1.0 };
-    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_b785a)
-        - gmo.t_8b23c * gmo.t_b785a * gmo.t_bd797 * t_67896_sq
-        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * gmo.t_b785a;
-    let t_b09c8 = gmo.t_67896.powi(3) * gmo.t_9387e_sq * gmo.t_b785a
-        + gmo.t_67896 * gmo.t_748d1_sq * gmo.t_b785a
-        + gmo.t_67896 * gmo.t_9387e_sq * t_488ea_sq * gmo.t_b785a;
-    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_67896_sq
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * gmo.t_b785a
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
-    let t_0c6b5 = t_08f12 * w[8] * gmo.sin_theta;
-    let t_b2ec3 = -(t_08f12 * w[8] * gmo.cos_theta);
-    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
-        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a;
-    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a)
-        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a);
-    let t_9a889 = -(w[8] * (p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b + p.shaft_unbalance * gmo.inv_MMS * t_c3c8c));
-    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
-        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a * t_67896_sq
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a
-        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_e6321 = if gmo.abs_cv_offset > 0.0 {
-        gmo.t_22736 * (gmo.sin_theta_sq * gmo.L_KI_sq + gmo.t_05160 * gmo.cos_theta * gmo.L_KI)
-    } else {
-        0.5
-    };
-    let t_09800 = gmo.t_748d1_sq * t_e6321;
-    let t_42da9 = gmo.inv_Mos
-        * (-(t_08f12 * gmo.t_82e3f * gmo.t_c3f30) - t_08f12 * gmo.t_a1dec * gmo.t_e2edd)
-        * p.barrel_unbalance;
-    let t_73a86 = -(gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321);
-    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
-            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
-            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
-            - gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a * t_67896_sq)
-        * gmo.t_82e3f
-        * gmo.sin_theta;
-    let t_f943a = -(gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321);
-    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
-    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-        - gmo.t_488ea * gmo.t_9387e * t_e6321;
-    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * t_e6321
-        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
-    let t_3369f = -(w[8]
-        * ((t_08f12 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
-                    - t_08f12 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
-                * gmo.inv_Mos
-                * p.barrel_unbalance
-            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.sin_theta * p.barrel_unbalance));
-    let t_c97a8 = -(w[8]
-        * (gmo.inv_Mos
-                * (t_08f12 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
-                    - t_08f12 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd)
-                * p.barrel_unbalance
-            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.cos_theta * p.barrel_unbalance));
+    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * t_b785a
+        - gmo.t_488ea * gmo.t_67896 * t_9387e_sq * gmo.sin_phi * t_b785a;
+    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+        - gmo.t_488ea * gmo.t_9387e * gmo.t_e6321;
+    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * gmo.t_e6321
+        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
+    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
+        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
+    let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * (gmo.t_67896 * gmo.t_748d1 * t_e6321
-                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * (gmo.t_67896 * gmo.t_748d1 * gmo.t_e6321
+                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.t_9387e
-        + (-(gmo.t_488ea * gmo.t_748d1 * t_e6321)
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+        + (-(gmo.t_488ea * gmo.t_748d1 * gmo.t_e6321)
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.t_67896
             * gmo.t_9387e
-        - gmo.t_488ea * gmo.sin_phi * gmo.t_748d1_sq * gmo.cos_phi * gmo.t_b785a * t_e6321;
+        - gmo.t_488ea * gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_b582f = gmo.t_69026 * t_cf7f9
-        + gmo.t_9387e_sq * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321
+        + t_9387e_sq * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321
         - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
     let t_c00f7 = gmo.t_16a23
-            * (gmo.t_67896 * gmo.t_6c290 * t_e6321
-                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321)
-        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-                - gmo.t_488ea * gmo.t_6c290 * t_e6321)
+            * (gmo.t_67896 * gmo.t_6c290 * gmo.t_e6321
+                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321)
+        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                - gmo.t_488ea * gmo.t_6c290 * gmo.t_e6321)
             * gmo.t_bd797
-        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * t_e6321)
-                - gmo.cos_phi.powi(2) * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.t_b785a * t_e6321)
-        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * t_e6321
-                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * gmo.t_e6321)
+                - cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a * gmo.t_e6321)
+        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.t_e6321
+                + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
             * gmo.cos_phi;
     let t_0509e = gmo.t_67896 * t_96d1d;
     let t_31a56 = t_3c0af * gmo.t_9387e;
@@ -1607,15 +975,23 @@ pub fn generalized_slots_global(
     let t_371af = t_09800 + t_31a56;
     let t_80fe4 = t_0509e + t_84368 + t_f943a;
     let t_965d8 = t_4b348 + t_66693 + t_73a86;
-    let t_16ab9 = if gmo.cv_exact > 0.0 {
-        let t_33558 = -(gmo.t_488ea * gmo.t_56169 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * gmo.t_6c290_sq * t_e6321)
+    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_33558 = -(gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321)
             - gmo.t_8b23c
-                * (gmo.t_488ea * gmo.t_56169 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
-                    - gmo.t_371bd * (1.0 - t_e6321) * gmo.t_6c290);
-        t_33558 * gmo.t_acac4
+                * (gmo.t_488ea * cos_t_6bfe1 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290);
+        t_33558 * t_acac4
     } else {
         0.0
     };
+    let t_0c6b5 = t_08f12 * w[8] * gmo.sin_theta;
+    let t_b2ec3 = -(t_08f12 * w[8] * gmo.cos_theta);
+    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a;
     let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
         + gmo.t_488ea
             * gmo.t_6c290
@@ -1623,10 +999,10 @@ pub fn generalized_slots_global(
             * gmo.sin_phi
             * gmo.sin_theta
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * t_e6321
-        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * gmo.t_b785a * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
+        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a * gmo.t_e6321
         - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
         - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
     let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
@@ -1637,8 +1013,8 @@ pub fn generalized_slots_global(
             * gmo.sin_phi
             * gmo.t_a1dec
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
+            * t_b785a
+            * gmo.t_e6321
         - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
         - gmo.t_488ea
             * gmo.t_6c290
@@ -1646,22 +1022,29 @@ pub fn generalized_slots_global(
             * gmo.t_82e3f
             * gmo.sin_phi
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
+        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
+    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * t_b785a * t_67896_sq
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_b785a
+        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
     let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_e6321
+        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e6321
         + gmo.cos_theta
             * gmo.t_82e3f
             * t_488ea_sq
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
-        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_e6321
+            * t_b785a
+            * gmo.t_e6321
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e6321
         - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
         - gmo.t_488ea
             * gmo.t_67896
@@ -1670,27 +1053,37 @@ pub fn generalized_slots_global(
             * gmo.sin_phi
             * gmo.sin_theta
             * gmo.cos_phi
-            * gmo.t_b785a
-            * t_e6321
+            * t_b785a
+            * gmo.t_e6321
         - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
         - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
-    let t_50ad7 = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
-            + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30
-            + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd
-            - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
+    let t_3369f = -(w[8]
+        * (gmo.t_4407a * gmo.inv_Mos * p.barrel_unbalance
+            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.sin_theta * p.barrel_unbalance));
+    let t_50ad7 = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * t_c3f30
+            + gmo.cos_theta * gmo.t_82e3f * t_c3f30
+            + gmo.cos_theta * gmo.t_a1dec * t_e2edd
+            - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * t_e2edd)
         * gmo.inv_Mos
         * p.barrel_unbalance;
     let t_7470f = gmo.inv_Mos
-        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
-            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
-            - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd
-            - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30)
+        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * t_c3f30
+            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * t_e2edd
+            - gmo.sin_theta * gmo.t_a1dec * t_e2edd
+            - gmo.t_82e3f * gmo.sin_theta * t_c3f30)
         * p.barrel_unbalance;
-    let t_a2974 = gmo.inv_Mos
-        * (-(t_16ab9 * gmo.t_82e3f * gmo.t_c3f30) - t_16ab9 * gmo.t_a1dec * gmo.t_e2edd)
-        * p.barrel_unbalance;
+    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
+            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+            - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
+        * gmo.t_82e3f
+        * gmo.sin_theta;
+    let t_c97a8 = -(w[8]
+        * (gmo.inv_Mos * gmo.t_9fa20 * p.barrel_unbalance
+            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.cos_theta * p.barrel_unbalance));
     let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
         - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
+    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
     let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
         + t_30bfb * gmo.t_67896 * gmo.t_6c290
         + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
@@ -1699,22 +1092,22 @@ pub fn generalized_slots_global(
         + gmo.t_a1dec * t_ff47e;
     let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
         + t_30bfb * gmo.cos_theta * gmo.t_a1dec
-        + t_16ab9 * gmo.t_82e3f_sq;
+        + t_16ab9 * t_82e3f_sq;
     let t_008cf = gmo.cos_theta * t_e3b03;
     let t_7501a = -(gmo.sin_theta * t_e3b03);
     let t_76434 = t_08643 * gmo.t_82e3f * gmo.sin_theta;
     let t_8c034 = t_08643 * gmo.cos_theta * gmo.t_82e3f;
     let t_ebd81 = t_08643 * gmo.t_a1dec;
-    let t_6614c = gmo.t_82e3f_sq + t_ebd81;
+    let t_6614c = t_82e3f_sq + t_ebd81;
     let t_88450 = t_008cf + t_5cfcf + t_76434;
     let t_b681d = t_7501a + t_8c034 + t_e5230;
     let t_c35ba = t_274bc * gmo.t_bd797
         + gmo.t_488ea * t_96d1d
         + gmo.cos_theta * gmo.t_82e3f * t_c00f7
         + gmo.t_67896 * gmo.t_6c290 * t_b8966
-        + gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321
+        + gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321
         - t_3c0af * gmo.t_67896 * gmo.t_748d1;
-    let t_dd099 = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321
+    let t_dd099 = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321
         + gmo.t_488ea * gmo.t_6c290 * t_b8966
         + gmo.t_16a23 * t_274bc
         + gmo.t_82e3f * gmo.sin_theta * t_c00f7
@@ -1723,7 +1116,7 @@ pub fn generalized_slots_global(
     let t_223ff = -(w[8] * t_b681d);
     let t_278bb = gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_b681d;
     let t_787d0 = -(w[8] * t_88450);
-    let t_8956b = -(w[8] * (-1.0 + gmo.t_82e3f_sq + t_ebd81));
+    let t_8956b = -(w[8] * (-1.0 + t_82e3f_sq + t_ebd81));
     let t_fd433 = -(gmo.t_3ef71 * gmo.inv_Mos * t_88450 * p.barrel_unbalance);
     [
         [t_9a889, 0.0],
@@ -1731,7 +1124,7 @@ pub fn generalized_slots_global(
         [t_9a889, 0.0],
         [t_ebaa1, 0.0],
         [
-            -(w[8] * (-(p.shaft_unbalance * gmo.inv_MMS * t_c3c8c) - p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b)),
+            -(w[8] * (-(p.shaft_unbalance * gmo.inv_MMS * gmo.t_c3c8c) - p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b)),
             0.0,
         ],
         [
@@ -1758,11 +1151,11 @@ pub fn generalized_slots_global(
         ],
         [
             0.0,
-            -(w[8] * (t_371af * p.rim1z * gmo.t_67896 - p.rim1z * gmo.t_67896 * t_e6321)),
+            -(w[8] * (t_371af * p.rim1z * gmo.t_67896 - p.rim1z * gmo.t_67896 * gmo.t_e6321)),
         ],
         [
             0.0,
-            -(w[8] * (t_371af * gmo.t_488ea * p.rim1z - gmo.t_488ea * p.rim1z * t_e6321)),
+            -(w[8] * (t_371af * gmo.t_488ea * p.rim1z - gmo.t_488ea * p.rim1z * gmo.t_e6321)),
         ],
         [
             -((t_3f00e * gmo.t_748d1
@@ -1776,7 +1169,7 @@ pub fn generalized_slots_global(
                 * (gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi
                     - t_3f00e * gmo.t_67896 * gmo.t_9387e
                     - gmo.sin_phi * t_bd5ba
-                    - gmo.t_488ea * t_b09c8)),
+                    - gmo.t_488ea * gmo.t_b09c8)),
             -(w[8]
                 * (t_4b348
                     + t_66693
@@ -1785,11 +1178,11 @@ pub fn generalized_slots_global(
                     - gmo.t_67896 * gmo.t_9387e * t_f9f94)),
         ],
         [
-            -((gmo.t_67896 * t_b09c8 - t_69026_sq - t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[8]),
+            -((gmo.t_67896 * gmo.t_b09c8 - t_69026_sq - t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[8]),
             -((t_0509e + t_84368 + t_f943a - gmo.t_488ea * gmo.t_9387e * t_f9f94) * w[8]),
         ],
         [
-            -(w[8] * (gmo.t_488ea * t_b09c8 * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896 * t_b09c8)),
+            -(w[8] * (gmo.t_488ea * gmo.t_b09c8 * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896 * gmo.t_b09c8)),
             -(w[8] * (gmo.t_1e2d9 * t_80fe4 - t_965d8 * gmo.t_de4c4)),
         ],
         [
@@ -1797,13 +1190,13 @@ pub fn generalized_slots_global(
             -(w[8]
                 * (gmo.t_488ea * t_8ed64
                     + t_371af * gmo.t_de4c4
-                    + gmo.t_17c41 * gmo.t_67896 * t_e6321
+                    + t_17c41 * gmo.t_67896 * gmo.t_e6321
                     - gmo.cos_theta * gmo.L_KI)),
         ],
         [
             0.0,
             -(w[8]
-                * (gmo.t_17c41 * gmo.t_488ea * t_e6321
+                * (t_17c41 * gmo.t_488ea * gmo.t_e6321
                     + rI_2
                     - gmo.t_1e2d9 * t_371af
                     - gmo.t_67896 * t_8ed64)),
@@ -1814,14 +1207,14 @@ pub fn generalized_slots_global(
                 * (t_274bc * gmo.t_56769
                     + gmo.t_a1dec * t_c00f7
                     - gmo.t_8b23c * t_b8966
-                    - gmo.t_748d1_sq * t_e6321
+                    - t_748d1_sq * gmo.t_e6321
                     - t_3c0af * gmo.t_9387e)),
         ],
         [
             -((t_5662f * gmo.cos_theta * gmo.t_82e3f
                     + t_086b4 * gmo.t_67896 * gmo.t_6c290
                     + t_b15f3 * gmo.t_bd797
-                    + gmo.t_488ea * t_b09c8)
+                    + gmo.t_488ea * gmo.t_b09c8)
                 * w[8]),
             -(w[8] * t_c35ba),
         ],
@@ -1830,7 +1223,7 @@ pub fn generalized_slots_global(
                 * (t_5662f * gmo.t_82e3f * gmo.sin_theta
                     + gmo.t_16a23 * t_b15f3
                     + t_086b4 * gmo.t_488ea * gmo.t_6c290
-                    - gmo.t_67896 * t_b09c8)),
+                    - gmo.t_67896 * gmo.t_b09c8)),
             -(w[8] * t_dd099),
         ],
         [
@@ -1842,27 +1235,17 @@ pub fn generalized_slots_global(
         ],
         [
             t_c97a8,
-            -(w[8]
-                * (t_1a4ff
-                    + gmo.cos_theta * gmo.L_KI
-                    + t_7470f
-                    + t_fd433
-                    - t_6614c * gmo.t_7e429)),
+            -(w[8] * (t_1a4ff + t_60f7c + t_7470f + t_fd433 - t_6614c * gmo.t_7e429)),
         ],
         [
             t_3369f,
-            -(w[8]
-                * (t_278bb
-                    + t_39cfe
-                    + t_50ad7
-                    + gmo.t_15efb * t_6614c
-                    + gmo.L_KI * gmo.sin_theta)),
+            -(w[8] * (t_278bb + t_39cfe + t_50ad7 + gmo.t_15efb * t_6614c + t_937ca)),
         ],
         [
             -(w[8] * (t_086b4 * gmo.t_8b23c - t_5662f * gmo.t_a1dec - gmo.t_56769 * t_b15f3)),
             -(w[8]
                 * (gmo.t_8b23c * t_b8966
-                    + gmo.t_82e3f_sq
+                    + t_82e3f_sq
                     + t_ebd81
                     - gmo.t_a1dec * t_c00f7
                     - t_274bc * gmo.t_56769)),

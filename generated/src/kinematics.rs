@@ -1448,7 +1448,7 @@ pub fn body_piston(
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// From `family i / body conrod`. Operations: 959.
+/// From `family i / body conrod`. Operations: 1653.
 #[must_use]
 pub fn body_conrod(
     p: &crate::Params,
@@ -1461,9 +1461,9 @@ pub fn body_conrod(
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
     let own = p.member_i(i);
-    let n_rod_3 = mot.t_497b2 * mot.t_67834;
-    let n_rod_2 = mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3;
-    let n_rod_1 = -(mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3);
+    let inv_t_92daf_sq = 1.0 / mem.t_92daf.powi(2);
+    let inv_t_92daf = 1.0 / mem.t_92daf;
+    let t_45bdf = 1.0 / mem.t_92daf.powi(3);
     let t_4b05f = mem.t_10d79
         + pre.t_269b7
         + mem.t_38a06
@@ -1472,6 +1472,20 @@ pub fn body_conrod(
         + mem.t_9abe8
         + pre.t_a7a95
         + mem.t_c170c;
+    let t_cf1d0 = mem.t_06729 + mem.t_3e707 + mem.t_619ca + pre.t_aba6c + mem.t_c75c7 + pre.t_f670a;
+    let t_f07e9 = mot.t_103d5
+        + mem.t_1daaf
+        + pre.t_2af67
+        + mot.t_43655
+        + mem.t_4ca9e
+        + mot.t_5edac
+        + mem.t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + mot.t_a1565
+        + mot.t_cea7c
+        + mem.t_fb0df;
+    let t_23572 = mot.t_3bcce / mem.t_92daf.powi(2);
     let t_793e0 = mot.t_148d8
         + pre.t_1f474
         + mem.t_34bac
@@ -1486,341 +1500,348 @@ pub fn body_conrod(
         + mot.t_bef76
         + mem.t_c9f9e
         + mot.t_cf5cc
-        + mot.t_f252b;
-    let t_9a642 = pre.e_flange_1 + mem.t_50621 + mot.t_fadb0;
-    let t_cf1d0 = mem.t_06729 + mem.t_3e707 + mem.t_619ca + pre.t_aba6c + mem.t_c75c7 + pre.t_f670a;
-    let t_e5477 = mem.t_0bd70 + pre.e_flange_2 + mot.t_9864b;
-    let t_f07e9 = mot.t_103d5
-        + mem.t_1daaf
-        + pre.t_2af67
-        + mot.t_43655
-        + mem.t_4ca9e
-        + mot.t_5edac
-        + mem.t_62f2f
-        + pre.t_6c72d
-        + pre.t_89106
-        + mot.t_a1565
-        + mot.t_cea7c
-        + mem.t_fb0df;
-    let t_01443 = 2.0 * mot.rE_3 * t_f07e9
-        + mot.t_45328
-        + mot.t_53597
-        + 2.0 * t_793e0 * mot.t_90b05
-        + mot.t_e868d
-        + 2.0 * mem.t_e72ad * mot.w_E_1;
+        + mem.t_f252b;
+    let t_9f9fd = mot.t_3bcce / mem.t_92daf;
+    let t_cf1d0_sq = t_cf1d0.powi(2);
+    let t_497b2 = mem.t_3678c * mot.t_3bcce * mot.w_E_1 - mem.t_177df * mot.t_3bcce * mot.t_90b05;
     let t_6e171 = 2.0 * t_4b05f * mot.t_90b05
         + 2.0 * mem.t_796d0 * mot.w_E_1
         + 2.0 * mot.rE_3 * t_cf1d0;
+    let t_9a642 = pre.e_flange_1 + mem.t_50621 + mot.t_fadb0;
+    let t_e5477 = mem.t_0bd70 + pre.e_flange_2 + mot.t_9864b;
+    let t_01443 = 2.0 * mot.rE_3 * t_f07e9
+        + 2.0 * mem.t_796d0_sq
+        + 2.0 * t_4b05f.powi(2)
+        + 2.0 * t_793e0 * mot.t_90b05
+        + 2.0 * t_cf1d0_sq
+        + 2.0 * mem.t_e72ad * mot.w_E_1;
+    let t_6e171_sq = t_6e171.powi(2);
+    let t_18298 = mot.t_3bcce * mem.t_796d0 - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1;
+    let t_3e9ba = mem.t_177df * phi_d * p.R
+        + mot.t_3bcce * own.rCR * mem.t_796d0
+        + pre.t_ff93c
+        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mot.w_E_1;
+    let t_499a6 = mot.t_3bcce * t_4b05f - 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd;
+    let t_61f90 = mot.t_3bcce * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * mot.rE_3;
+    let t_63522 = t_497b2.powi(2) + mem.rE_3_sq * inv_t_92daf;
+    let t_651ee = mem.t_177df * mot.t_3bcce * phi_d * mot.w_E_1
+        + mem.t_3678c * mot.t_3bcce * phi_d * mot.t_90b05
+        + 0.5 * mem.t_177df * t_6e171 * mot.t_90b05 * t_9f9fd
+        + mem.t_3678c * mot.t_3bcce * mem.t_796d0
+        - mem.t_177df * mot.t_3bcce * t_4b05f
+        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mot.w_E_1;
+    let t_80af9 = mot.t_3bcce * own.rCR * t_cf1d0
+        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mot.rE_3;
+    let t_b9892 = mot.t_3bcce * t_4b05f * own.rCR
+        + mem.t_3678c * phi_d * p.R
+        + pre.t_f97c4
+        - 0.5 * t_6e171 * own.rCR * mot.t_90b05 * t_9f9fd;
     let t_0492d = mot.t_0ebc1
         + mot.t_3bcce * own.rCR * t_f07e9
         + mot.t_724af
-        - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.rE_3;
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * mot.rE_3;
     let t_09441 = mot.t_2ce32
         + mot.t_3bcce * own.rCR * mem.t_e72ad
         + mot.t_3f3f1
-        + mot.t_177df * p.R * phi_dd
+        + mem.t_177df * p.R * phi_dd
         + pre.t_8e7bc
         + mot.t_f50dc
-        - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.w_E_1;
-    let t_3e9ba = mot.t_177df * phi_d * p.R
-        + mot.t_3bcce * own.rCR * mem.t_796d0
-        + pre.t_ff93c
-        - 0.5 * t_6e171 * own.rCR * mot.t_9f9fd * mot.w_E_1;
-    let t_42cc1 = mot.t_0b793
-        + mot.t_0f2e2
-        + mot.t_1049c
-        + mot.t_37d80
-        + mot.t_5c48e
-        + mot.t_668e1
-        + mot.t_3678c * mot.t_3bcce * mem.t_e72ad
-        + mot.t_6edde
-        + 0.5 * t_01443 * mot.t_177df * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_177df * mot.t_3bcce * phi_dd * mot.w_E_1
-        + mot.t_9082c
-        + mot.t_aab11
-        + mot.t_b3ca0
-        + mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_90b05
-        - mot.t_177df * mot.t_3bcce * t_793e0
-        - 0.5 * t_01443 * mot.t_3678c * mot.t_9f9fd * mot.w_E_1;
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * mot.w_E_1;
+    let t_42cc1 = mem.t_177df * pre.phi_d_sq * mot.t_3bcce * mot.t_90b05
+        + 2.0 * mem.t_3678c * mot.t_3bcce * t_4b05f * phi_d
+        + 2.0 * mem.t_177df * mot.t_3bcce * phi_d * mem.t_796d0
+        + mem.t_177df * t_4b05f * t_6e171 * t_9f9fd
+        + mem.t_3678c * mot.t_3bcce * mem.t_e72ad
+        + 0.5 * t_01443 * mem.t_177df * mot.t_90b05 * t_9f9fd
+        + mem.t_177df * mot.t_3bcce * phi_dd * mot.w_E_1
+        + 0.75 * t_23572 * mem.t_3678c * t_6e171_sq * mot.w_E_1
+        + mem.t_3678c * mot.t_3bcce * phi_dd * mot.t_90b05
+        - mem.t_3678c * t_6e171 * mem.t_796d0 * t_9f9fd
+        - mem.t_3678c * phi_d * t_6e171 * mot.t_90b05 * t_9f9fd
+        - pre.phi_d_sq * mem.t_3678c * mot.t_3bcce * mot.w_E_1
+        - mem.t_177df * mot.t_3bcce * t_793e0
+        - mem.t_177df * phi_d * t_6e171 * t_9f9fd * mot.w_E_1
+        - 0.5 * t_01443 * mem.t_3678c * t_9f9fd * mot.w_E_1
+        - 0.75 * mem.t_177df * t_23572 * t_6e171_sq * mot.t_90b05;
     let t_5515e = mot.t_3bcce * own.rCR * t_793e0
         + pre.t_35f1c
         + mot.t_3730e
-        + mot.t_3678c * p.R * phi_dd
+        + mem.t_3678c * p.R * phi_dd
         + mot.t_92dff
         + mot.t_9cb66
-        - 0.5 * t_01443 * own.rCR * mot.t_90b05 * mot.t_9f9fd;
-    let t_651ee = mot.t_177df * mot.t_3bcce * phi_d * mot.w_E_1
-        + mot.t_3678c * mot.t_3bcce * phi_d * mot.t_90b05
-        + 0.5 * mot.t_177df * t_6e171 * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_3678c * mot.t_3bcce * mem.t_796d0
-        - mot.t_177df * mot.t_3bcce * t_4b05f
-        - 0.5 * mot.t_3678c * t_6e171 * mot.t_9f9fd * mot.w_E_1;
-    let t_80af9 = mot.t_3bcce * own.rCR * t_cf1d0
-        - 0.5 * t_6e171 * own.rCR * mot.t_9f9fd * mot.rE_3;
-    let t_b9892 = mot.t_3bcce * t_4b05f * own.rCR
-        + mot.t_3678c * phi_d * p.R
-        + pre.t_f97c4
-        - 0.5 * t_6e171 * own.rCR * mot.t_90b05 * mot.t_9f9fd;
-    let t_289bf = mot.t_0270f * (mot.t_3bcce * t_cf1d0 - 0.5 * t_6e171 * mot.t_9f9fd * mot.rE_3)
-        + (mot.t_3bcce * t_4b05f - 0.5 * t_6e171 * mot.t_90b05 * mot.t_9f9fd) * mot.t_e9057
-        + (mot.t_3bcce * mem.t_796d0 - 0.5 * t_6e171 * mot.t_9f9fd * mot.w_E_1) * mot.t_b144c;
-    let t_d4ea7 = 2.0 * mot.t_497b2 * t_651ee
-        + 2.0 * mot.t_2811b * mot.rE_3 * t_cf1d0
-        - mot.rE_3_sq * mot.t_16c9e * t_6e171;
-    let t_fa38f = mot.t_41cd5
-        + 2.0 * mot.t_2811b * mot.rE_3 * t_f07e9
-        + mot.t_7d994
-        + 2.0 * t_42cc1 * mot.t_497b2
-        + mot.t_a42d9
-        + mot.t_c4e4a
-        - t_01443 * mot.rE_3_sq * mot.t_16c9e;
-    let t_0587a = mot.t_177df * mot.t_3bcce * mot.t_67834 * t_cf1d0
-        - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * t_d4ea7 * mot.t_d7532
-        - mot.t_3678c * mot.t_3bcce * phi_d * mot.t_67834 * mot.rE_3
-        - 0.5 * mot.t_177df * mot.t_67834 * t_6e171 * mot.t_9f9fd * mot.rE_3;
-    let t_22ddc = mot.t_0d519
-        + mot.t_14983
-        + mot.t_189b9
-        + mot.t_1e4ba
-        + mot.t_392be
-        + mot.t_4a17c
-        + mot.t_4e2bc
-        + mot.t_4ec88
-        + mot.t_50107
-        + 2.0 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_f07e9
-        + mot.t_88250
-        + mot.rE_3_sq * mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834
-        + mot.t_bfd63
-        + mot.t_c4850
-        + mot.t_cc055
-        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * mem.t_e72ad
-        + mot.t_cf2fb
-        + mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.w_E_1
-        + mot.t_d8c8d
-        + mot.t_e66ef
-        + mot.t_fb317
-        + mot.t_fbafb
-        - 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
-        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834
-        - 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_d7532 * t_fa38f * mot.w_E_1
-        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * mot.t_d7532 * t_fa38f;
-    let t_2beed = 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * t_d4ea7 * mot.t_d7532
-        + mot.t_16c9e * mot.t_177df * mot.t_67834 * t_6e171 * mot.rE_3 * mot.w_E_1
-        + mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_6e171 * mot.t_90b05 * mot.rE_3
-        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * t_d4ea7 * mot.t_d7532 * mot.w_E_1
-        + mot.t_2811b * mot.t_3678c * phi_d * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        - mot.t_177df * mot.t_2811b * phi_d * mot.t_67834 * mot.t_90b05 * mot.rE_3
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * mem.t_796d0 * mot.rE_3
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * t_cf1d0 * mot.w_E_1
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05 * t_cf1d0
-        - mot.t_2811b * mot.t_3678c * t_4b05f * mot.t_67834 * mot.rE_3;
-    let t_3a9a9 = mot.t_034b1
-        + mot.t_0396e
-        + mot.t_08589
-        + mot.t_16627
-        + mot.t_1dd60
-        + mot.t_23175
-        + mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        + mot.t_310f0
-        + mot.t_35d27
-        + mot.t_3d891
-        + mot.t_42a61
-        + mot.t_4ef72
-        + t_01443 * mot.t_16c9e * mot.t_177df * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        + mot.t_5a8ae
-        + mot.t_6480c
-        + 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * mot.t_d7532 * t_fa38f
-        + mot.t_90e22
-        + mot.t_9def6
-        + mot.t_a0dde
-        + mot.t_ae9fc
-        + mot.t_b1826
-        + mot.t_c6ad3
-        + mot.t_ca575
-        + mot.t_cb8ab
-        + mot.t_d4845
-        + t_01443 * mot.t_16c9e * mot.t_3678c * mot.t_67834 * mot.t_90b05 * mot.rE_3
-        + mot.t_d8884
-        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * mot.t_d7532 * t_fa38f * mot.w_E_1
-        + mot.t_e81ba
-        + mot.t_fa8a2
-        + mot.t_fde78
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * mem.t_e72ad
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * t_f07e9 * mot.w_E_1
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * t_793e0 * mot.rE_3
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05 * t_f07e9
-        - mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834 * mot.t_90b05 * mot.rE_3;
-    let t_41ad2 = mot.rE_3_sq * mot.t_177df * mot.t_2811b * phi_d * mot.t_67834
-        + 2.0 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_cf1d0
-        + mot.t_3bcce * t_651ee * mot.t_67834 * mot.w_E_1
-        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * mem.t_796d0
-        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_d4ea7 * mot.t_d7532
-        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_d4ea7 * mot.t_d7532 * mot.w_E_1
-        - 0.5 * mot.t_497b2 * mot.t_67834 * t_6e171 * mot.t_9f9fd * mot.w_E_1
-        - mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_6e171;
-    let t_41f7a = 0.5 * mot.t_3678c * mot.t_67834 * t_6e171 * mot.t_9f9fd * mot.rE_3
-        + 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * t_d4ea7 * mot.t_d7532
-        - mot.t_177df * mot.t_3bcce * phi_d * mot.t_67834 * mot.rE_3
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_cf1d0;
-    let t_5e543 = mot.t_1c1c7
-        + mot.t_21f1e
-        + 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * mot.t_d7532 * t_fa38f
-        + mot.t_461d8
-        + mot.t_5422f
-        + mot.t_5c118
-        + mot.t_5fef4
-        + 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_63b5c
-        + mot.t_6465d
-        + mot.t_6bbe2
-        + mot.t_8b6c9
-        + mot.t_918af
-        + mot.t_99c78
-        + mot.t_9db23
-        + mot.t_b24bd
-        + mot.t_c7023
-        + 2.0 * mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_f07e9
-        + mot.t_dbeaa
-        + mot.t_e9a1a
-        + mot.t_feb42
-        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834
-        - mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.t_90b05
-        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * mot.t_d7532 * t_fa38f
-        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_793e0
-        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834;
-    let t_6373e = 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * t_d4ea7 * mot.t_d7532
-        + 2.0 * mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_cf1d0
-        + 0.5 * mot.t_497b2 * mot.t_67834 * t_6e171 * mot.t_90b05 * mot.t_9f9fd
-        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834 * t_6e171
-        - mot.t_3bcce * t_651ee * mot.t_67834 * mot.t_90b05
-        - mot.t_3bcce * mot.t_497b2 * t_4b05f * mot.t_67834
-        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * phi_d * mot.t_67834
-        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_d4ea7 * mot.t_d7532;
-    let t_89bc8 = mot.t_00f68
-        + mot.t_2b0ba
-        + mot.t_3b042
-        + mot.t_8764e
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_f07e9
-        + mot.t_99acc
-        + mot.t_aa6e6
-        + mot.t_c3db7
-        + mot.t_d5da7
-        + mot.t_f7dbb
-        - 0.5 * t_01443 * mot.t_177df * mot.t_67834 * mot.t_9f9fd * mot.rE_3
-        - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
-        - mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
-    let t_8b482 = mot.t_09061
-        + mot.t_09b59
-        + mot.t_0f5de
-        + mot.t_1c0d8
-        + 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
-        + mot.t_55b6e
-        + mot.t_6a874
-        + mot.t_71b1e
-        + mot.t_9db24
-        + 0.5 * t_01443 * mot.t_3678c * mot.t_67834 * mot.t_9f9fd * mot.rE_3
-        + mot.t_d388e
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_f07e9
-        - mot.t_177df * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
-    let t_7477b = mot.t_12bcd
-        + t_3a9a9 * mot.t_497b2 * mot.t_67834
-        + mot.t_177df * t_22ddc * mot.t_3bcce * mot.t_67834 * mot.rE_3
-        + mot.t_61569
-        + mot.t_6a3a9
-        + mot.t_93022
-        + mot.t_93a0d
-        + mot.t_a22c8
-        + mot.t_cfeba
-        + mot.t_d0c22
-        + mot.t_dd69f
-        + mot.t_e2539
-        - mot.t_3678c * mot.t_3bcce * t_5e543 * mot.t_67834 * mot.rE_3;
-    let t_797b0 = (mot.t_1b6ea
+        - 0.5 * t_01443 * own.rCR * mot.t_90b05 * t_9f9fd;
+    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
+    let n_rod_3 = t_497b2 * inv_sqrt_t_63522;
+    let n_rod_2 = mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3;
+    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
+        + 2.0 * inv_t_92daf * mot.rE_3 * t_cf1d0
+        - mem.rE_3_sq * inv_t_92daf_sq * t_6e171;
+    let n_rod_1 = -(mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_0270f = -(mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1)
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3;
+    let t_d4ea7_sq = t_d4ea7.powi(2);
+    let t_b144c = mem.rE_3_sq * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522
+        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05;
+    let t_e9057 = mem.rE_3_sq * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522
+        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.w_E_1;
+    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
+        + 2.0 * inv_t_92daf * mot.rE_3 * t_f07e9
+        + 2.0 * t_42cc1 * t_497b2
+        + 2.0 * mem.rE_3_sq * t_45bdf * t_6e171_sq
+        + 2.0 * t_651ee.powi(2)
+        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq
+        - 4.0 * inv_t_92daf_sq * t_6e171 * mot.rE_3 * t_cf1d0;
+    let t_0587a = mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * mem.t_177df * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
+        - 0.5 * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3;
+    let t_2beed = 0.5 * inv_t_92daf * mem.t_3678c * mot.t_90b05 * mot.rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * mot.w_E_1
+        + inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * mot.rE_3
+        + 0.5 * mem.t_177df * inv_t_92daf * mot.rE_3 * t_d4ea7 * t_d7532 * mot.w_E_1
+        + inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
+        - mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * mot.rE_3
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * mot.w_E_1
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * t_cf1d0
+        - inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * mot.rE_3;
+    let t_41ad2 = mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
+        + mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.w_E_1
+        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mem.t_796d0
+        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d4ea7 * t_d7532
+        - 0.5 * mot.t_3bcce * t_497b2 * t_d4ea7 * t_d7532 * mot.w_E_1
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.w_E_1
+        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171;
+    let t_41f7a = 0.5 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
+        + 0.5 * mem.t_3678c * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
+        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0;
+    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
+    let t_6373e = 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_d4ea7 * t_d7532
+        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * t_9f9fd
+        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171
+        - mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.t_90b05
+        - mot.t_3bcce * t_497b2 * t_4b05f * inv_sqrt_t_63522
+        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522
+        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_22ddc = 2.0 * mem.rE_3_sq * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * mot.w_E_1
+        + 0.75 * mot.t_3bcce * t_497b2 * t_72554 * t_d4ea7_sq * mot.w_E_1
+        + 2.0 * mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mem.t_796d0
+        + 4.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
+        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mot.w_E_1
+        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.rE_3 * t_f07e9
+        + mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522
+        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * t_6e171 * t_d4ea7 * t_d7532
+        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mem.t_e72ad
+        + 0.75 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq
+        + mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.w_E_1
+        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_cf1d0_sq
+        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * mot.w_E_1
+        - mot.t_3bcce * t_497b2 * mem.t_796d0 * t_d4ea7 * t_d7532
+        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
+        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522
+        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * t_9f9fd
+        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.w_E_1
+        - 0.5 * mot.t_3bcce * t_497b2 * t_d7532 * t_fa38f * mot.w_E_1
+        - 4.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * t_cf1d0
+        - 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171
+        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d7532 * t_fa38f
+        - 2.0 * inv_t_92daf * mem.t_3678c * mot.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - mem.rE_3_sq * inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522
+        - mot.t_3bcce * t_651ee * t_d4ea7 * t_d7532 * mot.w_E_1;
+    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
+    let t_3a9a9 = 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * mot.rE_3
+        + mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
+        + 2.0 * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * mot.rE_3
+        + mem.t_177df * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * mot.w_E_1
+        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_cf1d0 * mot.w_E_1
+        + inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
+        + inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
+        + t_01443 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
+        + mem.t_177df * inv_t_92daf * mem.t_796d0 * mot.rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * inv_t_92daf * mem.t_3678c * mot.t_90b05 * mot.rE_3 * t_d7532 * t_fa38f
+        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.t_796d0 * mot.rE_3
+        + 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * mot.w_E_1
+        + inv_t_92daf * mem.t_3678c * mot.t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
+        + 2.0 * inv_t_92daf_sq * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_6e171 * mot.rE_3
+        + t_01443 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
+        + 2.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * t_cf1d0
+        + 0.5 * mem.t_177df * inv_t_92daf * mot.rE_3 * t_d7532 * t_fa38f * mot.w_E_1
+        + mem.t_177df * inv_t_92daf * phi_d * mot.t_90b05 * mot.rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf * mem.t_3678c * t_4b05f * mot.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * mem.t_e72ad
+        - 2.0 * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mot.rE_3 * mot.w_E_1
+        - 2.0 * inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq * mot.rE_3 * mot.w_E_1
+        - 2.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05 * t_cf1d0
+        - 0.75 * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq * mot.t_90b05 * mot.rE_3
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * mot.w_E_1
+        - 2.0 * mem.t_177df * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * mot.rE_3
+        - 2.0 * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * mot.w_E_1
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_793e0 * mot.rE_3
+        - 2.0 * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mot.t_90b05 * mot.rE_3
+        - 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * t_cf1d0
+        - inv_t_92daf_sq * mem.t_3678c * t_6e171 * mot.t_90b05 * mot.rE_3 * t_d4ea7 * t_d7532
+        - inv_t_92daf_sq * mem.t_177df * t_6e171 * mot.rE_3 * t_d4ea7 * t_d7532 * mot.w_E_1
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * t_f07e9
+        - mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
+        - inv_t_92daf * mem.t_3678c * phi_d * mot.rE_3 * t_d4ea7 * t_d7532 * mot.w_E_1;
+    let t_5e543 = 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+        + 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_d7532 * t_fa38f
+        + t_651ee * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * t_9f9fd
+        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05 * t_9f9fd
+        + mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * t_d4ea7 * t_d7532
+        + mot.t_3bcce * t_651ee * mot.t_90b05 * t_d4ea7 * t_d7532
+        + mot.t_3bcce * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
+        + 2.0 * mem.rE_3_sq * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq
+        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * t_f07e9
+        + 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171
+        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522
+        - 2.0 * mem.t_177df * inv_t_92daf * mot.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - 4.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
+        - mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.t_90b05
+        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mot.t_90b05
+        - 0.5 * t_497b2 * t_6e171 * mot.t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
+        - 2.0 * mot.t_3bcce * t_4b05f * t_651ee * inv_sqrt_t_63522
+        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d7532 * t_fa38f
+        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * t_793e0
+        - 4.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * t_cf1d0
+        - 0.75 * mot.t_3bcce * t_497b2 * t_72554 * t_d4ea7_sq * mot.t_90b05
+        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522
+        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
+    let t_89bc8 = mem.t_3678c * mot.t_3bcce * phi_d * mot.rE_3 * t_d4ea7 * t_d7532
+        + 0.75 * mem.t_177df * mot.t_3bcce * t_72554 * t_d4ea7_sq * mot.rE_3
+        + mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9
+        + 0.5 * mem.t_177df * t_6e171 * t_9f9fd * mot.rE_3 * t_d4ea7 * t_d7532
+        + mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
+        + 0.75 * mem.t_177df * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * mot.rE_3
+        - mem.t_177df * mot.t_3bcce * t_cf1d0 * t_d4ea7 * t_d7532
+        - 2.0 * mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_01443 * mem.t_177df * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
+        - 0.5 * mem.t_177df * mot.t_3bcce * mot.rE_3 * t_d7532 * t_fa38f
+        - mem.t_3678c * mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3
+        - mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - mem.t_177df * pre.phi_d_sq * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3;
+    let t_8b482 = pre.phi_d_sq * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
+        + mem.t_177df * mot.t_3bcce * phi_d * mot.rE_3 * t_d4ea7 * t_d7532
+        + mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
+        + 0.5 * mem.t_3678c * mot.t_3bcce * mot.rE_3 * t_d7532 * t_fa38f
+        + mem.t_3678c * mot.t_3bcce * t_cf1d0 * t_d4ea7 * t_d7532
+        + mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        + 0.5 * t_01443 * mem.t_3678c * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
+        - 2.0 * mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9
+        - 0.75 * t_23572 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171_sq * mot.rE_3
+        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mot.rE_3 * t_d4ea7 * t_d7532
+        - 0.75 * mem.t_3678c * mot.t_3bcce * t_72554 * t_d4ea7_sq * mot.rE_3
+        - mem.t_177df * mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3;
+    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * mot.w_E_1
                 + mot.t_3bcce * mem.t_e72ad
-                + mot.t_f98fa
-                - 0.5 * t_01443 * mot.t_9f9fd * mot.w_E_1)
-            * mot.t_b144c
-        + mot.t_26711
-        + mot.t_285a5
-        + mot.t_0270f
+                - 0.5 * t_01443 * t_9f9fd * mot.w_E_1
+                - t_6e171 * mem.t_796d0 * t_9f9fd)
+            * t_b144c
+        + t_18298 * t_6373e
+        + t_41ad2 * t_499a6
+        + t_0270f
             * (mot.t_3bcce * t_f07e9
-                + mot.t_352c4
-                + mot.t_8eca6
-                - 0.5 * t_01443 * mot.t_9f9fd * mot.rE_3)
+                + 0.75 * t_23572 * t_6e171_sq * mot.rE_3
+                - 0.5 * t_01443 * t_9f9fd * mot.rE_3
+                - t_6e171 * t_9f9fd * t_cf1d0)
         + (mot.t_3bcce * t_793e0
-                + mot.t_dbbeb
-                + mot.t_e58da
-                - 0.5 * t_01443 * mot.t_90b05 * mot.t_9f9fd)
-            * mot.t_e9057
-        + mot.t_c79d1;
-    let t_baaa6 = mot.t_15ad5
-        + mot.t_38e36
-        + mot.t_3bcce * t_8b482 * mot.w_E_1
-        + mot.t_4e926
-        + mot.t_4fe3b
-        + mot.t_3bcce * t_89bc8 * mot.t_90b05
-        + mot.t_95b2d
-        + mot.t_3bcce
-            * mot.rE_3
-            * (mot.t_5e6c9
-                + t_42cc1 * mot.t_67834
-                + mot.t_efbd5
-                - 0.5 * mot.t_497b2 * mot.t_d7532 * t_fa38f)
-        + mot.t_b8d9a;
+                + 0.75 * t_23572 * t_6e171_sq * mot.t_90b05
+                - 0.5 * t_01443 * mot.t_90b05 * t_9f9fd
+                - t_4b05f * t_6e171 * t_9f9fd)
+            * t_e9057
+        + t_2beed * t_61f90;
     let t_e4ede = mot.t_3bcce * t_41f7a * mot.w_E_1
         + t_0587a * mot.t_3bcce * mot.t_90b05
-        + mot.t_3bcce * (t_651ee * mot.t_67834 - 0.5 * mot.t_497b2 * t_d4ea7 * mot.t_d7532) * mot.rE_3;
-    let t_fd013 = t_2beed * mot.t_497b2 * mot.t_67834
-        + mot.t_177df * mot.t_3bcce * t_41ad2 * mot.t_67834 * mot.rE_3
-        - mot.t_3678c * mot.t_3bcce * t_6373e * mot.t_67834 * mot.rE_3;
-    let t_5baaa = mot.t_0cbae
-        + mot.t_1ce73
+        + mot.t_3bcce * t_4df74 * mot.rE_3;
+    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
+        + mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522 * mot.rE_3
+        - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522 * mot.rE_3;
+    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
+        + mem.t_177df * t_22ddc * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
+        + mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * mem.t_3678c * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
+        + t_2beed * t_651ee * inv_sqrt_t_63522
+        + 0.5 * mem.t_3678c * mot.t_3bcce * t_6373e * mot.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_3678c * mot.t_3bcce * t_41ad2 * phi_d * inv_sqrt_t_63522 * mot.rE_3
+        - mem.t_3678c * mot.t_3bcce * t_5e543 * inv_sqrt_t_63522 * mot.rE_3
+        - 0.5 * mem.t_177df * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
+        - 0.5 * mem.t_177df * mot.t_3bcce * t_41ad2 * mot.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_177df * mot.t_3bcce * phi_d * t_6373e * inv_sqrt_t_63522 * mot.rE_3
+        - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
+    let t_baaa6 = mot.t_3bcce * t_4df74 * t_cf1d0
+        + t_0587a * mot.t_3bcce * t_4b05f
+        + mot.t_3bcce * t_8b482 * mot.w_E_1
+        + mot.t_3bcce * t_89bc8 * mot.t_90b05
+        + mot.t_3bcce * t_41f7a * mem.t_796d0
+        + mot.t_3bcce
+            * mot.rE_3
+            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
+                + t_42cc1 * inv_sqrt_t_63522
+                - 0.5 * t_497b2 * t_d7532 * t_fa38f
+                - t_651ee * t_d4ea7 * t_d7532)
+        - 0.5 * t_0587a * t_6e171 * mot.t_90b05 * t_9f9fd
+        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * mot.w_E_1
+        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * mot.rE_3;
+    let t_5baaa = 0.5 * t_289bf * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
         + mot.t_3bcce * t_7477b * mot.w_E_1
-        + mot.t_561ea
-        + mot.t_58cce
-        + mot.t_a3843
-        + mot.t_bf5dc
-        + mot.t_b144c * t_baaa6
-        + mot.t_e0253
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3;
+        + mot.t_3bcce * mem.t_796d0 * t_fd013
+        + t_6373e * t_e4ede
+        + t_b144c * t_baaa6
+        + 0.5 * t_289bf * mem.t_3678c * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1 * t_fd013
+        - mem.t_177df * t_289bf * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
+        - t_289bf * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
+        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_797b0 * mot.rE_3;
     let t_5c555 = mot.t_3bcce * t_7477b * mot.t_90b05
-        + mot.t_0d039
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3
-        + t_baaa6 * mot.t_e9057
-        + mot.t_7f705
-        + mot.t_956a2
-        + mot.t_db765
-        + mot.t_e8666
-        + mot.t_e97ae
-        + mot.t_ee354;
-    let t_a7ece = mot.t_15ad1
-        + mot.t_0270f * t_baaa6
-        + mot.t_5205f
-        + mot.t_6b4f5
+        + mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_797b0 * mot.rE_3
+        + t_baaa6 * t_e9057
+        + mot.t_3bcce * t_4b05f * t_fd013
+        + t_41ad2 * t_e4ede
+        + mem.t_177df * t_289bf * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * mem.t_177df * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
+        - 0.5 * mem.t_177df * t_289bf * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
+        - t_289bf * mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
+        - 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd * t_fd013;
+    let t_a7ece = t_0270f * t_baaa6
+        + t_2beed * t_e4ede
         + mot.t_3bcce * t_7477b * mot.rE_3
-        + mot.t_497b2 * mot.t_67834 * t_797b0
-        + mot.t_acb29
-        + mot.t_ad8e9;
+        + t_497b2 * inv_sqrt_t_63522 * t_797b0
+        + t_289bf * t_651ee * inv_sqrt_t_63522
+        + mot.t_3bcce * t_cf1d0 * t_fd013
+        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * mot.rE_3 * t_fd013;
     crate::BodyMotion {
         rotation: [
-            [mot.t_b144c, mot.t_e9057, mot.t_0270f],
+            [t_b144c, t_e9057, t_0270f],
             [n_rod_1, n_rod_2, n_rod_3],
             [mot.u_rod_1, mot.u_rod_2, mot.u_rod_3],
         ],
         omega: [
             mot.w_cup_1,
             mot.w_cup_2,
-            mot.t_0270f * t_e4ede
-                + t_289bf * mot.t_497b2 * mot.t_67834
+            t_0270f * t_e4ede
+                + t_289bf * t_497b2 * inv_sqrt_t_63522
                 + mot.t_3bcce * mot.rE_3 * t_fd013,
         ],
         omega_body: [t_e4ede, t_289bf, t_fd013],
         alpha: [t_5baaa, t_5c555, t_a7ece],
         alpha_body: [
-            t_5c555 * mot.t_e9057 + mot.t_0270f * t_a7ece + t_5baaa * mot.t_b144c,
-            mot.t_177df * mot.t_3bcce * t_5c555 * mot.t_67834 * mot.rE_3
-                + mot.t_497b2 * mot.t_67834 * t_a7ece
-                - mot.t_3678c * mot.t_3bcce * t_5baaa * mot.t_67834 * mot.rE_3,
+            t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c,
+            mem.t_177df * mot.t_3bcce * t_5c555 * inv_sqrt_t_63522 * mot.rE_3
+                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
+                - mem.t_3678c * mot.t_3bcce * t_5baaa * inv_sqrt_t_63522 * mot.rE_3,
             mot.t_3bcce * t_a7ece * mot.rE_3
                 + mot.t_3bcce * t_5baaa * mot.w_E_1
                 + mot.t_3bcce * t_5c555 * mot.t_90b05,
@@ -1829,30 +1850,30 @@ pub fn body_conrod(
         v_cg: [t_3e9ba, t_b9892, t_80af9],
         a_cg: [t_09441, t_5515e, t_0492d],
         r_cg_body: [
-            t_e5477 * mot.t_e9057
-                + t_9a642 * mot.t_b144c
-                + mot.t_0270f * mot.t_3bcce * own.rCR * mot.rE_3,
-            mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_e5477
-                + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * own.rCR * mot.rE_3
-                - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_9a642 * mot.rE_3,
+            t_e5477 * t_e9057
+                + t_9a642 * t_b144c
+                + t_0270f * mot.t_3bcce * own.rCR * mot.rE_3,
+            mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_e5477
+                + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * own.rCR * mot.rE_3
+                - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_9a642 * mot.rE_3,
             mot.t_3bcce * t_9a642 * mot.w_E_1
-                + mot.rE_3_sq * mot.t_2811b * own.rCR
+                + mem.rE_3_sq * inv_t_92daf * own.rCR
                 + mot.t_3bcce * mot.t_90b05 * t_e5477,
         ],
         v_cg_body: [
-            t_b9892 * mot.t_e9057 + mot.t_0270f * t_80af9 + t_3e9ba * mot.t_b144c,
-            mot.t_177df * mot.t_3bcce * mot.t_67834 * t_b9892 * mot.rE_3
-                + mot.t_497b2 * mot.t_67834 * t_80af9
-                - mot.t_3678c * mot.t_3bcce * t_3e9ba * mot.t_67834 * mot.rE_3,
+            t_b9892 * t_e9057 + t_0270f * t_80af9 + t_3e9ba * t_b144c,
+            mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_b9892 * mot.rE_3
+                + t_497b2 * inv_sqrt_t_63522 * t_80af9
+                - mem.t_3678c * mot.t_3bcce * t_3e9ba * inv_sqrt_t_63522 * mot.rE_3,
             mot.t_3bcce * t_3e9ba * mot.w_E_1
                 + mot.t_3bcce * t_80af9 * mot.rE_3
                 + mot.t_3bcce * mot.t_90b05 * t_b9892,
         ],
         a_cg_body: [
-            t_5515e * mot.t_e9057 + t_09441 * mot.t_b144c + mot.t_0270f * t_0492d,
-            t_0492d * mot.t_497b2 * mot.t_67834
-                + mot.t_177df * mot.t_3bcce * t_5515e * mot.t_67834 * mot.rE_3
-                - t_09441 * mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3,
+            t_5515e * t_e9057 + t_09441 * t_b144c + t_0270f * t_0492d,
+            t_0492d * t_497b2 * inv_sqrt_t_63522
+                + mem.t_177df * mot.t_3bcce * t_5515e * inv_sqrt_t_63522 * mot.rE_3
+                - t_09441 * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3,
             t_0492d * mot.t_3bcce * mot.rE_3
                 + mot.t_3bcce * t_5515e * mot.t_90b05
                 + t_09441 * mot.t_3bcce * mot.w_E_1,
@@ -2140,7 +2161,7 @@ pub fn body_oil(
                 + pre.cos_theta * mot.t_cfc17 * mem.oil_cg_2,
             pre.cos_theta * mot.t_b0c6a * mem.oil_cg_2
                 + mem.oil_cg_3 * pre.sin_theta * mot.t_b0c6a
-                - mot.t_cfc17_sq * p.r,
+                - mem.t_cfc17_sq * p.r,
             mem.oil_cg_3 * pre.cos_theta - pre.sin_theta * mem.oil_cg_2,
         ],
         v_cg_body: [

@@ -532,7 +532,7 @@ pub fn prelude_i_jacobian(
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 755.
+/// From `family i / stage prelude_i_reactions`. Operations: 793.
 pub fn prelude_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -542,10 +542,8 @@ pub fn prelude_i_reactions(
 ) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
     let inv_N = 1.0 / p.N;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
@@ -590,16 +588,12 @@ pub fn prelude_i_reactions(
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let t_4829c = sin_theta_sq * L_KI_sq;
+    let t_4e955 = phi_d_sq * sin_phi * sin_ecc_flange_phase - phi_d_sq * cos_ecc_flange_phase * cos_phi;
     let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
-        - phi_d_sq * sin_ecc_flange_phase * cos_phi
-        - phi_d_sq * cos_ecc_flange_phase * sin_phi
-        - phi_dd * sin_phi * sin_ecc_flange_phase;
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
-        - phi_dd * sin_ecc_flange_phase * cos_phi
-        - phi_d_sq * cos_ecc_flange_phase * cos_phi
-        - phi_dd * cos_ecc_flange_phase * sin_phi;
+    let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
+    let t_b64d9 = -(phi_d_sq * sin_ecc_flange_phase * cos_phi) - phi_d_sq * cos_ecc_flange_phase * sin_phi;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let e_flange_2 = p.ecc_flange * t_e24f0;
@@ -621,7 +615,7 @@ pub fn prelude_i_reactions(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let t_a5265 = t_4829c + t_05160.powi(2);
     let inv_t_a5265 = 1.0 / t_a5265;
     let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
@@ -665,90 +659,100 @@ pub fn prelude_i_reactions(
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_2d02e = sin_ecc_barrel_phase * cos_theta * cos_phi_b;
+    let t_3f639 = cos_theta * sin_phi_b * cos_ecc_barrel_phase;
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_e6321 = if abs_cv_offset > 0.0 {
+            inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
+        } else {
+            0.5
+        };
+        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
+            - sin_t_24c23
+                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
+        t_33558 * inv_t_a6fc5
+    } else {
+        0.0
+    };
     let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
     let t_68974 = sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_f91e8 = sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase;
+    let t_f91e8 = t_2d02e + t_3f639;
     let e_barrel_2 = p.ecc_barrel * t_f91e8;
     let e_barrel_1 = p.ecc_barrel * t_59546;
     let e_barrel_3 = p.ecc_barrel * t_68974;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let t_34a92_sq = t_34a92.powi(2);
-    let t_1ee57 = if cv_exact > 0.0 {
-        let t_58484 = if abs_cv_offset > 0.0 {
+    let t_f42f9 = if cv_exact > 0.0 {
+        let t_5dec9 = if abs_cv_offset > 0.0 {
             inv_t_a5265
                     * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        + t_05160 * cos_theta * L_KI * theta_dd
-                        + sin_theta_sq * L_KI_sq * theta_dd
                         - t_05160 * theta_d_sq * L_KI * sin_theta)
                 - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
                         - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
-            0.5 * theta_dd
+            0.0
         };
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
         let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
             - 2.0 * phi_d * sin_phi * cos_phi
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-            - cos_beta1 * sin_phi * t_93f5c.powi(2)
-            - sin_beta1 * t_58484 * sin_phi
-            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_2b603 = (-(sin_beta1 * t_5dec9 * sin_phi)
+                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+                - cos_beta1 * sin_phi * t_93f5c.powi(2)
+                - phi_d_sq * cos_beta1 * sin_phi)
+            * cos_phi;
         let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-            + cos_phi * t_e54b6
+        let t_72833 = t_2b603
             + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
             - phi_d * sin_phi * t_dd4df
             - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
             + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
             - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
         let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
                 - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
                 - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
             - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-            - t_1d716 * sin_t_24c23
+            - t_51c89 * sin_t_24c23
             - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
             - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
             - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-        t_0a063 + t_950b4 * inv_t_a6fc5
+        t_0a063 + t_850d1 * inv_t_a6fc5
     } else {
-        phi_dd
+        0.0
     };
     let t_269b7 = p.ecc_barrel
         * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
             - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
             - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
             - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+    let t_056ea = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + cos_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
         - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
         - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
         - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
         - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
         - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
-    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+        - sin_ecc_barrel_phase * cos_theta * sin_phi_b * t_f42f9;
+    let t_428d2 = sin_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
         + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
         - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * sin_phi_b * sin_theta * t_f42f9
         - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
         - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
         - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase;
     *out = crate::PreludeIReactions {
         minus_Lis: -p.Lis,
         inv_N,
@@ -773,10 +777,7 @@ pub fn prelude_i_reactions(
         t_18d72: -(cos_theta * p.LC2),
         t_1a298: -(cos_theta * rK_3),
         t_1a4ff: -(p.rOSz * cos_theta),
-        t_1b855: cos_theta * p.LC2 * theta_dd,
-        t_1f474: -(cos_theta * L_KI * theta_dd),
         cos_theta_sq,
-        t_2af67: -(L_KI * sin_theta * theta_dd),
         t_36533: -(cos_theta * L_KI),
         t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
@@ -785,9 +786,7 @@ pub fn prelude_i_reactions(
         t_438eb: p.rOSz * sin_theta,
         t_46dc1: sin_theta * p.LYtoVP,
         t_56237: p.r5z - p.rwmsz,
-        t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
         t_60f7c,
-        t_61c5e: -(cos_theta * p.LYtoVP * theta_dd),
         t_68dc4: -(p.Lp1 * sin_theta),
         t_69faa: 0.25 * rp_sq,
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
@@ -804,11 +803,10 @@ pub fn prelude_i_reactions(
         t_96d0b: theta_d_sq * L_KI * sin_theta,
         t_9d879: -(p.LC2 * sin_theta),
         t_a59ba: theta_d_sq * cos_theta * p.LC2,
-        t_a5b1c: p.LC2 * sin_theta * theta_dd,
         t_a7a95: -(theta_d * cos_theta * L_KI),
         t_aba6c: -(theta_d * L_KI * sin_theta),
         rI_2,
-        t_c183b: sin_theta * rK_3 * theta_dd,
+        t_b28ff: sin_theta * rK_3,
         minus_sin_theta: -sin_theta,
         t_c40a0,
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
@@ -818,8 +816,8 @@ pub fn prelude_i_reactions(
         t_df3ce: cos_theta * p.LC2,
         t_dfafa: p.Lp1 * cos_theta,
         plate_2,
+        t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
         t_365b2,
-        t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
         t_45daf: (2.0 / p.rho).sqrt(),
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta_sq,
@@ -830,15 +828,17 @@ pub fn prelude_i_reactions(
         t_0f737: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5)),
         e_flange_2,
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
-        t_35f1c: t_909da * p.ecc_flange,
         t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         e_flange_1,
-        t_64963: -(t_909da * p.ecc_flange),
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_8e7bc: t_c6d21 * p.ecc_flange,
         t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_a05a0: t_4e955 * p.ecc_flange,
+        t_af328: t_b0940 * p.ecc_flange,
+        t_ba328: -(t_b64d9 * p.ecc_flange),
+        t_ba79e: t_b64d9 * p.ecc_flange,
+        t_bed56: -(t_4e955 * p.ecc_flange),
+        t_c5e6b: -(t_b0940 * p.ecc_flange),
         t_c999f: -(p.ecc_flange * t_e24f0),
-        t_f7dbb: -(t_c6d21 * p.ecc_flange),
         P_L,
         P_H,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
@@ -850,6 +850,8 @@ pub fn prelude_i_reactions(
         t_1c046: 0.5 * t_18fd7 / t_e6b40.sqrt(),
         t_60343: p.Ac * LC1,
         phi_b,
+        t_08f12,
+        t_16ab9,
         t_59546,
         t_03c3c: -(inv_Mos
             * p.barrel_unbalance
@@ -866,7 +868,25 @@ pub fn prelude_i_reactions(
         e_barrel_3,
         t_34a92,
         t_34a92_sq,
-        t_1ee57,
+        t_19089: p.ecc_barrel
+            * (t_16ab9 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_phi_b * sin_theta * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * sin_theta * cos_phi_b
+                - sin_ecc_barrel_phase * t_16ab9 * cos_theta * sin_phi_b),
+        t_3752e: p.ecc_barrel
+            * (t_08f12 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_08f12 * sin_phi_b * sin_theta),
+        t_51e42: p.ecc_barrel * (-(t_08f12 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_08f12 * cos_phi_b),
+        t_9438f: (t_2d02e
+                + t_3f639
+                + t_16ab9 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_16ab9 * sin_phi_b * sin_theta)
+            * p.ecc_barrel,
+        t_9e130: p.ecc_barrel * (-(sin_ecc_barrel_phase * t_16ab9 * cos_phi_b) - t_16ab9 * sin_phi_b * cos_ecc_barrel_phase),
+        t_baa6d: (t_08f12 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_08f12 * cos_theta * sin_phi_b)
+            * p.ecc_barrel,
+        t_f42f9,
         t_269b7,
         t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
         t_f670a: p.ecc_barrel
@@ -874,13 +894,13 @@ pub fn prelude_i_reactions(
                 + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
                 + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
                 - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
-        t_5f9e5: p.ecc_barrel * t_67cb6,
-        t_89106: p.ecc_barrel * t_e3b24,
-        t_e9976: p.ecc_barrel
+        t_5503f: p.ecc_barrel * t_428d2,
+        t_cb311: t_056ea * p.ecc_barrel,
+        t_d8d6a: p.ecc_barrel
             * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+                - sin_phi_b * cos_ecc_barrel_phase * t_f42f9
                 - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase),
+                - sin_ecc_barrel_phase * cos_phi_b * t_f42f9),
     };
 }
 /// Stage `motion_i_reactions`, one of the family over `i`.
@@ -889,7 +909,7 @@ pub fn prelude_i_reactions(
 /// once per member and positions and velocities, read by every solve and every iterate of the
 /// accelerations.
 ///
-/// From `family i / stage motion_i_reactions`. Operations: 1966.
+/// From `family i / stage motion_i_reactions`. Operations: 3766.
 pub fn motion_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -907,6 +927,8 @@ pub fn motion_i_reactions(
     let own = p.member_i(i);
     let i = i as f64;
     let inv_h_bore = 1.0 / own.h_bore;
+    let t_9dcc0 = -(pre.sin_theta * own.rWP);
+    let t_b20ab = -(pre.cos_theta * own.rWP);
     let A_port = uf[1] + uf[0];
     let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
@@ -920,25 +942,45 @@ pub fn motion_i_reactions(
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
     let t_0bd70 = -(cos_phi_i * p.R);
+    let t_0dc2b = pre.sin_theta * p.r * sin_phi_bi * pre.t_f42f9;
+    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_17061 = -(sin_phi_i * p.R);
     let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
     let web_1 = pre.rm_port * t_91a70.sin();
     let port_1 = p.r * sin_phi_bi;
     let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
     let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let cos_phi_bi_sq = cos_phi_bi.powi(2);
+    let t_4defa = pre.cos_theta * sin_phi_bi;
     let t_50621 = sin_phi_i * p.R;
+    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
+    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
     let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
+    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
     let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
     let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
+    let t_766eb = cos_phi_bi * p.r * pre.t_f42f9;
+    let t_7bcbc = pre.cos_theta * p.r * sin_phi_bi * pre.t_f42f9;
     let t_7ecf0 = cos_phi_i * p.R;
+    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
     let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
     let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
     let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
+    let t_cc771 = pre.cos_theta * cos_phi_bi;
+    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
     let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
+    let t_17d3c = t_0bd70 + pre.t_51e42 + t_5861a + pre.t_c5e6b;
+    let t_2f17c = pre.t_9e130 + pre.t_16ab9 * cos_phi_bi * p.r;
     let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
     let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
@@ -948,19 +990,60 @@ pub fn motion_i_reactions(
         + pre.t_34a92 * cos_phi_bi * p.r
         - cos_phi_i * phi_d * p.R;
     let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_d60d9 = t_5dbd8
+        + t_766eb
+        + pre.t_bed56
+        + pre.t_d8d6a
+        + pre.phi_d_sq * sin_phi_i * p.R;
     let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
     let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
     let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
     let t_796d0_sq = t_796d0.powi(2);
     let w_E_1_sq = w_E_1.powi(2);
+    let t_fd3d3 = -(pre.sin_theta
+        * (2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
+            - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
+            - pre.cos_theta * sin_phi_bi * pre.t_f42f9
+            - pre.theta_d_sq * pre.cos_theta * cos_phi_bi));
+    let t_2cef0 = sin_phi_bi_sq * pre.t_f42f9
+        + (2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
+                + pre.sin_theta * cos_phi_bi * pre.t_f42f9
+                - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
+                - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi)
+            * pre.sin_theta
+            * cos_phi_bi
+        + pre.cos_theta
+            * cos_phi_bi
+            * (pre.cos_theta * cos_phi_bi * pre.t_f42f9
+                - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
+                - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
+                - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi)
+        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
+        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
+        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
+        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
+        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
     let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
+    let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
+        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
+        + pre.sin_theta * cos_phi_bi * (t_4defa + pre.t_16ab9 * pre.sin_theta * cos_phi_bi);
     let t_5faad = t_32537 * pre.cos_theta
         - pre.sin_theta * t_e8005
         - theta_d * w_E_3 * pre.sin_theta
         - theta_d * pre.cos_theta * w_E_2;
+    let t_60857 = (-(pre.theta_d_sq * pre.sin_theta * cos_phi_bi)
+                - pre.sin_theta * sin_phi_bi * pre.t_f42f9
+                - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
+                - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi)
+            * pre.cos_theta
+        + t_fd3d3
+        - theta_d * t_5c2bf * pre.sin_theta
+        - theta_d * t_3ca1f * pre.cos_theta;
     let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
         + pre.t_34a92 * sin_phi_bi_sq
         + pre.cos_theta * cos_phi_bi * t_ec421;
+    let t_e4b3e = pre.cos_theta * (t_cc771 - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
+        - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
     let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_81a0f = 2.0
             * p.R
@@ -980,11 +1063,29 @@ pub fn motion_i_reactions(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_2f95b = sin_phi_bi_sq + cos_phi_bi * t_e4b3e;
+    let t_377d0 = pre.cos_theta * sin_phi_bi * t_e4b3e
+        - t_5568b * pre.sin_theta
+        - pre.cos_theta * cos_phi_bi * sin_phi_bi;
     let t_4983b = t_f021f.powi(2)
         + pre.LCR_sq
         - w_E_1_sq
         - w_E_2.powi(2)
         - w_E_3.powi(2);
+    let t_5a72e = t_5568b * pre.cos_theta
+        + pre.sin_theta * sin_phi_bi * t_e4b3e
+        - pre.sin_theta * cos_phi_bi * sin_phi_bi;
+    let t_8c0ca = theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
+        + t_60857 * pre.sin_theta * sin_phi_bi
+        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
+        + t_2cef0 * pre.cos_theta
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        - theta_d * t_7921a * pre.sin_theta
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
+    let t_94259 = t_60857 * cos_phi_bi
+        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
+        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -999,13 +1100,35 @@ pub fn motion_i_reactions(
         - 2.0 * t_796d0 * w_E_1
         - 2.0 * w_E_2 * t_e8005;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_efdcb = theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
+        + t_60857 * pre.cos_theta * sin_phi_bi
+        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
+        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
+        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
+        - t_2cef0 * pre.sin_theta
+        - theta_d * pre.cos_theta * t_7921a;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
     let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
+    let t_19dfa = pre.cos_theta * t_8c0ca - pre.sin_theta * t_efdcb;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
+    let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
+    let t_58b02 = t_5a72e * pre.sin_theta * sin_phi_bi
+        + t_377d0 * pre.cos_theta * sin_phi_bi
+        + t_2f95b * cos_phi_bi;
+    let t_5e0f0 = t_94259 * cos_phi_bi
+        + t_8c0ca * pre.sin_theta * sin_phi_bi
+        + pre.cos_theta * sin_phi_bi * t_efdcb;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
+    let t_ae4f5 = t_377d0 * pre.cos_theta * cos_phi_bi
+        + t_5a72e * pre.sin_theta * cos_phi_bi
+        - t_2f95b * sin_phi_bi;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
+    let t_fc7e6 = t_8c0ca * pre.sin_theta * cos_phi_bi
+        + pre.cos_theta * cos_phi_bi * t_efdcb
+        - t_94259 * sin_phi_bi;
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
@@ -1016,7 +1139,50 @@ pub fn motion_i_reactions(
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
+    let t_18177 = if pre.t_906eb > 0.0 {
+        let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
+        let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
+        let t_4f3dd = 2.0
+                * t_f021f
+                * (t_4818e * pre.cos_theta
+                    - w_E_3 * pre.sin_theta
+                    - pre.cos_theta * w_E_2
+                    - t_0315b * pre.sin_theta)
+            - 2.0 * t_4818e * w_E_3
+            - 2.0 * t_2f17c * w_E_1
+            - 2.0 * t_0315b * w_E_2;
+        0.5 * t_4f3dd * inv_sqrt_t_4983b
+            + pre.cos_theta * w_E_2
+            + w_E_3 * pre.sin_theta
+            + t_0315b * pre.sin_theta
+            - t_4818e * pre.cos_theta
+    } else {
+        let t_a769c = pre.t_29fdc
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
+        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
+    };
     let t_23ae9 = P_port + pre.minus_p_case;
+    let t_35016 = if pre.t_906eb > 0.0 {
+        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+        let t_d45b7 = pre.t_3752e + t_96b8b;
+        let t_827b7 = 0.5
+            * inv_sqrt_t_4983b
+            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+                - 2.0 * w_E_3 * t_d45b7
+                - 2.0 * t_17d3c * w_E_1
+                - 2.0 * t_20743 * w_E_2);
+        t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
+    } else {
+        0.5
+                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
+                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
+                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
+                * inv_sqrt_t_b2ff6
+            - sin_phi_i * p.R * pre.sin_theta
+    };
     let t_3f4f3 = if pre.t_906eb > 0.0 {
         theta_d * w_E_3 * pre.sin_theta
             + 0.5 * inv_sqrt_t_4983b * t_b6cce
@@ -1029,12 +1195,89 @@ pub fn motion_i_reactions(
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
+    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
+    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
+    let t_b7267 = -(pre.cos_theta * s_E);
     let t_bb589 = -(pre.sin_theta * s_E);
+    let t_d1a72 = own.Ip11 * t_fc7e6
+        + t_39ba4 * t_7921a * own.Ip11
+        - t_39ba4 * t_7921a * own.Ip33;
+    let t_d36e6 = t_5e0f0 * own.Ip11
+        + theta_d * t_7921a * own.Ip11 * sin_phi_bi
+        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
     let t_ef027 = pre.cos_theta * s_E;
+    let t_340ea = -(t_18177 * pre.sin_theta);
+    let t_43a7c = t_18177 * pre.cos_theta;
+    let t_83a46 = -(t_35016 * pre.sin_theta);
     let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
+    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
+    let t_a9aac = if pre.t_906eb > 0.0 {
+        let t_281c3 = t_148d8
+            + t_7bcbc
+            + pre.t_96d0b
+            + t_a2066
+            + pre.t_ba328
+            + t_bef76
+            + pre.t_cb311
+            + t_f252b;
+        let t_6be6d = t_0dc2b + t_103d5 + t_43655 + pre.t_5503f + pre.t_6c72d + t_cea7c;
+        let t_117b9 = t_6be6d * pre.cos_theta
+            + pre.theta_d_sq * pre.sin_theta * w_E_2
+            - t_281c3 * pre.sin_theta
+            - pre.theta_d_sq * w_E_3 * pre.cos_theta
+            - 2.0 * theta_d * t_32537 * pre.sin_theta
+            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_de97f = 2.0 * t_117b9 * t_f021f
+            + 2.0 * t_5faad.powi(2)
+            - 2.0 * t_281c3 * w_E_2
+            - 2.0 * w_E_3 * t_6be6d
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0_sq
+            - 2.0 * t_d60d9 * w_E_1;
+        pre.theta_d_sq * w_E_3 * pre.cos_theta
+            + 2.0 * theta_d * t_32537 * pre.sin_theta
+            + t_281c3 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_de97f
+            + 2.0 * theta_d * pre.cos_theta * t_e8005
+            - pre.theta_d_sq * pre.sin_theta * w_E_2
+            - t_6be6d * pre.cos_theta
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+    } else {
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_16e84 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
+            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
+            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq;
+        let t_af4e1 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
+            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+        let t_5d220 = 2.0 * p.R * t_af4e1 * p.r
+            + t_16e84 * pre.R_sq
+            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+            + pre.t_d35e1
+            + pre.t_e4e39
+            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
+            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240;
+        pre.t_75c8b
+            + 0.5 * t_5d220 * inv_sqrt_t_b2ff6
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
+    };
     let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
+    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let rE_3_sq = rE_3.powi(2);
+    let t_2ecb9 = pre.cos_theta * t_a9aac;
+    let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
+    let t_45222 = pre.t_3752e + t_35016 * pre.cos_theta + t_96b8b;
     let t_4b05f = t_10d79
         + pre.t_269b7
         + pre.t_3c8eb
@@ -1043,6 +1286,8 @@ pub fn motion_i_reactions(
         + pre.t_a7a95
         - t_3f4f3 * pre.sin_theta
         - theta_d * pre.cos_theta * s_E;
+    let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+    let t_a77e9 = -(pre.sin_theta * t_a9aac);
     let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
     let t_cf1d0 = t_3e707
         + t_619ca
@@ -1050,9 +1295,30 @@ pub fn motion_i_reactions(
         + t_3f4f3 * pre.cos_theta
         + pre.t_f670a
         - theta_d * pre.sin_theta * s_E;
+    let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
+    let t_26242 = t_0dc2b
+        + t_103d5
+        + t_2ecb9
+        + t_43655
+        + pre.t_5503f
+        + t_5edac
+        + pre.t_6c72d
+        + t_a1565
+        + t_cea7c;
     let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
     let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
     let t_cf1d0_sq = t_cf1d0.powi(2);
+    let t_f42e1 = t_148d8
+        + t_7bcbc
+        + t_8e9ca
+        + pre.t_96d0b
+        + t_a2066
+        + t_a77e9
+        + pre.t_ba328
+        + t_bef76
+        + pre.t_cb311
+        + t_cf5cc
+        + t_f252b;
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
@@ -1065,6 +1331,9 @@ pub fn motion_i_reactions(
     let inv_t_92daf = 1.0 / t_92daf;
     let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
     let t_45bdf = 1.0 / t_92daf.powi(3);
+    let t_57867 = 2.0 * t_90b05 * t_e0cd2
+        + 2.0 * t_2f17c * w_E_1
+        + 2.0 * t_4097c * rE_3;
     let Q_D = uf[1]
         * pre.t_45daf
         * (if p.p_lam > 0.0 {
@@ -1076,8 +1345,17 @@ pub fn motion_i_reactions(
     let t_6e171 = 2.0 * t_4b05f * t_90b05
         + 2.0 * t_796d0 * w_E_1
         + 2.0 * rE_3 * t_cf1d0;
+    let t_74f9a = 2.0 * t_45222 * rE_3
+        + 2.0 * t_84c2a * t_90b05
+        + 2.0 * t_17d3c * w_E_1;
     let u_rod_3 = inv_sqrt_t_92daf * rE_3;
     let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
+    let t_2ff3c = 2.0 * t_26242 * rE_3
+        + 2.0 * t_90b05 * t_f42e1
+        + 2.0 * t_796d0_sq
+        + 2.0 * t_d60d9 * w_E_1
+        + 2.0 * t_4b05f.powi(2)
+        + 2.0 * t_cf1d0_sq;
     let t_4e4d0 = -(inv_sqrt_t_92daf * own.rCR * rE_3);
     let t_71bf6 = -(inv_sqrt_t_92daf * own.rCR * t_90b05);
     let t_6e171_sq = t_6e171.powi(2);
@@ -1092,7 +1370,25 @@ pub fn motion_i_reactions(
     let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
     let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
     let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
+    let t_392e5 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
+        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
+        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
+        + sin_phi_i * inv_sqrt_t_92daf * t_d60d9
+        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
+        + 0.5 * cos_phi_i * t_2ff3c * t_90b05 * t_9f9fd
+        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
+        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
+        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
+        - cos_phi_i * inv_sqrt_t_92daf * t_f42e1
+        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
+        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_2ff3c * sin_phi_i * t_9f9fd * w_E_1
+        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
     let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
+    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
+        + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
+        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_e0cd2;
     let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
     let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
         + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
@@ -1100,24 +1396,69 @@ pub fn motion_i_reactions(
         + sin_phi_i * inv_sqrt_t_92daf * t_796d0
         - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
         - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
+    let t_df730 = cos_phi_i * inv_sqrt_t_92daf * w_E_1
+        + 0.5 * cos_phi_i * t_74f9a * t_90b05 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_90b05
+        + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
+        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
     let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let t_7d374 = theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
+        + t_4833d * t_5e0f0 * V * p.rho
+        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
+    let t_7f7af = t_39ba4 * t_4833d * t_7921a * V * p.rho
+        + t_4833d * V * p.rho * t_fc7e6
+        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
+        + 2.0 * t_497b2 * t_5dbaf
+        - rE_3_sq * inv_t_92daf_sq * t_57867;
+    let t_c52ea = 2.0 * t_497b2 * t_df730
+        + 2.0 * inv_t_92daf * t_45222 * rE_3
+        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
     let t_d4ea7 = 2.0 * t_497b2 * t_651ee
         + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
         - rE_3_sq * inv_t_92daf_sq * t_6e171;
+    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
+    let t_5cd4d = 2.0 * inv_t_92daf * t_cf1d0_sq
+        + 2.0 * t_26242 * inv_t_92daf * rE_3
+        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
+        + 2.0 * t_392e5 * t_497b2
+        + 2.0 * t_651ee.powi(2)
+        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0
+        - rE_3_sq * inv_t_92daf_sq * t_2ff3c;
     let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
     let t_d4ea7_sq = t_d4ea7.powi(2);
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
     let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
         - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_b144c = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
+    let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
     let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
         + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
     let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
         - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
         - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
         - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
+    let t_1497d = t_2f17c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_98430 * t_d7532 * w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
+    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * rE_3 * t_d7532 * w_E_1
+        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * t_98430 * rE_3 * t_d7532
+        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * rE_3 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_e0cd2
+        - cos_phi_i * inv_t_92daf * t_2f17c * inv_sqrt_t_63522 * rE_3
+        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * t_90b05
+        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * w_E_1;
+    let t_18178 = 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532
+        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522;
     let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
         + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
         + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
@@ -1140,7 +1481,26 @@ pub fn motion_i_reactions(
         + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
         - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+    let t_4bd34 = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_98430 * t_d7532
+        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
+        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
     let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
+    let t_565d1 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        + cos_phi_i * t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522
+        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
+        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd * rE_3;
     let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
         + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
         + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
@@ -1149,13 +1509,211 @@ pub fn motion_i_reactions(
         - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
         - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
         - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_a6b6e = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
+        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * inv_t_92daf * sin_phi_i * t_5cd4d * t_90b05 * rE_3 * t_d7532
+        + inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
+        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
+        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * cos_phi_i * inv_t_92daf * t_5cd4d * rE_3 * t_d7532 * w_E_1
+        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_d60d9
+        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
+        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
+        - t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f42e1
+        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
+        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        - cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
+        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
+        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
+        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
+    let t_abbb2 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        + 0.5 * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
+        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        - t_26242 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522;
+    let t_b43cf = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
+        + t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * w_E_1
+        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
+        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
+        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_d60d9
+        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
+        + 2.0 * t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3
+        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
+        - 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_d7532 * w_E_1
+        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_5cd4d * t_d7532
+        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
+    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
+        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_c52ea * t_d7532 * w_E_1
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * rE_3 * w_E_1
+        - cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * w_E_1
+        - inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * t_90b05
+        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * rE_3
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_c52ea * t_d7532
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_90b05 * t_9f9fd
+        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
+    let t_e5434 = t_17d3c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * rE_3
+        + t_5246b
+        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_c52ea * t_d7532 * w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
+    let t_f4c84 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
+        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
+        + 2.0 * cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * rE_3
+        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+        + 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_90b05 * t_d7532
+        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
+        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
+        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_f42e1
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522
+        - t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05
+        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_5cd4d * t_d7532
+        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
+        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
     let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
+    let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
+        + t_b144c * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1);
+    let t_c339d = (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
+        + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
+    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
+        + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
+    let t_4fbbf = t_497b2 * inv_sqrt_t_63522 * t_a6b6e
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + t_2beed * t_651ee * inv_sqrt_t_63522
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b43cf * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f4c84
+        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
+    let t_7e4ef = inv_sqrt_t_92daf
+            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
+                + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
+                - sin_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522)
+            * w_E_1
+        + inv_sqrt_t_92daf
+            * (cos_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
+                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532)
+            * t_90b05
+        + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
+    let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
+        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
     let t_97837 = t_289bf * t_497b2 * inv_sqrt_t_63522;
     let t_99ccd = cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_9fc3e = t_18298 * t_6373e
+        + t_41ad2 * t_499a6
+        + t_0270f
+            * (0.75 * t_23572 * t_6e171_sq * rE_3
+                + t_26242 * inv_sqrt_t_92daf
+                - 0.5 * t_2ff3c * t_9f9fd * rE_3
+                - t_6e171 * t_9f9fd * t_cf1d0)
+        + t_e9057
+            * (inv_sqrt_t_92daf * t_f42e1
+                + 0.75 * t_23572 * t_6e171_sq * t_90b05
+                - 0.5 * t_2ff3c * t_90b05 * t_9f9fd
+                - t_4b05f * t_6e171 * t_9f9fd)
+        + (inv_sqrt_t_92daf * t_d60d9
+                + 0.75 * t_23572 * t_6e171_sq * w_E_1
+                - 0.5 * t_2ff3c * t_9f9fd * w_E_1
+                - t_6e171 * t_796d0 * t_9f9fd)
+            * t_b144c
+        + t_2beed * t_61f90;
     let t_b74b5 = -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
     let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
         + t_0587a * inv_sqrt_t_92daf * t_90b05
         + inv_sqrt_t_92daf * t_4df74 * rE_3;
+    let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
+        + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
+        + (n_rod_1
+                + cos_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
+                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532)
+            * inv_sqrt_t_92daf
+            * t_90b05;
+    let t_f5326 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
+        + t_0587a * inv_sqrt_t_92daf * t_4b05f
+        + inv_sqrt_t_92daf * t_abbb2 * w_E_1
+        + inv_sqrt_t_92daf * t_41f7a * t_796d0
+        + (t_392e5 * inv_sqrt_t_63522
+                + 0.75 * t_497b2 * t_72554 * t_d4ea7_sq
+                - 0.5 * t_497b2 * t_5cd4d * t_d7532
+                - t_651ee * t_d4ea7 * t_d7532)
+            * inv_sqrt_t_92daf
+            * rE_3
+        + inv_sqrt_t_92daf * t_565d1 * t_90b05
+        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
+        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
     let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
         + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
@@ -1171,8 +1729,44 @@ pub fn motion_i_reactions(
         + theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
         + t_99ccd
         - t_39ba4 * pre.cos_theta * sin_phi_bi;
+    let t_4810f = t_36327 * inv_sqrt_t_92daf * w_E_1
+        + t_7e4ef * t_b144c
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
+    let t_5836c = inv_sqrt_t_92daf * t_4fbbf * rE_3
+        + t_0270f * t_f5326
+        + t_2beed * t_e4ede
+        + t_289bf * t_651ee * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
+        + t_497b2 * inv_sqrt_t_63522 * t_9fc3e
+        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
     let w_cup_1 = t_003a8 + t_b74b5 + t_e04d9;
     let w_cup_2 = t_06e26 + t_82026 + t_99ccd;
+    let t_733cb = t_e599a * t_e9057
+        + inv_sqrt_t_92daf * t_90b05 * t_953d9
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
+    let t_7ea6a = t_36327 * inv_sqrt_t_92daf * t_90b05
+        + t_7e4ef * t_e9057
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
+    let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
+        + t_b144c * t_e599a
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
+    let t_a6898 = inv_sqrt_t_92daf * t_953d9 * rE_3
+        + t_0270f * t_e599a
+        + t_497b2 * inv_sqrt_t_63522 * t_aa384;
+    let t_af2e9 = t_36327 * inv_sqrt_t_92daf * rE_3
+        + t_0270f * t_7e4ef
+        + t_497b2 * inv_sqrt_t_63522 * t_c339d;
+    let t_b7d86 = inv_sqrt_t_92daf * t_4fbbf * t_90b05
+        + t_e9057 * t_f5326
+        + inv_sqrt_t_92daf * t_4b05f * t_fd013
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
+        + t_41ad2 * t_e4ede
+        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
     let w_cup_3 = t_56c64 + t_97837 + pre.minus_phi_d + t_e2170;
     let w_ball_3 = t_56c64
         + t_97837
@@ -1185,143 +1779,112 @@ pub fn motion_i_reactions(
         + t_e04d9
         - t_39ba4 * cos_phi_bi
         - theta_d * sin_phi_bi_sq;
+    let t_f2fc0 = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + inv_sqrt_t_92daf * t_796d0 * t_fd013
+        + t_b144c * t_f5326
+        + inv_sqrt_t_92daf * t_4fbbf * w_E_1
+        + t_6373e * t_e4ede
+        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
+        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
+        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
     let w_ball_1_sq = w_ball_1.powi(2);
     let w_cup_1_sq = w_cup_1.powi(2);
     let w_ball_3_sq = w_ball_3.powi(2);
     let w_cup_3_sq = w_cup_3.powi(2);
     let w_cup_2_sq = w_cup_2.powi(2);
     let w_ball_2_sq = w_ball_2.powi(2);
+    let t_3bef0 = inv_sqrt_t_92daf * t_90ab3 * w_E_1
+        + inv_sqrt_t_92daf * t_733cb * t_90b05
+        + inv_sqrt_t_92daf * t_a6898 * rE_3;
+    let t_4d826 = inv_sqrt_t_92daf * t_7ea6a * t_90b05
+        + inv_sqrt_t_92daf * t_4810f * w_E_1
+        + inv_sqrt_t_92daf * t_af2e9 * rE_3;
+    let t_65cf7 = t_497b2 * inv_sqrt_t_63522 * t_a6898
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_733cb * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90ab3 * rE_3;
+    let t_6ad97 = t_90ab3 * t_b144c + t_0270f * t_a6898 + t_733cb * t_e9057;
+    let t_733a2 = t_4810f * t_b144c + t_7ea6a * t_e9057 + t_0270f * t_af2e9;
+    let t_a2811 = inv_sqrt_t_92daf * t_90b05 * t_b7d86
+        + inv_sqrt_t_92daf * t_f2fc0 * w_E_1
+        + inv_sqrt_t_92daf * t_5836c * rE_3;
+    let t_f6a0b = t_497b2 * inv_sqrt_t_63522 * t_af2e9
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522 * rE_3;
     let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
     let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
+    let t_2cc42 = (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b7d86 * rE_3
+                + t_497b2 * t_5836c * inv_sqrt_t_63522
+                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f2fc0)
+            * own.ICR11
+        + own.ICR11 * t_e4ede * t_fd013
+        - own.ICR33 * t_e4ede * t_fd013;
+    let t_7cba9 = t_289bf * own.ICR33 * t_fd013
+        + own.ICR11 * (t_b144c * t_f2fc0 + t_b7d86 * t_e9057 + t_0270f * t_5836c)
+        - t_289bf * own.ICR11 * t_fd013;
     *out = crate::MotionIReactions {
         A_port,
         t_65bd2: -(pre.theta_d_sq * pre.cos_theta * own.rWP),
         t_6e161: pre.theta_d_sq * pre.sin_theta * own.rWP,
         t_061d1: 1.0 / A_port.max(1e-6),
-        t_177df: cos_phi_i,
-        t_3678c: sin_phi_i,
-        t_3307a: -(2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta),
-        t_37b41: 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad,
-        t_177df_sq: cos_phi_i_sq,
-        t_55fcb: -(8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta),
-        t_60c27: -(cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240),
-        t_61052: -(2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240),
-        t_95f6c: -(cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta),
         t_9cb66: cos_phi_i * pre.phi_d_sq * p.R,
-        t_a10a7: -(2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq),
-        t_adf8e: -(cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240),
-        t_cd7fb: 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta,
-        t_ee2fd: pre.phi_d_sq * sin_phi_i * p.R,
-        t_f252b: -(cos_phi_i * pre.phi_d_sq * p.R),
         t_f50dc: -(pre.phi_d_sq * sin_phi_i * p.R),
-        t_f90b6: -(cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta),
-        t_09f71: 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq,
         t_19ec6: pre.t_0f737 + pre.e_flange_1 + t_50621,
-        t_48e18: -(2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq),
-        t_5aab3: -(pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq),
-        t_79b0b: 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq,
-        t_bf426: -(4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq),
-        t_c1ba6: 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq,
         t_c3c99: t_0bd70 + pre.e_flange_2 + pre.t_2f70a,
-        t_d20c4: pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq,
-        t_ea0dc: -(2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq),
         t_b99f9,
-        t_ea1b5: inv_sqrt_t_b2ff6,
         t_08e7a,
-        t_5efaa: -(0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())),
         t_a1fa9,
         t_23ae9,
         t_a5559: p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
-            + p.Ac * (pre.t_dfafa - pre.cos_theta * own.rWP) * pre.sin_theta * t_a1fa9,
+            + p.Ac * (t_b20ab + pre.t_dfafa) * pre.sin_theta * t_a1fa9,
         t_b0c6a: cos_phi_bi,
         t_cfc17: sin_phi_bi,
-        t_0b913: -(pre.theta_d_sq * pre.cos_theta * sin_phi_bi),
         t_0e23b: pre.sin_theta * cos_phi_bi,
-        t_103d5: pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r,
-        t_1daee: -(pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi),
-        t_cfc17_sq: sin_phi_bi_sq,
+        t_103d5,
         minus_t_cfc17: -sin_phi_bi,
-        t_4defa: pre.cos_theta * sin_phi_bi,
-        t_5bfe5: pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi,
-        t_613ff: -(pre.theta_d_sq * pre.sin_theta * cos_phi_bi),
+        t_4defa,
         t_7622c: p.p_case - P_port,
-        t_7d0ae: -(pre.theta_d_sq * pre.sin_theta * sin_phi_bi),
-        t_8f815: -(pre.theta_d_sq * pre.cos_theta * cos_phi_bi),
-        t_bef76: pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r,
-        t_cc771: pre.cos_theta * cos_phi_bi,
+        t_bef76,
+        t_cc771,
         t_dc3c8: pre.sin_theta * sin_phi_bi,
         t_1ea12: web_1 + pre.minus_rvpx,
         t_93dc9: port_1 + pre.minus_rvpx,
         t_336b4: pre.cos_theta_sq * sin_phi_bi_sq + cos_phi_bi_sq + sin_phi_bi_sq * pre.sin_theta_sq,
-        w_E_3,
         t_52b73: web_1 + pre.t_c4f3a,
         t_61c14: port_1 + pre.e_barrel_1 + pre.t_c4f3a,
         t_887a2: pre.t_03c3c + pre.t_06523 + pre.t_438eb + t_58694 + pre.plate_2,
-        w_E_2,
+        t_b28ef: t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce,
         t_d711f: port_1 + pre.t_c4f3a,
+        t_ed66a: pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2,
         w_E_1,
         t_ff8b9: pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe,
         t_05b70: pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
             + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9,
-        t_2386c: -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi),
-        t_4e1c9: theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta,
-        t_66186: -(pre.theta_d_sq * pre.sin_theta * w_E_2),
-        t_6a9e2: -(theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta),
-        t_6f8d3: theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta,
-        t_6fee2: 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi,
-        t_7d8b3: pre.theta_d_sq * w_E_3 * pre.cos_theta,
-        t_9a693: -(pre.theta_d_sq * w_E_3 * pre.cos_theta),
-        t_a0301: pre.theta_d_sq * pre.sin_theta * w_E_2,
-        t_a2066: -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi),
-        t_a605d: -(2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi),
+        t_a2066,
         t_a94db: (t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
             + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe),
-        t_c64a3: 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi,
-        t_c763b: 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi,
-        t_cea7c: 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi,
-        t_e0140: -(theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta),
-        t_12e1a: -(pre.t_34a92_sq * pre.cos_theta * cos_phi_bi),
-        t_148d8: pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r,
-        t_41005: -(pre.t_34a92_sq * pre.cos_theta * sin_phi_bi),
-        t_43655: pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r,
-        t_5dbd8: -(pre.t_34a92_sq * p.r * sin_phi_bi),
-        t_aab0f: 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi,
+        t_cea7c,
+        t_148d8,
+        t_2f17c,
+        t_43655,
+        t_5dbd8,
         t_b19b8: -((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
             - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9,
-        t_f021f,
-        t_f4900: -(pre.t_34a92_sq * pre.sin_theta * sin_phi_bi),
-        t_f9de1: -(pre.t_34a92_sq * pre.sin_theta * cos_phi_bi),
-        t_74bbd: -(pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421),
-        t_83fbc: theta_d * t_15737 * pre.cos_theta * cos_phi_bi,
-        t_84554: -(theta_d * t_5c2bf * pre.sin_theta),
-        t_9803a: -(theta_d * t_3ca1f * pre.cos_theta),
+        t_f00c0: pre.t_51e42 + t_5861a,
+        t_0dc2b,
+        t_766eb,
+        t_7bcbc,
         t_d62a9: Q_port.powi(2),
-        t_daa68: -(theta_d * pre.sin_theta * cos_phi_bi * t_ec421),
-        t_e82ce: -(t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi),
-        t_050aa: -(theta_d * t_7921a * own.Ip33 * sin_phi_bi),
-        t_21d35: theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi,
-        t_5af39: theta_d * t_7921a * own.Ip11 * sin_phi_bi,
-        t_6f79b: pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi,
-        t_7f413: pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi,
-        t_83f2d: t_39ba4 * t_7921a * own.Ip11,
-        t_89318: -(theta_d * t_7921a * pre.sin_theta),
-        t_9c82e: -(2.0 * theta_d * t_32537 * pre.sin_theta),
-        t_9fdeb: inv_sqrt_t_4983b,
-        t_a141f: 2.0 * theta_d * t_32537 * pre.sin_theta,
-        t_c9ce1: 2.0 * theta_d * pre.cos_theta * t_e8005,
-        t_eab2b: -(2.0 * theta_d * pre.cos_theta * t_e8005),
-        t_eeab8: -(theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi),
-        t_efbfc: -(theta_d * pre.cos_theta * t_7921a),
-        t_f2a17: -(t_39ba4 * t_7921a * own.Ip33),
-        t_fb6e8: -(pre.t_34a92 * t_39ba4 * sin_phi_bi),
-        t_45328: 2.0 * t_796d0_sq,
-        t_96e6c: -(2.0 * t_32537.powi(2)),
-        t_afced: -(2.0 * t_e8005.powi(2)),
-        t_b67ad: -(2.0 * t_796d0_sq),
-        s_E,
-        t_29d9c: 2.0 * t_5faad.powi(2),
-        t_5edac: -(pre.theta_d_sq * pre.cos_theta * s_E),
-        t_8e9ca: pre.theta_d_sq * pre.sin_theta * s_E,
+        t_3e8ab: -(pre.sin_theta * t_ae4f5 * cos_phi_bi * own.Ip11)
+            - t_58b02 * pre.sin_theta * own.Ip11 * sin_phi_bi
+            - t_28cb2 * pre.cos_theta * own.Ip33,
+        t_5edac,
+        t_7b345: t_28cb2 * pre.sin_theta * own.Ip33
+            - t_58b02 * pre.cos_theta * own.Ip11 * sin_phi_bi
+            - pre.cos_theta * t_ae4f5 * cos_phi_bi * own.Ip11,
+        t_8e9ca,
+        t_c72c6: t_ae4f5 * own.Ip11 * sin_phi_bi - t_58b02 * cos_phi_bi * own.Ip11,
         t_02439: pre.t_1a4ff
             + pre.t_456da
             + pre.t_60f7c
@@ -1335,11 +1898,9 @@ pub fn motion_i_reactions(
             + pre.e_barrel_2
             + pre.t_438eb
             + t_58694
+            + t_9dcc0
             + pre.rI_2
-            + t_bb589
-            - pre.sin_theta * own.rWP,
-        rE_3_sq,
-        t_e084c: -(0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())),
+            + t_bb589,
         t_0718c: t_08e7a
                 * p.Ac
                 * pre.cos_theta
@@ -1348,28 +1909,46 @@ pub fn motion_i_reactions(
                 * p.Ac
                 * pre.sin_theta
                 * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027),
+        t_45222,
+        t_4769d: pre.t_19089
+            + t_340ea
+            + pre.t_36533
+            + t_54cb7
+            + t_90af1
+            + t_b20ab
+            + t_b7267,
+        t_5d6f8: t_43a7c
+            + t_58694
+            + pre.t_9438f
+            + t_9dcc0
+            + pre.rI_2
+            + t_bb589
+            + t_be3d9,
+        t_8c24d: t_19dfa * pre.sin_theta * own.Ip33,
         V,
-        t_16c9e: inv_t_92daf_sq,
-        t_2811b: inv_t_92daf,
+        t_9bbab: t_83a46 + pre.t_baa6d + t_dc8c1,
+        t_c639a: -(t_19dfa * pre.cos_theta * own.Ip33),
+        t_13ebf: 0.5 * t_19dfa * V * pre.sin_theta * p.rho * pre.rp_sq,
         t_3bcce: inv_sqrt_t_92daf,
-        t_78750: -(0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq),
-        t_8bd8d: -(0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq),
-        t_a1565: -(2.0 * theta_d * t_3f4f3 * pre.sin_theta),
-        t_cf5cc: -(2.0 * theta_d * t_3f4f3 * pre.cos_theta),
-        t_0b793: cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05,
+        t_7bb21: -(0.5 * t_19dfa * pre.cos_theta * V * p.rho * pre.rp_sq),
+        t_a1565,
+        t_cf5cc,
         u_rod_3,
-        t_1049c: 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0,
+        t_2970d: -(pre.cos_theta * sin_phi_bi * t_d36e6),
+        t_423f6: -(cos_phi_bi * t_d36e6),
         t_4e4d0,
-        t_6edde: -(pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1),
         t_71bf6,
+        t_88187: -(pre.cos_theta * cos_phi_bi * t_d1a72),
+        t_8e387: -(pre.sin_theta * cos_phi_bi * t_d1a72),
         t_9864b,
-        t_9f9fd,
+        t_c234b: -(pre.sin_theta * sin_phi_bi * t_d36e6),
         t_d88d5,
+        t_db47f: sin_phi_bi * t_d1a72,
         t_dbd14,
+        t_ed8f8: inv_sqrt_t_92daf * own.rCR * t_d60d9,
         t_fadb0,
         u_rod_2,
         u_rod_1,
-        t_0f2e2: 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d,
         t_2cc62: t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6 + t_d88d5,
         t_2d4a0: pre.e_barrel_2
             + t_58694
@@ -1378,8 +1957,7 @@ pub fn motion_i_reactions(
             + pre.rI_2
             + t_bb589
             + pre.t_c999f,
-        t_4833d,
-        t_497b2,
+        t_2ecb9,
         t_713ba: t_4e4d0 + p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027,
         t_7b2e0: std::f64::consts::TAU
             * inv_h_bore
@@ -1392,10 +1970,11 @@ pub fn motion_i_reactions(
         t_89322: pre.minus_Lis
             + pre.t_11e26
             + pre.t_36533
-            + pre.sin_theta * cos_phi_bi * p.r
+            + t_54cb7
+            + t_b7267
             + pre.minus_Ry
-            + t_dbd14
-            - pre.cos_theta * s_E,
+            + t_dbd14,
+        t_a77e9,
         t_c131a: -(std::f64::consts::TAU
             * inv_h_bore
             * p.nu_oil
@@ -1412,169 +1991,76 @@ pub fn motion_i_reactions(
             + t_9864b
             + pre.sin_theta * s_E
             + pre.cos_theta * cos_phi_bi * p.r,
-        t_41cd5: 2.0 * inv_t_92daf * t_cf1d0_sq,
-        t_53597: 2.0 * t_4b05f.powi(2),
-        t_c8b3a: t_39ba4 * t_4833d * t_7921a * V * p.rho,
-        t_e868d: 2.0 * t_cf1d0_sq,
-        t_eb5fd: theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi,
+        t_21a0e: t_7ecf0
+            + pre.t_af328
+            + t_17d3c * inv_sqrt_t_92daf * own.rCR
+            - 0.5 * own.rCR * t_74f9a * t_9f9fd * w_E_1,
+        t_60c66: pre.e_flange_1
+            + t_50621
+            + inv_sqrt_t_92daf * own.rCR * t_84c2a
+            - 0.5 * own.rCR * t_74f9a * t_90b05 * t_9f9fd,
+        t_7d9ee: inv_sqrt_t_92daf * own.rCR * t_e0cd2
+            - 0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd,
+        t_a59d1: inv_sqrt_t_92daf * t_45222 * own.rCR
+            - 0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3,
+        t_f02bd: inv_sqrt_t_92daf * t_4097c * own.rCR
+            - 0.5 * t_57867 * own.rCR * t_9f9fd * rE_3,
+        t_fc233: t_2f17c * inv_sqrt_t_92daf * own.rCR
+            - 0.5 * t_57867 * own.rCR * t_9f9fd * w_E_1,
+        t_044f8: t_4833d * V * p.rho * t_ae4f5 * sin_phi_bi
+            - t_4833d * t_58b02 * V * p.rho * cos_phi_bi,
         t_0ebc1: -(t_6e171 * own.rCR * t_9f9fd * t_cf1d0),
         t_3730e: -(t_4b05f * t_6e171 * own.rCR * t_9f9fd),
-        t_37d80: -(sin_phi_i * t_6e171 * t_796d0 * t_9f9fd),
         t_3f3f1: -(t_6e171 * own.rCR * t_796d0 * t_9f9fd),
-        t_5c48e: cos_phi_i * t_4b05f * t_6e171 * t_9f9fd,
-        t_668e1: -(sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd),
-        t_7d994: -(4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0),
-        t_8eca6: -(t_6e171 * t_9f9fd * t_cf1d0),
-        t_9082c: -(cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1),
-        t_dbbeb: -(t_4b05f * t_6e171 * t_9f9fd),
-        t_f98fa: -(t_6e171 * t_796d0 * t_9f9fd),
-        t_1b6ea: 0.75 * t_23572 * t_6e171_sq * w_E_1,
+        t_4c617: inv_sqrt_t_92daf * own.rCR * t_f42e1,
+        t_5ee4c: -(t_4833d * V * pre.sin_theta * p.rho * t_ae4f5 * cos_phi_bi)
+            - t_4833d * t_58b02 * V * pre.sin_theta * p.rho * sin_phi_bi
+            - 0.5 * t_28cb2 * pre.cos_theta * V * p.rho * pre.rp_sq,
+        t_8466d: 0.5 * t_28cb2 * V * pre.sin_theta * p.rho * pre.rp_sq
+            - t_4833d * pre.cos_theta * V * p.rho * t_ae4f5 * cos_phi_bi
+            - t_4833d * t_58b02 * pre.cos_theta * V * p.rho * sin_phi_bi,
+        t_e5b66: t_26242 * inv_sqrt_t_92daf * own.rCR,
+        t_2072c: -(t_7f7af * pre.sin_theta * cos_phi_bi),
         t_2ce32: 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1,
-        t_352c4: 0.75 * t_23572 * t_6e171_sq * rE_3,
-        t_67834: inv_sqrt_t_63522,
+        t_2d7e4: -(pre.cos_theta * t_7f7af * cos_phi_bi),
+        t_3fc87: -(pre.cos_theta * t_7d374 * sin_phi_bi),
+        t_407a0: -(t_7d374 * pre.sin_theta * sin_phi_bi),
+        t_50c73: -(t_7d374 * cos_phi_bi),
         t_724af: 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3,
         t_92dff: 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05,
-        t_a42d9: 2.0 * rE_3_sq * t_45bdf * t_6e171_sq,
-        t_aab11: 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1,
-        t_b3ca0: -(0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05),
-        t_e58da: 0.75 * t_23572 * t_6e171_sq * t_90b05,
-        t_034b1: 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3,
-        t_0396e: cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1,
-        t_08589: 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3,
-        t_09061: pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3,
-        t_09b59: -(2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0),
-        t_14983: 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq,
-        t_1c0d8: cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_1c1c7: 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq,
-        t_1dd60: 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1,
-        t_23175: inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3,
-        t_2b0ba: -(2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0),
-        t_310f0: -(2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1),
-        t_35d27: -(2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0),
-        t_42a61: -(2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0),
-        t_461d8: -(4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0),
-        t_4a17c: 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0,
-        t_4e2bc: -(t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd),
-        t_4ec88: 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0,
-        t_50107: 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1,
-        t_5422f: t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd,
-        t_5c118: -(0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05),
-        t_63b5c: -(2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522),
-        t_6480c: -(2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_6a874: -(0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3),
-        t_88250: -(t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1),
-        t_90e22: -(2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1),
-        t_918af: 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq,
-        t_9db24: sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0,
-        t_9def6: -(2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3),
-        t_a0dde: -(2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0),
-        t_aa6e6: -(cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0),
-        t_b24bd: t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd,
-        t_bfd63: -(4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0),
-        t_c3db7: -(cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3),
-        t_c6ad3: 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3,
-        t_c7023: -(4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0),
-        t_ca575: 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1,
-        t_cc055: -(2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171),
-        t_d4845: 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3,
-        t_d5da7: sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_d7532,
-        t_d8884: 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0,
-        t_dbeaa: 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171,
-        t_e66ef: 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq,
-        t_f7dbb: 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3,
-        t_fb317: -(rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522),
-        t_feb42: -(rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522),
-        t_0270f,
-        t_b144c,
-        t_c4e4a: 2.0 * t_651ee.powi(2),
-        t_e9057,
-        t_00f68: -(cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532),
-        t_0d519: -(inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532),
-        t_0f5de: cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532,
-        t_16627: cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1,
-        t_189b9: -(rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532),
-        t_1e4ba: 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1,
-        t_21f1e: -(2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532),
-        t_3b042: sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532,
-        t_55b6e: sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532,
-        t_5a8ae: cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532,
-        t_5fef4: -(0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532),
-        t_6465d: rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532,
-        t_6bbe2: inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532,
-        t_71b1e: -(0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532),
-        t_8b6c9: inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532,
-        t_99acc: 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532,
-        t_99c78: rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532,
-        t_ae9fc: -(inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532),
-        t_b1826: -(inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1),
-        t_c4850: rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532,
-        t_cb8ab: inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532,
-        t_d8c8d: -(2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532),
-        t_e81ba: cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532,
-        t_efbd5: -(t_651ee * t_d4ea7 * t_d7532),
-        t_fa8a2: inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532,
-        t_fbafb: -(inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1),
-        t_fde78: -(inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1),
-        t_392be: 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1,
-        t_3d891: -(0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1),
-        t_4ef72: -(0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3),
-        t_5e6c9: 0.75 * t_497b2 * t_72554 * t_d4ea7_sq,
-        t_8764e: 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3,
-        t_9db23: 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq,
-        t_cf2fb: 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq,
-        t_d388e: -(0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3),
-        t_e9a1a: -(0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05),
-        t_0cbae: 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_0d039: -(0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3),
-        t_12bcd: -(sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_15ad1: -(0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532),
-        t_15ad5: inv_sqrt_t_92daf * t_4df74 * t_cf1d0,
-        t_26711: t_18298 * t_6373e,
-        t_285a5: t_41ad2 * t_499a6,
-        t_38e36: t_0587a * inv_sqrt_t_92daf * t_4b05f,
-        t_4e926: -(0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd),
-        t_4fe3b: -(0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1),
-        t_58cce: -(cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_61569: cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0,
-        t_6a3a9: 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_7f705: -(0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532),
-        t_93022: -(0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3),
-        t_93a0d: t_2beed * t_651ee * inv_sqrt_t_63522,
-        t_95b2d: inv_sqrt_t_92daf * t_41f7a * t_796d0,
-        t_a22c8: 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532,
-        t_acb29: t_289bf * t_651ee * inv_sqrt_t_63522,
-        t_b8d9a: -(0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3),
-        t_bf5dc: -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0),
-        t_c79d1: t_2beed * t_61f90,
-        t_cfeba: -(0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532),
-        t_d0c22: -(cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3),
-        t_db765: -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_dd69f: -(sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0),
-        t_e0253: 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532,
-        t_e2539: -(0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532),
-        t_e97ae: cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0,
-        t_1ce73: -(0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013),
-        t_41c01: t_289bf * own.ICR33 * t_fd013,
-        t_5205f: t_2beed * t_e4ede,
-        t_561ea: inv_sqrt_t_92daf * t_796d0 * t_fd013,
-        t_5bd7c: own.ICR11 * t_e4ede * t_fd013,
-        t_6b4f5: -(0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013),
-        t_84be0: -(own.ICR33 * t_e4ede * t_fd013),
-        t_95400: -(t_289bf * own.ICR11 * t_fd013),
-        t_956a2: inv_sqrt_t_92daf * t_4b05f * t_fd013,
-        t_a3843: t_6373e * t_e4ede,
-        t_ad8e9: inv_sqrt_t_92daf * t_cf1d0 * t_fd013,
-        t_e8666: t_41ad2 * t_e4ede,
-        t_ee354: -(0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013),
+        t_966fe: t_7f7af * sin_phi_bi,
+        t_82f59: -(0.5 * t_2ff3c * own.rCR * t_90b05 * t_9f9fd),
+        t_e5de3: -(0.5 * t_2ff3c * own.rCR * t_9f9fd * w_E_1),
+        t_eb7ab: -(0.5 * t_2ff3c * own.rCR * t_9f9fd * rE_3),
         w_ball_2,
         w_cup_1,
         w_cup_2,
         w_cup_3,
         w_ball_3,
         w_ball_1,
+        t_0832a: -(inv_sqrt_t_92daf * t_3bef0 * rE_3 * own.ICR33)
+            - t_0270f * t_6ad97 * own.ICR11
+            - t_497b2 * t_65cf7 * inv_sqrt_t_63522 * own.ICR11,
+        t_5a31f: sin_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3
+            - t_6ad97 * own.ICR11 * t_b144c
+            - inv_sqrt_t_92daf * t_3bef0 * own.ICR33 * w_E_1,
         t_6cfa0: 1.0 / (w_ball_1_sq + pre.w_slip_sq + w_ball_3_sq + w_ball_2_sq).sqrt(),
+        t_72bac: -(t_497b2 * inv_sqrt_t_63522 * own.ICR11 * t_f6a0b)
+            - inv_sqrt_t_92daf * t_4d826 * rE_3 * own.ICR33
+            - t_0270f * t_733a2 * own.ICR11,
+        t_9a0d0: sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
+            - inv_sqrt_t_92daf * t_4d826 * own.ICR33 * w_E_1
+            - t_733a2 * own.ICR11 * t_b144c,
+        t_b34cc: -(cos_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3)
+            - t_6ad97 * own.ICR11 * t_e9057
+            - inv_sqrt_t_92daf * t_3bef0 * t_90b05 * own.ICR33,
         t_d0eb9: 1.0 / (w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq + w_cup_2_sq).sqrt(),
+        t_f47d5: -(t_733a2 * own.ICR11 * t_e9057)
+            - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
+            - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33,
+        t_11f2a: -(inv_sqrt_t_92daf * t_a2811 * own.ICR33 * w_E_1),
+        t_a2a9d: -(inv_sqrt_t_92daf * t_a2811 * rE_3 * own.ICR33),
+        t_a3b1b: -(inv_sqrt_t_92daf * t_90b05 * t_a2811 * own.ICR33),
         t_6938f: if p.R_CR2 * t_f8e78 < 0.7 {
             0.0905 - 0.0716 * p.R_CR2 * t_f8e78
         } else {
@@ -1585,6 +2071,12 @@ pub fn motion_i_reactions(
         } else {
             0.04038
         },
+        t_09bfe: -(t_7cba9 * t_e9057),
+        t_321bf: -(t_7cba9 * t_b144c),
+        t_38bb7: -(t_0270f * t_7cba9),
+        t_405e2: t_2cc42 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3,
+        t_7dec4: -(cos_phi_i * t_2cc42 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3),
+        t_da008: -(t_2cc42 * t_497b2 * inv_sqrt_t_63522),
     };
 }
 /// Stage `member_i_reactions`, one of the family over `i`.
@@ -1592,7 +2084,7 @@ pub fn motion_i_reactions(
 /// What one member's reaction blocks, sums and friction share: computed once per member and
 /// instant, read by every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 987.
+/// From `family i / stage member_i_reactions`. Operations: 153.
 pub fn member_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -1608,520 +2100,99 @@ pub fn member_i_reactions(
     let phi_dd = q.phi[2];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let t_10aec = pre.t_1ee57 * mot.t_b0c6a * p.r;
-    let t_1daaf = -(pre.cos_theta * mot.t_b0c6a * p.r * theta_dd);
-    let t_34bac = pre.sin_theta * mot.t_b0c6a * p.r * theta_dd;
-    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * mot.t_cfc17;
-    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * mot.t_cfc17;
-    let t_c9f9e = -(mot.t_3678c * p.R * phi_dd);
-    let t_4a45b = -(pre.cos_theta * mot.s_E * theta_dd);
-    let t_e72ad = t_10aec
-        + mot.t_5dbd8
-        + pre.t_e9976
-        + mot.t_ee2fd
-        + pre.t_f7dbb
-        - mot.t_177df * p.R * phi_dd;
-    let t_fb0df = -(pre.sin_theta * mot.s_E * theta_dd);
-    let t_58209 = mot.t_84554
-        + (mot.t_613ff
-                + pre.cos_theta * mot.t_b0c6a * theta_dd
-                + mot.t_a605d
-                + mot.t_f9de1
-                - pre.t_1ee57 * pre.sin_theta * mot.t_cfc17)
-            * pre.cos_theta
-        + mot.t_9803a
-        - pre.sin_theta
-            * (mot.t_12e1a
-                + mot.t_8f815
-                + mot.t_c64a3
-                - pre.sin_theta * mot.t_b0c6a * theta_dd
-                - pre.t_1ee57 * pre.cos_theta * mot.t_cfc17);
-    let t_eb6aa = pre.t_1ee57 * mot.t_cfc17_sq
-        + mot.t_74bbd
-        + pre.cos_theta
-            * mot.t_b0c6a
-            * (mot.t_0b913
-                + mot.t_2386c
-                + mot.t_41005
-                + pre.t_1ee57 * pre.cos_theta * mot.t_b0c6a
-                - pre.sin_theta * mot.t_cfc17 * theta_dd)
-        + mot.t_83fbc
-        + mot.t_aab0f
-        + mot.t_daa68
-        + mot.t_e82ce
-        + pre.sin_theta
-            * mot.t_b0c6a
-            * (mot.t_6fee2
-                + mot.t_7d0ae
-                + pre.cos_theta * mot.t_cfc17 * theta_dd
-                + pre.t_1ee57 * pre.sin_theta * mot.t_b0c6a
-                + mot.t_f4900);
-    let t_5f68a = mot.t_cfc17_sq * theta_dd + t_58209 * mot.t_b0c6a + mot.t_c763b + mot.t_fb6e8;
-    let t_bb3e1 = t_58209 * pre.sin_theta * mot.t_cfc17
-        + mot.t_1daee
-        + mot.t_21d35
-        + mot.t_6f8d3
-        + pre.cos_theta * t_eb6aa
-        + mot.t_7f413
-        + mot.t_89318
-        + mot.t_e0140
-        - pre.sin_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
-    let t_cfb99 = t_58209 * pre.cos_theta * mot.t_cfc17
-        + mot.t_4e1c9
-        + mot.t_5bfe5
-        + mot.t_6a9e2
-        + mot.t_6f79b
-        + mot.t_eeab8
-        + mot.t_efbfc
-        - pre.sin_theta * t_eb6aa
-        - pre.cos_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
-    let t_0ea6b = pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99;
-    let t_21597 = t_5f68a * mot.t_b0c6a
-        + pre.cos_theta * t_cfb99 * mot.t_cfc17
-        + pre.sin_theta * t_bb3e1 * mot.t_cfc17;
-    let t_3f519 = pre.cos_theta * mot.t_b0c6a * t_cfb99
-        + pre.sin_theta * mot.t_b0c6a * t_bb3e1
-        - t_5f68a * mot.t_cfc17;
-    let t_480f0 = if pre.t_906eb > 0.0 {
-        let t_26672 = mot.t_148d8
-            + pre.t_1f474
-            + t_34bac
-            + pre.t_5f9e5
-            + pre.t_64963
-            + t_8e8af
-            + pre.t_96d0b
-            + mot.t_a2066
-            + mot.t_bef76
-            + t_c9f9e
-            + mot.t_f252b;
-        let t_bcbd4 = mot.t_103d5
-            + t_1daaf
-            + pre.t_2af67
-            + mot.t_43655
-            + t_4ca9e
-            + pre.t_6c72d
-            + pre.t_89106
-            + mot.t_cea7c;
-        let t_c3379 = 2.0
-            * (mot.t_9a693
-                + mot.t_9c82e
-                + mot.t_a0301
-                + pre.cos_theta * t_bcbd4
-                + mot.t_eab2b
-                - mot.w_E_3 * pre.sin_theta * theta_dd
-                - pre.cos_theta * mot.w_E_2 * theta_dd
-                - t_26672 * pre.sin_theta)
-            * mot.t_f021f;
-        mot.t_66186
-            + pre.cos_theta * mot.w_E_2 * theta_dd
-            + mot.t_7d8b3
-            + mot.w_E_3 * pre.sin_theta * theta_dd
-            + mot.t_a141f
-            + t_26672 * pre.sin_theta
-            + mot.t_c9ce1
-            + mot.t_e084c
-            + 0.5
-                * (mot.t_29d9c
-                    + mot.t_96e6c
-                    + mot.t_afced
-                    + mot.t_b67ad
-                    + t_c3379
-                    - 2.0 * t_e72ad * mot.w_E_1
-                    - 2.0 * t_26672 * mot.w_E_2
-                    - 2.0 * mot.w_E_3 * t_bcbd4)
-                * mot.t_9fdeb
-            - pre.cos_theta * t_bcbd4
-    } else {
-        let t_8beeb = (mot.t_48e18
-                    + mot.t_55fcb
-                    + mot.t_79b0b
-                    + 2.0 * mot.t_177df_sq * pre.cos_theta * pre.sin_theta * theta_dd
-                    + mot.t_c1ba6
-                    + mot.t_ea0dc
-                    - 2.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.sin_theta_sq)
-                * pre.R_sq
-            + pre.t_45584
-            + mot.t_60c27
-            + mot.t_61052
-            + 2.0
-                * p.R
-                * (mot.t_09f71
-                    + 4.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.t_6e500_sq
-                    + mot.t_37b41
-                    + mot.t_5aab3
-                    + mot.t_bf426
-                    + mot.t_d20c4
-                    - 2.0 * mot.t_177df_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd)
-                * p.r
-            + mot.t_a10a7
-            + mot.t_adf8e
-            + mot.t_cd7fb
-            + pre.t_d35e1
-            + mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
-            + pre.t_e4e39
-            + mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-            - mot.t_3678c * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
-        mot.t_3307a
-            + 0.5 * t_8beeb * mot.t_ea1b5
-            + mot.t_5efaa
-            + pre.t_75c8b
-            + mot.t_95f6c
-            + pre.t_c183b
-            + mot.t_177df * p.R * pre.cos_theta * theta_dd
-            + mot.t_f90b6
-            - mot.t_3678c * p.R * phi_dd * pre.sin_theta
-    };
-    let t_3c038 = -(t_480f0 * pre.sin_theta);
-    let t_525cd = mot.t_050aa + mot.t_5af39 + t_21597 * own.Ip11;
-    let t_62f2f = t_480f0 * pre.cos_theta;
-    let t_a2c3b = mot.t_8bd8d + t_21597 * mot.t_4833d * mot.V * p.rho + mot.t_eb5fd;
-    let t_d10e5 = t_3f519 * own.Ip11 + mot.t_83f2d + mot.t_f2a17;
-    let t_f5872 = t_3f519 * mot.t_4833d * mot.V * p.rho + mot.t_78750 + mot.t_c8b3a;
-    let t_793e0 = mot.t_148d8
-        + pre.t_1f474
-        + t_34bac
-        + t_3c038
-        + t_4a45b
-        + pre.t_5f9e5
-        + pre.t_64963
-        + t_8e8af
-        + mot.t_8e9ca
-        + pre.t_96d0b
-        + mot.t_a2066
-        + mot.t_bef76
-        + t_c9f9e
-        + mot.t_cf5cc
-        + mot.t_f252b;
-    let t_f07e9 = mot.t_103d5
-        + t_1daaf
-        + pre.t_2af67
-        + mot.t_43655
-        + t_4ca9e
-        + mot.t_5edac
-        + t_62f2f
-        + pre.t_6c72d
-        + pre.t_89106
-        + mot.t_a1565
-        + mot.t_cea7c
-        + t_fb0df;
-    let t_01443 = 2.0 * mot.rE_3 * t_f07e9
-        + mot.t_45328
-        + mot.t_53597
-        + 2.0 * t_793e0 * mot.t_90b05
-        + mot.t_e868d
-        + 2.0 * t_e72ad * mot.w_E_1;
-    let t_42cc1 = mot.t_0b793
-        + mot.t_0f2e2
-        + mot.t_1049c
-        + mot.t_37d80
-        + mot.t_5c48e
-        + mot.t_668e1
-        + mot.t_3678c * mot.t_3bcce * t_e72ad
-        + mot.t_6edde
-        + 0.5 * t_01443 * mot.t_177df * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_177df * mot.t_3bcce * phi_dd * mot.w_E_1
-        + mot.t_9082c
-        + mot.t_aab11
-        + mot.t_b3ca0
-        + mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_90b05
-        - mot.t_177df * mot.t_3bcce * t_793e0
-        - 0.5 * t_01443 * mot.t_3678c * mot.t_9f9fd * mot.w_E_1;
-    let t_797b0 = (mot.t_1b6ea
-                + mot.t_3bcce * t_e72ad
-                + mot.t_f98fa
-                - 0.5 * t_01443 * mot.t_9f9fd * mot.w_E_1)
-            * mot.t_b144c
-        + mot.t_26711
-        + mot.t_285a5
-        + mot.t_0270f
-            * (mot.t_3bcce * t_f07e9
-                + mot.t_352c4
-                + mot.t_8eca6
-                - 0.5 * t_01443 * mot.t_9f9fd * mot.rE_3)
-        + (mot.t_3bcce * t_793e0
-                + mot.t_dbbeb
-                + mot.t_e58da
-                - 0.5 * t_01443 * mot.t_90b05 * mot.t_9f9fd)
-            * mot.t_e9057
-        + mot.t_c79d1;
-    let t_fa38f = mot.t_41cd5
-        + 2.0 * mot.t_2811b * mot.rE_3 * t_f07e9
-        + mot.t_7d994
-        + 2.0 * t_42cc1 * mot.t_497b2
-        + mot.t_a42d9
-        + mot.t_c4e4a
-        - t_01443 * mot.rE_3_sq * mot.t_16c9e;
-    let t_22ddc = mot.t_0d519
-        + mot.t_14983
-        + mot.t_189b9
-        + mot.t_1e4ba
-        + mot.t_392be
-        + mot.t_4a17c
-        + mot.t_4e2bc
-        + mot.t_4ec88
-        + mot.t_50107
-        + 2.0 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_f07e9
-        + mot.t_88250
-        + mot.rE_3_sq * mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834
-        + mot.t_bfd63
-        + mot.t_c4850
-        + mot.t_cc055
-        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_e72ad
-        + mot.t_cf2fb
-        + mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.w_E_1
-        + mot.t_d8c8d
-        + mot.t_e66ef
-        + mot.t_fb317
-        + mot.t_fbafb
-        - 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
-        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834
-        - 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_d7532 * t_fa38f * mot.w_E_1
-        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * mot.t_d7532 * t_fa38f;
-    let t_3a9a9 = mot.t_034b1
-        + mot.t_0396e
-        + mot.t_08589
-        + mot.t_16627
-        + mot.t_1dd60
-        + mot.t_23175
-        + mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        + mot.t_310f0
-        + mot.t_35d27
-        + mot.t_3d891
-        + mot.t_42a61
-        + mot.t_4ef72
-        + t_01443 * mot.t_16c9e * mot.t_177df * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        + mot.t_5a8ae
-        + mot.t_6480c
-        + 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * mot.t_d7532 * t_fa38f
-        + mot.t_90e22
-        + mot.t_9def6
-        + mot.t_a0dde
-        + mot.t_ae9fc
-        + mot.t_b1826
-        + mot.t_c6ad3
-        + mot.t_ca575
-        + mot.t_cb8ab
-        + mot.t_d4845
-        + t_01443 * mot.t_16c9e * mot.t_3678c * mot.t_67834 * mot.t_90b05 * mot.rE_3
-        + mot.t_d8884
-        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * mot.t_d7532 * t_fa38f * mot.w_E_1
-        + mot.t_e81ba
-        + mot.t_fa8a2
-        + mot.t_fde78
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_e72ad
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * t_f07e9 * mot.w_E_1
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * t_793e0 * mot.rE_3
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05 * t_f07e9
-        - mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834 * mot.t_90b05 * mot.rE_3;
-    let t_5e543 = mot.t_1c1c7
-        + mot.t_21f1e
-        + 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * mot.t_d7532 * t_fa38f
-        + mot.t_461d8
-        + mot.t_5422f
-        + mot.t_5c118
-        + mot.t_5fef4
-        + 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_63b5c
-        + mot.t_6465d
-        + mot.t_6bbe2
-        + mot.t_8b6c9
-        + mot.t_918af
-        + mot.t_99c78
-        + mot.t_9db23
-        + mot.t_b24bd
-        + mot.t_c7023
-        + 2.0 * mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_f07e9
-        + mot.t_dbeaa
-        + mot.t_e9a1a
-        + mot.t_feb42
-        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834
-        - mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.t_90b05
-        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * mot.t_d7532 * t_fa38f
-        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_793e0
-        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834;
-    let t_89bc8 = mot.t_00f68
-        + mot.t_2b0ba
-        + mot.t_3b042
-        + mot.t_8764e
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_f07e9
-        + mot.t_99acc
-        + mot.t_aa6e6
-        + mot.t_c3db7
-        + mot.t_d5da7
-        + mot.t_f7dbb
-        - 0.5 * t_01443 * mot.t_177df * mot.t_67834 * mot.t_9f9fd * mot.rE_3
-        - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
-        - mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
-    let t_8b482 = mot.t_09061
-        + mot.t_09b59
-        + mot.t_0f5de
-        + mot.t_1c0d8
-        + 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
-        + mot.t_55b6e
-        + mot.t_6a874
-        + mot.t_71b1e
-        + mot.t_9db24
-        + 0.5 * t_01443 * mot.t_3678c * mot.t_67834 * mot.t_9f9fd * mot.rE_3
-        + mot.t_d388e
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_f07e9
-        - mot.t_177df * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
-    let t_7477b = mot.t_12bcd
-        + t_3a9a9 * mot.t_497b2 * mot.t_67834
-        + mot.t_177df * t_22ddc * mot.t_3bcce * mot.t_67834 * mot.rE_3
-        + mot.t_61569
-        + mot.t_6a3a9
-        + mot.t_93022
-        + mot.t_93a0d
-        + mot.t_a22c8
-        + mot.t_cfeba
-        + mot.t_d0c22
-        + mot.t_dd69f
-        + mot.t_e2539
-        - mot.t_3678c * mot.t_3bcce * t_5e543 * mot.t_67834 * mot.rE_3;
-    let t_baaa6 = mot.t_15ad5
-        + mot.t_38e36
-        + mot.t_3bcce * t_8b482 * mot.w_E_1
-        + mot.t_4e926
-        + mot.t_4fe3b
-        + mot.t_3bcce * t_89bc8 * mot.t_90b05
-        + mot.t_95b2d
-        + mot.t_3bcce
-            * mot.rE_3
-            * (mot.t_5e6c9
-                + t_42cc1 * mot.t_67834
-                + mot.t_efbd5
-                - 0.5 * mot.t_497b2 * mot.t_d7532 * t_fa38f)
-        + mot.t_b8d9a;
-    let t_5baaa = mot.t_0cbae
-        + mot.t_1ce73
-        + mot.t_3bcce * t_7477b * mot.w_E_1
-        + mot.t_561ea
-        + mot.t_58cce
-        + mot.t_a3843
-        + mot.t_bf5dc
-        + mot.t_b144c * t_baaa6
-        + mot.t_e0253
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3;
-    let t_5c555 = mot.t_3bcce * t_7477b * mot.t_90b05
-        + mot.t_0d039
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3
-        + t_baaa6 * mot.t_e9057
-        + mot.t_7f705
-        + mot.t_956a2
-        + mot.t_db765
-        + mot.t_e8666
-        + mot.t_e97ae
-        + mot.t_ee354;
-    let t_a7ece = mot.t_15ad1
-        + mot.t_0270f * t_baaa6
-        + mot.t_5205f
-        + mot.t_6b4f5
-        + mot.t_3bcce * t_7477b * mot.rE_3
-        + mot.t_497b2 * mot.t_67834 * t_797b0
-        + mot.t_acb29
-        + mot.t_ad8e9;
-    let t_39edb = mot.t_3bcce * t_a7ece * mot.rE_3
-        + mot.t_3bcce * t_5baaa * mot.w_E_1
-        + mot.t_3bcce * t_5c555 * mot.t_90b05;
-    let t_3eef0 = mot.t_41c01
-        + own.ICR11 * (t_5c555 * mot.t_e9057 + mot.t_0270f * t_a7ece + t_5baaa * mot.t_b144c)
-        + mot.t_95400;
-    let t_cb4c4 = (mot.t_177df * mot.t_3bcce * t_5c555 * mot.t_67834 * mot.rE_3
-                + mot.t_497b2 * mot.t_67834 * t_a7ece
-                - mot.t_3678c * mot.t_3bcce * t_5baaa * mot.t_67834 * mot.rE_3)
-            * own.ICR11
-        + mot.t_5bd7c
-        + mot.t_84be0;
     *out = crate::MemberIReactions {
         t_7f899: mot.t_148d8
-            + pre.t_1b855
-            + t_34bac
-            + pre.t_61c5e
+            + mot.t_b28ef * theta_dd
+            + mot.t_7bcbc
             + pre.t_8b067
-            + t_8e8af
             + mot.t_a2066
+            + pre.t_08f12 * phi_dd * pre.cos_theta * p.r * mot.t_cfc17
             + mot.t_bef76
             + pre.t_c8dbd,
-        t_8c3af: t_10aec + mot.t_5dbd8,
-        t_e250a: mot.t_103d5
-            + t_1daaf
+        t_8c3af: mot.t_5dbd8
+            + mot.t_766eb
+            + pre.t_08f12 * phi_dd * mot.t_b0c6a * p.r
+            + pre.t_16ab9 * mot.t_b0c6a * p.r * theta_dd,
+        t_e250a: mot.t_0dc2b
+            + mot.t_103d5
             + mot.t_43655
-            + t_4ca9e
-            + pre.t_5aae9
+            + mot.t_ed66a * theta_dd
             + pre.t_8339c
             + pre.t_a59ba
-            + pre.t_a5b1c
-            + mot.t_cea7c,
-        t_50f1b: t_10aec + mot.t_5dbd8 + pre.t_e9976,
-        t_5d6d7: mot.t_cfc17 * t_d10e5 - t_525cd * mot.t_b0c6a,
-        t_728e6: -(t_525cd * pre.sin_theta * mot.t_cfc17)
-            - pre.sin_theta * mot.t_b0c6a * t_d10e5
-            - t_0ea6b * pre.cos_theta * own.Ip33,
-        t_c4a76: t_0ea6b * pre.sin_theta * own.Ip33
-            - pre.cos_theta * mot.t_b0c6a * t_d10e5
-            - t_525cd * pre.cos_theta * mot.t_cfc17,
+            + mot.t_cea7c
+            + pre.t_08f12 * phi_dd * pre.sin_theta * p.r * mot.t_cfc17,
+        t_50f1b: phi_dd * mot.t_f00c0 + mot.t_5dbd8 + mot.t_766eb + mot.t_2f17c * theta_dd + pre.t_d8d6a,
+        t_5d6d7: mot.t_423f6 + mot.t_c72c6 * theta_dd + mot.t_db47f,
+        t_728e6: mot.t_3e8ab * theta_dd
+            + mot.t_8e387
+            + mot.t_c234b
+            + mot.t_c639a
+            - pre.t_08f12 * phi_dd * pre.cos_theta * own.Ip33,
+        t_c4a76: mot.t_7b345 * theta_dd
+            + mot.t_2970d
+            + mot.t_88187
+            + mot.t_8c24d
+            + pre.t_08f12 * phi_dd * pre.sin_theta * own.Ip33,
         t_6537c: mot.t_148d8
-            + pre.t_1f474
-            + t_34bac
-            + t_3c038
-            + t_4a45b
-            + pre.t_5f9e5
+            + mot.t_4769d * theta_dd
             + mot.t_6e161
-            + t_8e8af
+            + mot.t_7bcbc
             + mot.t_8e9ca
             + pre.t_96d0b
             + mot.t_a2066
+            + mot.t_a77e9
             + mot.t_bef76
-            + mot.t_cf5cc
-            - pre.cos_theta * own.rWP * theta_dd,
-        t_ddc4b: mot.t_103d5
-            + t_1daaf
-            + pre.t_2af67
+            + phi_dd * mot.t_9bbab
+            + pre.t_cb311
+            + mot.t_cf5cc,
+        t_ddc4b: mot.t_0dc2b
+            + mot.t_103d5
+            + mot.t_2ecb9
+            + mot.t_5d6f8 * theta_dd
             + mot.t_43655
-            + t_4ca9e
+            + pre.t_5503f
             + mot.t_5edac
-            + t_62f2f
             + mot.t_65bd2
             + pre.t_6c72d
-            + pre.t_89106
             + mot.t_a1565
-            + mot.t_cea7c
-            + t_fb0df
-            - pre.sin_theta * own.rWP * theta_dd,
-        t_12d77: -(0.5 * t_0ea6b * pre.cos_theta * mot.V * p.rho * pre.rp_sq)
-            - pre.sin_theta * mot.t_b0c6a * t_f5872
-            - pre.sin_theta * t_a2c3b * mot.t_cfc17,
-        t_e3957: 0.5 * t_0ea6b * mot.V * pre.sin_theta * p.rho * pre.rp_sq
-            - pre.cos_theta * t_a2c3b * mot.t_cfc17
-            - pre.cos_theta * mot.t_b0c6a * t_f5872,
-        t_e654a: mot.t_cfc17 * t_f5872 - t_a2c3b * mot.t_b0c6a,
+            + mot.t_45222 * phi_dd
+            + mot.t_cea7c,
+        t_12d77: mot.t_5ee4c * theta_dd
+            + mot.t_2072c
+            + mot.t_407a0
+            + mot.t_7bb21
+            - 0.5 * pre.t_08f12 * phi_dd * pre.cos_theta * mot.V * p.rho * pre.rp_sq,
+        t_e3957: mot.t_13ebf
+            + mot.t_2d7e4
+            + mot.t_3fc87
+            + mot.t_8466d * theta_dd
+            + 0.5 * pre.t_08f12 * phi_dd * mot.V * pre.sin_theta * p.rho * pre.rp_sq,
+        t_e654a: mot.t_50c73 + mot.t_044f8 * theta_dd + mot.t_966fe,
         t_0492d: mot.t_0ebc1
-            + mot.t_3bcce * own.rCR * t_f07e9
             + mot.t_724af
-            - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.rE_3,
+            + phi_dd * mot.t_a59d1
+            + mot.t_f02bd * theta_dd
+            + mot.t_e5b66
+            + mot.t_eb7ab,
         t_09441: mot.t_2ce32
-            + mot.t_3bcce * own.rCR * t_e72ad
             + mot.t_3f3f1
-            + mot.t_177df * p.R * phi_dd
-            + pre.t_8e7bc
-            + mot.t_f50dc
-            - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.w_E_1,
-        t_5515e: mot.t_3bcce * own.rCR * t_793e0
-            + pre.t_35f1c
+            + pre.t_a05a0
+            + theta_dd * mot.t_fc233
+            + mot.t_21a0e * phi_dd
+            + mot.t_e5de3
+            + mot.t_ed8f8
+            + mot.t_f50dc,
+        t_5515e: phi_dd * mot.t_60c66
             + mot.t_3730e
-            + mot.t_3678c * p.R * phi_dd
+            + mot.t_4c617
+            + mot.t_7d9ee * theta_dd
+            + mot.t_82f59
             + mot.t_92dff
             + mot.t_9cb66
-            - 0.5 * t_01443 * own.rCR * mot.t_90b05 * mot.t_9f9fd,
-        t_3c1d7: -(mot.t_0270f * t_3eef0)
-            - mot.t_497b2 * mot.t_67834 * t_cb4c4
-            - t_39edb * mot.t_3bcce * mot.rE_3 * own.ICR33,
-        t_54bd1: -(t_39edb * mot.t_3bcce * mot.t_90b05 * own.ICR33)
-            - t_3eef0 * mot.t_e9057
-            - mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_cb4c4,
-        t_b8727: mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_cb4c4
-            - t_39edb * mot.t_3bcce * own.ICR33 * mot.w_E_1
-            - t_3eef0 * mot.t_b144c,
+            + pre.t_ba79e,
+        t_3c1d7: mot.t_38bb7 + mot.t_0832a * phi_dd + mot.t_a2a9d + mot.t_72bac * theta_dd + mot.t_da008,
+        t_54bd1: mot.t_09bfe + mot.t_f47d5 * theta_dd + mot.t_7dec4 + mot.t_a3b1b + phi_dd * mot.t_b34cc,
+        t_b8727: mot.t_11f2a + mot.t_321bf + mot.t_405e2 + phi_dd * mot.t_5a31f + mot.t_9a0d0 * theta_dd,
     };
 }
 /// Stage `prelude_i_dynamics`, one of the family over `i`.
@@ -2158,9 +2229,9 @@ pub fn prelude_i_dynamics(
     let t_c3f30 = p.barrel_unbalance_phase.cos();
     let t_e2edd = p.barrel_unbalance_phase.sin();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let r_sq = p.r.powi(2);
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let cos_theta_sq = cos_theta.powi(2);
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
@@ -2169,15 +2240,13 @@ pub fn prelude_i_dynamics(
     let t_937ca = L_KI * sin_theta;
     let rI_2 = -(L_KI * sin_theta);
     let L_KI_sq = L_KI.powi(2);
-    let plate_2 = -(sin_theta * p.LYtoVP);
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_4829c = sin_theta_sq * L_KI_sq;
-    let t_4e955 = phi_d_sq * sin_phi * sin_ecc_flange_phase - phi_d_sq * cos_ecc_flange_phase * cos_phi;
     let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
-    let t_b64d9 = -(phi_d_sq * sin_ecc_flange_phase * cos_phi) - phi_d_sq * cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
     let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
@@ -2208,6 +2277,8 @@ pub fn prelude_i_dynamics(
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_2d02e = sin_ecc_barrel_phase * cos_theta * cos_phi_b;
+    let t_3f639 = cos_theta * sin_phi_b * cos_ecc_barrel_phase;
     let sin_phi_b_sq = sin_phi_b.powi(2);
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
     let t_16ab9 = if cv_exact > 0.0 {
@@ -2225,8 +2296,10 @@ pub fn prelude_i_dynamics(
         0.0
     };
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_09c26 = sin_ecc_barrel_phase * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * cos_ecc_barrel_phase
+    let e_barrel_2 = p.ecc_barrel * (t_2d02e + t_3f639);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_09c26 = t_2d02e
+        + t_3f639
         + t_16ab9 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
         - sin_ecc_barrel_phase * t_16ab9 * sin_phi_b * sin_theta;
     let t_0bf9e = t_16ab9 * sin_theta * cos_phi_b * t_c3f30
@@ -2322,21 +2395,23 @@ pub fn prelude_i_dynamics(
         - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
         - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase;
     *out = crate::PreludeIDynamics {
+        inv_N: 1.0 / p.N,
         inv_Mos,
+        LCR_sq: p.LCR.powi(2),
         cos_theta,
         sin_theta,
+        minus_Ry: -p.Ry,
         R_sq: p.R.powi(2),
         rp_sq: p.rp.powi(2),
-        r_sq: p.r.powi(2),
-        t_06523: p.LC2 * sin_theta,
-        cos_theta_sq,
+        r_sq,
+        t_1a298: -(cos_theta * rK_3),
+        cos_theta_sq: cos_theta.powi(2),
         t_36533: -(cos_theta * L_KI),
         t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
         t_438eb: p.rOSz * sin_theta,
         t_60f7c,
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
         t_6e500: sin_half_theta,
-        t_75c8b: theta_d_sq * cos_theta * rK_3,
         t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
         t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
         t_8d4ad: half_theta.cos(),
@@ -2347,26 +2422,22 @@ pub fn prelude_i_dynamics(
         t_a65b1: p.rOSz * cos_theta,
         rI_2,
         t_b28ff: sin_theta * rK_3,
+        minus_r_sq: -r_sq,
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
-        t_dac2e: -(cos_theta * p.LYtoVP),
-        t_df3ce: cos_theta * p.LC2,
-        plate_2,
         t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
+        t_365b2: -(rK_3_sq * sin_theta_sq),
         t_6e500_sq: sin_half_theta.powi(2),
         t_a8240: p.r - p.R * cos_theta,
-        t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
-        t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         e_flange_2,
         t_178d2: -(p.shaft_unbalance * inv_MMS * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)),
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
         e_flange_1,
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_a05a0: t_4e955 * p.ecc_flange,
+        t_a05a0: (phi_d_sq * sin_phi * sin_ecc_flange_phase - phi_d_sq * cos_ecc_flange_phase * cos_phi) * p.ecc_flange,
         t_af328: t_b0940 * p.ecc_flange,
-        t_ba328: -(t_b64d9 * p.ecc_flange),
-        t_ba79e: t_b64d9 * p.ecc_flange,
-        t_bed56: -(t_4e955 * p.ecc_flange),
+        t_ba79e: (-(phi_d_sq * sin_ecc_flange_phase * cos_phi) - phi_d_sq * cos_ecc_flange_phase * sin_phi) * p.ecc_flange,
         t_c5e6b: -(t_b0940 * p.ecc_flange),
+        t_c999f: -(p.ecc_flange * t_e24f0),
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         t_27e3c: sin_phi_b * sin_theta * cos_phi_b,
         t_2e831: cos_theta * sin_phi_b * cos_phi_b,
@@ -2374,9 +2445,11 @@ pub fn prelude_i_dynamics(
         t_16ab9,
         t_59546: cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b,
         t_85465: -sin_phi_b_sq,
+        e_barrel_2,
         t_10ab8: -(t_08f12 * cos_theta),
         t_79c51: t_08f12 * sin_theta,
         t_16ab9_sq: t_16ab9.powi(2),
+        e_barrel_3,
         t_08f12_sq: t_08f12.powi(2),
         t_4407a,
         t_9fa20,
@@ -2404,7 +2477,6 @@ pub fn prelude_i_dynamics(
         t_e5484: -(p.ecc_barrel * t_5472c),
         t_b94d3: inv_Mos * t_86185 * p.barrel_unbalance - p.rOSz * cos_theta,
         t_c551c: t_0bf9e * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
-        t_f42f9,
         t_0057d: -(t_08643 * cos_phi_b),
         t_22b9d: sin_theta * t_e3b03,
         t_4bf8b: -(t_08643 * sin_phi_b * sin_theta),
@@ -2431,10 +2503,10 @@ pub fn prelude_i_dynamics(
 /// What one member's dynamics compute before they read its reactions and accelerations: computed
 /// once per member and instant, read by every iterate of the accelerations.
 ///
-/// From `family i / stage member_i_dynamics`. Operations: 2205.
+/// From `family i / stage member_i_dynamics`. Operations: 1304.
 pub fn member_i_dynamics(
     p: &crate::Params,
-    _q: &crate::Coords,
+    q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
@@ -2444,596 +2516,275 @@ pub fn member_i_dynamics(
     i: usize,
     out: &mut crate::MemberIDynamics,
 ) {
+    let phi = q.phi[0];
     let own = p.member_i(i);
-    let t_0dc2b = pre.sin_theta * p.r * mot.t_cfc17 * pre.t_f42f9;
-    let t_17061 = -(mot.t_3678c * p.R);
-    let t_50621 = mot.t_3678c * p.R;
+    let i = i as f64;
+    let t_cfc17_sq = mot.t_cfc17.powi(2);
     let t_54cb7 = pre.sin_theta * mot.t_b0c6a * p.r;
     let t_5861a = pre.t_08f12 * mot.t_b0c6a * p.r;
     let t_58694 = -(pre.cos_theta * mot.t_b0c6a * p.r);
-    let t_766eb = mot.t_b0c6a * p.r * pre.t_f42f9;
     let t_78f67 = -(pre.cos_theta * mot.t_b0c6a * mot.t_cfc17);
     let t_7abb2 = -(pre.sin_theta * mot.t_b0c6a * mot.t_cfc17);
-    let t_7bcbc = pre.cos_theta * p.r * mot.t_cfc17 * pre.t_f42f9;
-    let t_7ecf0 = mot.t_177df * p.R;
     let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * mot.t_cfc17;
     let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17;
-    let t_9dcc0 = -(pre.sin_theta * own.rWP);
-    let t_b20ab = -(pre.cos_theta * own.rWP);
-    let t_b4c6f = pre.t_16ab9 * mot.t_b0c6a * p.r;
+    let t_a93fe = -(pre.sin_theta * mot.t_b0c6a * p.r);
     let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * mot.t_cfc17;
     let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * mot.t_cfc17;
-    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - mot.t_177df * p.R;
-    let t_2f17c = pre.t_9e130 + t_b4c6f;
-    let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
-    let t_b7267 = -(pre.cos_theta * mot.s_E);
-    let t_bb589 = -(pre.sin_theta * mot.s_E);
-    let t_d60d9 = mot.t_5dbd8 + t_766eb + pre.t_bed56 + pre.t_d8d6a + mot.t_ee2fd;
-    let n_rod_1 = -(mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3);
-    let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
-    let t_f00c0 = pre.t_51e42 + t_5861a;
-    let t_3290b = t_2f17c * mot.t_3bcce * own.rCR;
-    let t_b4f1f = t_17d3c * mot.t_3bcce * own.rCR;
-    let t_2cef0 = mot.t_cfc17_sq * pre.t_f42f9
-        + (mot.t_6fee2 + mot.t_7d0ae + pre.sin_theta * mot.t_b0c6a * pre.t_f42f9 + mot.t_f4900)
-            * pre.sin_theta
-            * mot.t_b0c6a
-        + pre.cos_theta
-            * mot.t_b0c6a
-            * (mot.t_0b913 + mot.t_2386c + mot.t_41005 + pre.cos_theta * mot.t_b0c6a * pre.t_f42f9)
-        + mot.t_74bbd
-        + mot.t_83fbc
-        + mot.t_aab0f
-        + mot.t_daa68
-        + mot.t_e82ce;
-    let t_5568b = pre.t_16ab9 * mot.t_cfc17_sq
+    let t_3290b = mot.t_2f17c * mot.t_3bcce * own.rCR;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+    let rE_3_sq = mot.rE_3.powi(2);
+    let t_5568b = pre.t_16ab9 * t_cfc17_sq
         + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * mot.t_b0c6a - pre.sin_theta * mot.t_cfc17) * mot.t_b0c6a
         + pre.sin_theta * mot.t_b0c6a * (mot.t_4defa + pre.t_16ab9 * pre.sin_theta * mot.t_b0c6a);
-    let t_60857 = (mot.t_613ff + mot.t_a605d + mot.t_f9de1 - pre.sin_theta * mot.t_cfc17 * pre.t_f42f9) * pre.cos_theta
-        + mot.t_84554
-        + mot.t_9803a
-        - pre.sin_theta * (mot.t_12e1a + mot.t_8f815 + mot.t_c64a3 - pre.cos_theta * mot.t_cfc17 * pre.t_f42f9);
+    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let t_e4b3e = pre.cos_theta * (mot.t_cc771 - pre.t_16ab9 * pre.sin_theta * mot.t_cfc17)
         - (-(pre.sin_theta * mot.t_b0c6a) - pre.t_16ab9 * pre.cos_theta * mot.t_cfc17) * pre.sin_theta;
     let t_151c2 = t_5568b * pre.cos_theta;
+    let cos_phi_i = phi_i.cos();
     let t_1e988 = -(t_5568b * pre.sin_theta);
+    let sin_phi_i = phi_i.sin();
     let t_9e325 = mot.t_b0c6a * t_e4b3e;
     let t_d7075 = pre.sin_theta * mot.t_cfc17 * t_e4b3e;
     let t_f9745 = pre.cos_theta * mot.t_cfc17 * t_e4b3e;
-    let t_2f95b = mot.t_cfc17_sq + t_9e325;
+    let t_17061 = -(sin_phi_i * p.R);
+    let t_2f95b = t_cfc17_sq + t_9e325;
     let t_377d0 = t_1e988 + t_78f67 + t_f9745;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_5a72e = t_151c2 + t_7abb2 + t_d7075;
-    let t_8c0ca = mot.t_1daee
-        + mot.t_21d35
-        + mot.t_6f8d3
-        + t_60857 * pre.sin_theta * mot.t_cfc17
-        + mot.t_7f413
-        + mot.t_89318
-        + t_2cef0 * pre.cos_theta
-        + mot.t_e0140;
-    let t_94259 = t_60857 * mot.t_b0c6a + mot.t_c763b + mot.t_fb6e8;
-    let t_efdcb = mot.t_4e1c9
-        + t_60857 * pre.cos_theta * mot.t_cfc17
-        + mot.t_5bfe5
-        + mot.t_6a9e2
-        + mot.t_6f79b
-        + mot.t_eeab8
-        + mot.t_efbfc
-        - t_2cef0 * pre.sin_theta;
-    let t_19dfa = pre.cos_theta * t_8c0ca - pre.sin_theta * t_efdcb;
-    let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
-    let t_58b02 = t_5a72e * pre.sin_theta * mot.t_cfc17
-        + t_377d0 * pre.cos_theta * mot.t_cfc17
-        + t_2f95b * mot.t_b0c6a;
-    let t_5e0f0 = t_94259 * mot.t_b0c6a
-        + t_8c0ca * pre.sin_theta * mot.t_cfc17
-        + pre.cos_theta * mot.t_cfc17 * t_efdcb;
-    let t_ae4f5 = t_377d0 * pre.cos_theta * mot.t_b0c6a
-        + t_5a72e * pre.sin_theta * mot.t_b0c6a
-        - t_2f95b * mot.t_cfc17;
-    let t_fc7e6 = t_8c0ca * pre.sin_theta * mot.t_b0c6a
-        + pre.cos_theta * mot.t_b0c6a * t_efdcb
-        - t_94259 * mot.t_cfc17;
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_b4f1f = t_17d3c * mot.t_3bcce * own.rCR;
+    let w_E_1_sq = mot.w_E_1.powi(2);
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.minus_r_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
     let t_18177 = if pre.t_906eb > 0.0 {
         let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
         let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
         let t_4f3dd = 2.0
-                * mot.t_f021f
+                * t_f021f
                 * (t_4818e * pre.cos_theta
-                    - mot.w_E_3 * pre.sin_theta
-                    - pre.cos_theta * mot.w_E_2
+                    - w_E_3 * pre.sin_theta
+                    - pre.cos_theta * w_E_2
                     - t_0315b * pre.sin_theta)
-            - 2.0 * t_4818e * mot.w_E_3
-            - 2.0 * t_2f17c * mot.w_E_1
-            - 2.0 * t_0315b * mot.w_E_2;
-        0.5 * t_4f3dd * mot.t_9fdeb
-            + pre.cos_theta * mot.w_E_2
-            + mot.w_E_3 * pre.sin_theta
+            - 2.0 * t_4818e * w_E_3
+            - 2.0 * mot.t_2f17c * mot.w_E_1
+            - 2.0 * t_0315b * w_E_2;
+        0.5 * t_4f3dd * inv_sqrt_t_4983b
+            + pre.cos_theta * w_E_2
+            + w_E_3 * pre.sin_theta
             + t_0315b * pre.sin_theta
             - t_4818e * pre.cos_theta
     } else {
         let t_a769c = pre.t_29fdc
-            + 2.0 * mot.t_177df_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-            + mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            - 4.0 * mot.t_177df_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-        pre.t_b28ff + 0.5 * t_a769c * mot.t_ea1b5 + mot.t_177df * p.R * pre.cos_theta
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
+        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
     };
     let t_35016 = if pre.t_906eb > 0.0 {
-        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
         let t_d45b7 = pre.t_3752e + t_96b8b;
+        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
         let t_827b7 = 0.5
-            * mot.t_9fdeb
-            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * mot.t_f021f
-                - 2.0 * mot.w_E_3 * t_d45b7
+            * inv_sqrt_t_4983b
+            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+                - 2.0 * w_E_3 * t_d45b7
                 - 2.0 * t_17d3c * mot.w_E_1
-                - 2.0 * t_20743 * mot.w_E_2);
+                - 2.0 * t_20743 * w_E_2);
         t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
     } else {
         0.5
-                * (8.0 * mot.t_177df * mot.t_3678c * p.R * pre.t_6e500_sq * p.r
-                    - 2.0 * mot.t_177df * mot.t_3678c * pre.sin_theta_sq * pre.R_sq
-                    - mot.t_3678c * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
-                * mot.t_ea1b5
-            - mot.t_3678c * p.R * pre.sin_theta
+                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
+                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
+                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
+                * inv_sqrt_t_b2ff6
+            - sin_phi_i * p.R * pre.sin_theta
     };
-    let t_a9aac = if pre.t_906eb > 0.0 {
-        let t_281c3 = mot.t_148d8
-            + t_7bcbc
-            + pre.t_96d0b
-            + mot.t_a2066
-            + pre.t_ba328
-            + mot.t_bef76
-            + pre.t_cb311
-            + mot.t_f252b;
-        let t_6be6d = t_0dc2b + mot.t_103d5 + mot.t_43655 + pre.t_5503f + pre.t_6c72d + mot.t_cea7c;
-        let t_de97f = 2.0
-                * (t_6be6d * pre.cos_theta
-                    + mot.t_9a693
-                    + mot.t_9c82e
-                    + mot.t_a0301
-                    + mot.t_eab2b
-                    - t_281c3 * pre.sin_theta)
-                * mot.t_f021f
-            + mot.t_29d9c
-            + mot.t_96e6c
-            + mot.t_afced
-            + mot.t_b67ad
-            - 2.0 * t_281c3 * mot.w_E_2
-            - 2.0 * mot.w_E_3 * t_6be6d
-            - 2.0 * t_d60d9 * mot.w_E_1;
-        mot.t_66186
-            + mot.t_7d8b3
-            + mot.t_a141f
-            + t_281c3 * pre.sin_theta
-            + 0.5 * mot.t_9fdeb * t_de97f
-            + mot.t_c9ce1
-            + mot.t_e084c
-            - t_6be6d * pre.cos_theta
-    } else {
-        let t_5d220 = 2.0 * p.R * (mot.t_09f71 + mot.t_37b41 + mot.t_5aab3 + mot.t_bf426 + mot.t_d20c4) * p.r
-            + mot.t_60c27
-            + mot.t_61052
-            + (mot.t_48e18 + mot.t_55fcb + mot.t_79b0b + mot.t_c1ba6 + mot.t_ea0dc) * pre.R_sq
-            + mot.t_a10a7
-            + mot.t_adf8e
-            + mot.t_cd7fb
-            + pre.t_d35e1
-            + pre.t_e4e39;
-        mot.t_3307a
-            + mot.t_5efaa
-            + pre.t_75c8b
-            + mot.t_95f6c
-            + 0.5 * t_5d220 * mot.t_ea1b5
-            + mot.t_f90b6
-    };
-    let t_2ecb9 = pre.cos_theta * t_a9aac;
+    let t_b7267 = -(pre.cos_theta * s_E);
+    let t_bb589 = -(pre.sin_theta * s_E);
     let t_340ea = -(t_18177 * pre.sin_theta);
     let t_43a7c = t_18177 * pre.cos_theta;
-    let t_74a32 = t_35016 * pre.cos_theta;
-    let t_7d374 = mot.t_8bd8d + mot.t_eb5fd + mot.t_4833d * t_5e0f0 * mot.V * p.rho;
-    let t_7f7af = mot.t_78750 + mot.t_c8b3a + mot.t_4833d * mot.V * p.rho * t_fc7e6;
     let t_83a46 = -(t_35016 * pre.sin_theta);
-    let t_a77e9 = -(pre.sin_theta * t_a9aac);
-    let t_d1a72 = own.Ip11 * t_fc7e6 + mot.t_83f2d + mot.t_f2a17;
-    let t_d36e6 = mot.t_050aa + t_5e0f0 * own.Ip11 + mot.t_5af39;
-    let t_26242 = t_0dc2b
-        + mot.t_103d5
-        + t_2ecb9
-        + mot.t_43655
-        + pre.t_5503f
-        + mot.t_5edac
-        + pre.t_6c72d
-        + mot.t_a1565
-        + mot.t_cea7c;
     let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
-    let t_45222 = pre.t_3752e + t_74a32 + t_96b8b;
-    let t_4769d = pre.t_19089
-        + t_340ea
-        + pre.t_36533
-        + t_54cb7
-        + t_90af1
-        + t_b20ab
-        + t_b7267;
-    let t_5d6f8 = t_43a7c
-        + t_58694
-        + pre.t_9438f
-        + t_9dcc0
-        + pre.rI_2
-        + t_bb589
-        + t_be3d9;
     let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-    let t_9bbab = t_83a46 + pre.t_baa6d + t_dc8c1;
     let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
-    let t_f42e1 = mot.t_148d8
-        + t_7bcbc
-        + mot.t_8e9ca
-        + pre.t_96d0b
-        + mot.t_a2066
-        + t_a77e9
-        + pre.t_ba328
-        + mot.t_bef76
-        + pre.t_cb311
-        + mot.t_cf5cc
-        + mot.t_f252b;
-    let t_7e7a5 = mot.t_3bcce * t_45222 * own.rCR;
+    let t_497b2 = sin_phi_i * mot.t_3bcce * mot.w_E_1 - cos_phi_i * mot.t_3bcce * mot.t_90b05;
+    let t_7e7a5 = mot.t_3bcce * mot.t_45222 * own.rCR;
+    let t_92daf = rE_3_sq + mot.t_90b05.powi(2) + w_E_1_sq;
     let t_98661 = mot.t_3bcce * own.rCR * t_84c2a;
     let t_ca97a = mot.t_3bcce * own.rCR * t_e0cd2;
     let t_f3218 = mot.t_3bcce * t_4097c * own.rCR;
-    let t_2ff3c = 2.0 * t_26242 * mot.rE_3
-        + 2.0 * mot.t_90b05 * t_f42e1
-        + mot.t_45328
-        + 2.0 * t_d60d9 * mot.w_E_1
-        + mot.t_53597
-        + mot.t_e868d;
+    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
+    let inv_t_92daf = 1.0 / t_92daf;
     let t_57867 = 2.0 * mot.t_90b05 * t_e0cd2
-        + 2.0 * t_2f17c * mot.w_E_1
+        + 2.0 * mot.t_2f17c * mot.w_E_1
         + 2.0 * t_4097c * mot.rE_3;
-    let t_74f9a = 2.0 * t_45222 * mot.rE_3
+    let t_74f9a = 2.0 * mot.t_45222 * mot.rE_3
         + 2.0 * t_84c2a * mot.t_90b05
         + 2.0 * t_17d3c * mot.w_E_1;
-    let t_7572f = -(0.5 * own.rCR * t_74f9a * mot.t_90b05 * mot.t_9f9fd);
-    let t_91e73 = -(0.5 * t_57867 * own.rCR * mot.t_9f9fd * mot.rE_3);
-    let t_baee9 = -(0.5 * t_57867 * own.rCR * mot.t_9f9fd * mot.w_E_1);
-    let t_ebbab = -(0.5 * own.rCR * t_74f9a * mot.t_9f9fd * mot.w_E_1);
-    let t_f2064 = -(0.5 * t_57867 * own.rCR * mot.t_90b05 * mot.t_9f9fd);
-    let t_f5df6 = -(0.5 * own.rCR * t_74f9a * mot.t_9f9fd * mot.rE_3);
-    let t_21a0e = t_7ecf0 + pre.t_af328 + t_b4f1f + t_ebbab;
-    let t_392e5 = mot.t_0b793
-        + mot.t_0f2e2
-        + mot.t_1049c
-        + mot.t_3678c * mot.t_3bcce * t_d60d9
-        + mot.t_37d80
-        + mot.t_5c48e
-        + 0.5 * mot.t_177df * t_2ff3c * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_668e1
-        + mot.t_6edde
-        + mot.t_9082c
-        + mot.t_aab11
-        + mot.t_b3ca0
-        - mot.t_177df * mot.t_3bcce * t_f42e1
-        - 0.5 * t_2ff3c * mot.t_3678c * mot.t_9f9fd * mot.w_E_1;
-    let t_5dbaf = 0.5 * mot.t_177df * t_57867 * mot.t_90b05 * mot.t_9f9fd
-        + t_2f17c * mot.t_3678c * mot.t_3bcce
-        - 0.5 * mot.t_3678c * t_57867 * mot.t_9f9fd * mot.w_E_1
-        - mot.t_177df * mot.t_3bcce * t_e0cd2;
-    let t_60c66 = pre.e_flange_1 + t_50621 + t_7572f + t_98661;
-    let t_7d9ee = t_ca97a + t_f2064;
-    let t_a59d1 = t_7e7a5 + t_f5df6;
-    let t_df730 = mot.t_177df * mot.t_3bcce * mot.w_E_1
-        + 0.5 * mot.t_177df * t_74f9a * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_3678c * mot.t_3bcce * mot.t_90b05
-        + t_17d3c * mot.t_3678c * mot.t_3bcce
-        - 0.5 * mot.t_3678c * t_74f9a * mot.t_9f9fd * mot.w_E_1
-        - mot.t_177df * mot.t_3bcce * t_84c2a;
-    let t_f02bd = t_91e73 + t_f3218;
-    let t_fc233 = t_3290b + t_baee9;
-    let t_5cd4d = mot.t_41cd5
-        + 2.0 * t_26242 * mot.t_2811b * mot.rE_3
-        + mot.t_7d994
-        + mot.t_a42d9
-        + 2.0 * t_392e5 * mot.t_497b2
-        + mot.t_c4e4a
-        - mot.rE_3_sq * mot.t_16c9e * t_2ff3c;
-    let t_98430 = 2.0 * mot.t_2811b * t_4097c * mot.rE_3
-        + 2.0 * mot.t_497b2 * t_5dbaf
-        - mot.rE_3_sq * mot.t_16c9e * t_57867;
-    let t_9fc3e = mot.t_26711
-        + mot.t_285a5
-        + mot.t_0270f
-            * (mot.t_352c4
-                + t_26242 * mot.t_3bcce
-                + mot.t_8eca6
-                - 0.5 * t_2ff3c * mot.t_9f9fd * mot.rE_3)
-        + mot.t_e9057
-            * (mot.t_3bcce * t_f42e1
-                + mot.t_dbbeb
-                + mot.t_e58da
-                - 0.5 * t_2ff3c * mot.t_90b05 * mot.t_9f9fd)
-        + (mot.t_3bcce * t_d60d9
-                + mot.t_1b6ea
-                + mot.t_f98fa
-                - 0.5 * t_2ff3c * mot.t_9f9fd * mot.w_E_1)
-            * mot.t_b144c
-        + mot.t_c79d1;
-    let t_aa384 = (mot.t_3bcce * t_84c2a - 0.5 * t_74f9a * mot.t_90b05 * mot.t_9f9fd) * mot.t_e9057
-        + mot.t_0270f * (mot.t_3bcce * t_45222 - 0.5 * t_74f9a * mot.t_9f9fd * mot.rE_3)
-        + mot.t_b144c * (t_17d3c * mot.t_3bcce - 0.5 * t_74f9a * mot.t_9f9fd * mot.w_E_1);
-    let t_c339d = (mot.t_3bcce * t_e0cd2 - 0.5 * t_57867 * mot.t_90b05 * mot.t_9f9fd) * mot.t_e9057
-        + mot.t_0270f * (mot.t_3bcce * t_4097c - 0.5 * t_57867 * mot.t_9f9fd * mot.rE_3)
-        + (t_2f17c * mot.t_3bcce - 0.5 * t_57867 * mot.t_9f9fd * mot.w_E_1) * mot.t_b144c;
-    let t_c52ea = 2.0 * mot.t_497b2 * t_df730
-        + 2.0 * mot.t_2811b * t_45222 * mot.rE_3
-        - mot.rE_3_sq * mot.t_16c9e * t_74f9a;
-    let t_90ac4 = mot.t_497b2 * mot.t_67834 * t_aa384;
-    let t_b2a37 = -(mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_c339d);
-    let t_b743c = mot.t_177df * mot.t_3bcce * mot.t_67834 * t_aa384 * mot.rE_3;
-    let t_dc767 = mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_c339d;
-    let t_eba81 = mot.t_497b2 * mot.t_67834 * t_c339d;
-    let t_1497d = t_2f17c * mot.t_3bcce * mot.t_497b2 * mot.t_67834
-        + mot.t_3bcce * t_5dbaf * mot.t_67834 * mot.w_E_1
-        + 2.0 * mot.t_2811b * mot.t_3678c * t_4097c * mot.t_67834 * mot.rE_3
-        - 0.5 * mot.t_497b2 * t_57867 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
-        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_98430 * mot.t_d7532
-        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_98430 * mot.t_d7532 * mot.w_E_1
-        - mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * t_57867 * mot.t_67834;
-    let t_16b32 = 0.5 * mot.t_177df * mot.t_2811b * t_98430 * mot.rE_3 * mot.t_d7532 * mot.w_E_1
-        + 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * t_98430 * mot.rE_3 * mot.t_d7532
-        + mot.t_16c9e * mot.t_3678c * t_57867 * mot.t_67834 * mot.t_90b05 * mot.rE_3
-        + mot.t_16c9e * mot.t_177df * t_57867 * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_e0cd2
-        - mot.t_177df * mot.t_2811b * t_2f17c * mot.t_67834 * mot.rE_3
-        - mot.t_2811b * mot.t_3678c * t_4097c * mot.t_67834 * mot.t_90b05
-        - mot.t_177df * mot.t_2811b * t_4097c * mot.t_67834 * mot.w_E_1;
-    let t_18178 = 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * t_c52ea * mot.t_d7532
-        + 0.5 * mot.t_3678c * mot.t_67834 * t_74f9a * mot.t_9f9fd * mot.rE_3
-        - mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3
-        - mot.t_3678c * mot.t_3bcce * t_45222 * mot.t_67834;
-    let t_4bd34 = 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * t_98430 * mot.t_d7532
-        + 0.5 * mot.t_497b2 * t_57867 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
-        + 2.0 * mot.t_177df * mot.t_2811b * t_4097c * mot.t_67834 * mot.rE_3
-        - mot.t_3bcce * t_5dbaf * mot.t_67834 * mot.t_90b05
-        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_e0cd2
-        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_98430 * mot.t_d7532
-        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * t_57867 * mot.t_67834;
-    let t_565d1 = mot.t_00f68
-        + mot.t_2b0ba
-        + mot.t_3b042
-        + mot.t_8764e
-        + mot.t_99acc
-        + mot.t_aa6e6
-        + mot.t_177df * t_26242 * mot.t_3bcce * mot.t_67834
-        + mot.t_c3db7
-        + mot.t_d5da7
-        + mot.t_f7dbb
-        - 0.5 * mot.t_177df * mot.t_3bcce * t_5cd4d * mot.rE_3 * mot.t_d7532
-        - 0.5 * mot.t_177df * t_2ff3c * mot.t_67834 * mot.t_9f9fd * mot.rE_3;
-    let t_a6b6e = mot.t_034b1
-        + mot.t_0396e
-        + mot.t_08589
-        + mot.t_16627
-        + mot.t_1dd60
-        + mot.t_23175
-        + mot.t_310f0
-        + mot.t_35d27
-        + mot.t_3d891
-        + mot.t_42a61
-        + mot.t_4ef72
-        + mot.t_5a8ae
-        + mot.t_6480c
-        + 0.5 * mot.t_2811b * mot.t_3678c * t_5cd4d * mot.t_90b05 * mot.rE_3 * mot.t_d7532
-        + mot.t_90e22
-        + mot.t_9def6
-        + mot.t_a0dde
-        + mot.t_ae9fc
-        + mot.t_b1826
-        + mot.t_16c9e * t_2ff3c * mot.t_3678c * mot.t_67834 * mot.t_90b05 * mot.rE_3
-        + mot.t_c6ad3
-        + mot.t_ca575
-        + mot.t_cb8ab
-        + mot.t_16c9e * mot.t_177df * t_2ff3c * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        + mot.t_d4845
-        + mot.t_d8884
-        + mot.t_e81ba
-        + 0.5 * mot.t_177df * mot.t_2811b * t_5cd4d * mot.rE_3 * mot.t_d7532 * mot.w_E_1
-        + mot.t_fa8a2
-        + mot.t_fde78
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_d60d9
-        - t_26242 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_f42e1
-        - mot.t_177df * t_26242 * mot.t_2811b * mot.t_67834 * mot.w_E_1;
-    let t_abbb2 = mot.t_09061
-        + mot.t_09b59
-        + mot.t_0f5de
-        + mot.t_1c0d8
-        + mot.t_55b6e
-        + mot.t_6a874
-        + mot.t_71b1e
-        + 0.5 * t_2ff3c * mot.t_3678c * mot.t_67834 * mot.t_9f9fd * mot.rE_3
-        + 0.5 * mot.t_3678c * mot.t_3bcce * t_5cd4d * mot.rE_3 * mot.t_d7532
-        + mot.t_9db24
-        + mot.t_d388e
-        - t_26242 * mot.t_3678c * mot.t_3bcce * mot.t_67834;
-    let t_b43cf = mot.t_0d519
-        + mot.t_14983
-        + mot.t_189b9
-        + mot.t_1e4ba
-        + t_392e5 * mot.t_3bcce * mot.t_67834 * mot.w_E_1
-        + mot.t_392be
-        + mot.t_4a17c
-        + mot.t_4e2bc
-        + mot.t_4ec88
-        + mot.t_50107
-        + mot.t_88250
-        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_d60d9
-        + mot.t_bfd63
-        + mot.t_c4850
-        + mot.t_cc055
-        + mot.t_cf2fb
-        + mot.t_d8c8d
-        + mot.t_e66ef
-        + 2.0 * t_26242 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3
-        + mot.t_fb317
-        + mot.t_fbafb
-        - 0.5 * t_2ff3c * mot.t_497b2 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
-        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_5cd4d * mot.t_d7532 * mot.w_E_1
-        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_5cd4d * mot.t_d7532
-        - mot.rE_3_sq * mot.t_16c9e * t_2ff3c * mot.t_3678c * mot.t_67834;
-    let t_cdbd0 = 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * t_c52ea * mot.t_d7532
-        + mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * mot.w_E_1
-        + mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_74f9a * mot.t_90b05 * mot.rE_3
-        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * t_c52ea * mot.t_d7532 * mot.w_E_1
-        + mot.t_16c9e * mot.t_177df * mot.t_67834 * t_74f9a * mot.rE_3 * mot.w_E_1
-        - mot.t_177df * mot.t_2811b * t_45222 * mot.t_67834 * mot.w_E_1
-        - mot.t_2811b * mot.t_3678c * t_45222 * mot.t_67834 * mot.t_90b05
-        - mot.t_177df * t_17d3c * mot.t_2811b * mot.t_67834 * mot.rE_3
-        - mot.t_2811b * mot.t_3678c * mot.t_67834 * t_84c2a * mot.rE_3
-        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.t_90b05 * mot.rE_3;
-    let t_dc73d = 2.0 * mot.t_177df * mot.t_2811b * t_45222 * mot.t_67834 * mot.rE_3
-        + 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * t_c52ea * mot.t_d7532
-        + 0.5 * mot.t_497b2 * mot.t_67834 * t_74f9a * mot.t_90b05 * mot.t_9f9fd
-        - mot.t_3bcce * mot.t_67834 * mot.t_90b05 * t_df730
-        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_c52ea * mot.t_d7532
-        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * mot.t_67834
-        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834 * t_74f9a
-        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_84c2a;
-    let t_e5434 = t_17d3c * mot.t_3bcce * mot.t_497b2 * mot.t_67834
-        + 2.0 * mot.t_2811b * mot.t_3678c * t_45222 * mot.t_67834 * mot.rE_3
-        + mot.rE_3_sq * mot.t_177df * mot.t_2811b * mot.t_67834
-        + mot.t_3bcce * mot.t_67834 * t_df730 * mot.w_E_1
-        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_c52ea * mot.t_d7532 * mot.w_E_1
-        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_c52ea * mot.t_d7532
-        - mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_74f9a
-        - 0.5 * mot.t_497b2 * mot.t_67834 * t_74f9a * mot.t_9f9fd * mot.w_E_1;
-    let t_f4c84 = mot.t_1c1c7
-        + mot.t_21f1e
-        + mot.t_461d8
-        + mot.t_5422f
-        + mot.t_5c118
-        + mot.t_5fef4
-        + mot.t_63b5c
-        + mot.t_6465d
-        + mot.t_6bbe2
-        + mot.t_8b6c9
-        + mot.t_918af
-        + mot.t_99c78
-        + mot.t_9db23
-        + 2.0 * mot.t_177df * t_26242 * mot.t_2811b * mot.t_67834 * mot.rE_3
-        + mot.t_b24bd
-        + mot.t_c7023
-        + 0.5 * t_2ff3c * mot.t_497b2 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
-        + mot.t_dbeaa
-        + mot.t_e9a1a
-        + mot.t_feb42
-        + 0.5 * mot.t_3bcce * mot.t_497b2 * t_5cd4d * mot.t_90b05 * mot.t_d7532
-        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_f42e1
-        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * t_2ff3c * mot.t_67834
-        - t_392e5 * mot.t_3bcce * mot.t_67834 * mot.t_90b05
-        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_5cd4d * mot.t_d7532;
-    let t_36327 = t_16b32 * mot.t_497b2 * mot.t_67834
-        + t_1497d * mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3
-        - mot.t_3678c * mot.t_3bcce * t_4bd34 * mot.t_67834 * mot.rE_3;
-    let t_4fbbf = mot.t_497b2 * mot.t_67834 * t_a6b6e
-        + mot.t_12bcd
-        + mot.t_61569
-        + mot.t_6a3a9
-        + mot.t_93022
-        + mot.t_93a0d
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_b43cf * mot.rE_3
-        + mot.t_a22c8
-        + mot.t_cfeba
-        + mot.t_d0c22
-        + mot.t_dd69f
-        + mot.t_e2539
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_f4c84;
+    let t_9f9fd = mot.t_3bcce / t_92daf;
+    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let t_7572f = -(0.5 * own.rCR * t_74f9a * mot.t_90b05 * t_9f9fd);
+    let t_91e73 = -(0.5 * t_57867 * own.rCR * t_9f9fd * mot.rE_3);
+    let t_baee9 = -(0.5 * t_57867 * own.rCR * t_9f9fd * mot.w_E_1);
+    let t_ebbab = -(0.5 * own.rCR * t_74f9a * t_9f9fd * mot.w_E_1);
+    let t_f2064 = -(0.5 * t_57867 * own.rCR * mot.t_90b05 * t_9f9fd);
+    let t_f5df6 = -(0.5 * own.rCR * t_74f9a * t_9f9fd * mot.rE_3);
+    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * mot.t_90b05 * t_9f9fd
+        + mot.t_2f17c * sin_phi_i * mot.t_3bcce
+        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * mot.w_E_1
+        - cos_phi_i * mot.t_3bcce * t_e0cd2;
+    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_df730 = cos_phi_i * mot.t_3bcce * mot.w_E_1
+        + 0.5 * cos_phi_i * t_74f9a * mot.t_90b05 * t_9f9fd
+        + sin_phi_i * mot.t_3bcce * mot.t_90b05
+        + t_17d3c * sin_phi_i * mot.t_3bcce
+        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * mot.w_E_1
+        - cos_phi_i * mot.t_3bcce * t_84c2a;
+    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
+    let n_rod_1 = -(sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1)
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3;
+    let t_98430 = 2.0 * inv_t_92daf * t_4097c * mot.rE_3
+        + 2.0 * t_497b2 * t_5dbaf
+        - rE_3_sq * inv_t_92daf_sq * t_57867;
+    let t_b144c = t_5246b - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05;
+    let t_c52ea = 2.0 * t_497b2 * t_df730
+        + 2.0 * inv_t_92daf * mot.t_45222 * mot.rE_3
+        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
+    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.w_E_1;
+    let t_1497d = mot.t_2f17c * mot.t_3bcce * t_497b2 * inv_sqrt_t_63522
+        + mot.t_3bcce * t_5dbaf * inv_sqrt_t_63522 * mot.w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * mot.rE_3
+        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * mot.w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
+        - 0.5 * mot.t_3bcce * t_497b2 * t_98430 * t_d7532 * mot.w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
+    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * mot.rE_3 * t_d7532 * mot.w_E_1
+        + 0.5 * inv_t_92daf * sin_phi_i * mot.t_90b05 * t_98430 * mot.rE_3 * t_d7532
+        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
+        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.rE_3 * t_e0cd2
+        - cos_phi_i * inv_t_92daf * mot.t_2f17c * inv_sqrt_t_63522 * mot.rE_3
+        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * mot.t_90b05
+        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.w_E_1;
+    let t_18178 = 0.5 * sin_phi_i * mot.t_3bcce * mot.rE_3 * t_c52ea * t_d7532
+        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * mot.rE_3
+        - cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
+        - sin_phi_i * mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522;
+    let t_4bd34 = 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_98430 * t_d7532
+        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * mot.t_90b05 * t_9f9fd
+        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.rE_3
+        - mot.t_3bcce * t_5dbaf * inv_sqrt_t_63522 * mot.t_90b05
+        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
+    let t_aa384 = (mot.t_3bcce * t_84c2a - 0.5 * t_74f9a * mot.t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (mot.t_3bcce * mot.t_45222 - 0.5 * t_74f9a * t_9f9fd * mot.rE_3)
+        + t_b144c * (t_17d3c * mot.t_3bcce - 0.5 * t_74f9a * t_9f9fd * mot.w_E_1);
+    let t_c339d = (mot.t_3bcce * t_e0cd2 - 0.5 * t_57867 * mot.t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (mot.t_3bcce * t_4097c - 0.5 * t_57867 * t_9f9fd * mot.rE_3)
+        + (mot.t_2f17c * mot.t_3bcce - 0.5 * t_57867 * t_9f9fd * mot.w_E_1) * t_b144c;
+    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * mot.t_90b05 * mot.rE_3 * t_c52ea * t_d7532
+        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * mot.t_90b05 * mot.rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * mot.rE_3 * t_c52ea * t_d7532 * mot.w_E_1
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * mot.rE_3 * mot.w_E_1
+        - cos_phi_i * inv_t_92daf * mot.t_45222 * inv_sqrt_t_63522 * mot.w_E_1
+        - inv_t_92daf * sin_phi_i * mot.t_45222 * inv_sqrt_t_63522 * mot.t_90b05
+        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * mot.rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3;
+    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * mot.t_45222 * inv_sqrt_t_63522 * mot.rE_3
+        + 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_c52ea * t_d7532
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * mot.t_90b05 * t_9f9fd
+        - mot.t_3bcce * inv_sqrt_t_63522 * mot.t_90b05 * t_df730
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
+    let t_e5434 = t_17d3c * mot.t_3bcce * t_497b2 * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * mot.t_45222 * inv_sqrt_t_63522 * mot.rE_3
+        + t_5246b
+        + mot.t_3bcce * inv_sqrt_t_63522 * t_df730 * mot.w_E_1
+        - 0.5 * mot.t_3bcce * t_497b2 * t_c52ea * t_d7532 * mot.w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * mot.w_E_1;
+    let t_90ac4 = t_497b2 * inv_sqrt_t_63522 * t_aa384;
+    let t_b2a37 = -(sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_c339d);
+    let t_b743c = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_aa384 * mot.rE_3;
+    let t_dc767 = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_c339d;
+    let t_eba81 = t_497b2 * inv_sqrt_t_63522 * t_c339d;
+    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
+        + t_1497d * cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
+        - sin_phi_i * mot.t_3bcce * t_4bd34 * inv_sqrt_t_63522 * mot.rE_3;
     let t_7e4ef = mot.t_3bcce
-            * (0.5 * mot.t_3678c * t_57867 * mot.t_67834 * mot.t_9f9fd * mot.rE_3
-                + 0.5 * mot.t_3678c * mot.t_3bcce * t_98430 * mot.rE_3 * mot.t_d7532
-                - mot.t_3678c * mot.t_3bcce * t_4097c * mot.t_67834)
+            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
+                + 0.5 * sin_phi_i * mot.t_3bcce * t_98430 * mot.rE_3 * t_d7532
+                - sin_phi_i * mot.t_3bcce * t_4097c * inv_sqrt_t_63522)
             * mot.w_E_1
         + mot.t_3bcce
-            * (mot.t_177df * mot.t_3bcce * t_4097c * mot.t_67834
-                - 0.5 * mot.t_177df * t_57867 * mot.t_67834 * mot.t_9f9fd * mot.rE_3
-                - 0.5 * mot.t_177df * mot.t_3bcce * t_98430 * mot.rE_3 * mot.t_d7532)
+            * (cos_phi_i * mot.t_3bcce * t_4097c * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
+                - 0.5 * cos_phi_i * mot.t_3bcce * t_98430 * mot.rE_3 * t_d7532)
             * mot.t_90b05
-        + mot.t_3bcce * mot.rE_3 * (t_5dbaf * mot.t_67834 - 0.5 * mot.t_497b2 * t_98430 * mot.t_d7532);
-    let t_953d9 = mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_e5434
-        + mot.t_497b2 * mot.t_67834 * t_cdbd0
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_dc73d;
+        + mot.t_3bcce * mot.rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
+    let t_953d9 = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_e5434
+        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
+        - sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_dc73d;
     let t_e599a = t_18178 * mot.t_3bcce * mot.w_E_1
-        + mot.t_3bcce * mot.rE_3 * (mot.t_67834 * t_df730 - 0.5 * mot.t_497b2 * t_c52ea * mot.t_d7532)
+        + mot.t_3bcce * mot.rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
         + (n_rod_1
-                + mot.t_177df * mot.t_3bcce * t_45222 * mot.t_67834
-                - 0.5 * mot.t_177df * mot.t_67834 * t_74f9a * mot.t_9f9fd * mot.rE_3
-                - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * t_c52ea * mot.t_d7532)
+                + cos_phi_i * mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * mot.rE_3
+                - 0.5 * cos_phi_i * mot.t_3bcce * mot.rE_3 * t_c52ea * t_d7532)
             * mot.t_3bcce
             * mot.t_90b05;
-    let t_f5326 = mot.t_15ad5
-        + mot.t_38e36
-        + mot.t_4e926
-        + mot.t_4fe3b
-        + mot.t_3bcce * t_abbb2 * mot.w_E_1
-        + mot.t_95b2d
-        + (t_392e5 * mot.t_67834
-                + mot.t_5e6c9
-                + mot.t_efbd5
-                - 0.5 * mot.t_497b2 * t_5cd4d * mot.t_d7532)
-            * mot.t_3bcce
-            * mot.rE_3
-        + mot.t_b8d9a
-        + mot.t_3bcce * t_565d1 * mot.t_90b05;
-    let t_014ae = t_e599a * mot.t_e9057;
+    let t_014ae = t_e599a * t_e9057;
     let t_0843e = t_36327 * mot.t_3bcce * mot.w_E_1;
     let t_2d715 = t_36327 * mot.t_3bcce * mot.rE_3;
     let t_61b65 = mot.t_3bcce * t_953d9 * mot.rE_3;
     let t_6de69 = t_36327 * mot.t_3bcce * mot.t_90b05;
-    let t_760cd = mot.t_0270f * t_7e4ef;
-    let t_83df2 = mot.t_0270f * t_e599a;
-    let t_84147 = t_7e4ef * mot.t_b144c;
+    let t_760cd = t_0270f * t_7e4ef;
+    let t_83df2 = t_0270f * t_e599a;
+    let t_84147 = t_7e4ef * t_b144c;
     let t_9a88f = mot.t_3bcce * mot.t_90b05 * t_953d9;
-    let t_c4b41 = t_7e4ef * mot.t_e9057;
+    let t_c4b41 = t_7e4ef * t_e9057;
     let t_0812f = -1.0 + t_61b65 + t_83df2 + t_90ac4;
     let t_4810f = t_0843e + t_84147 + t_b2a37;
-    let t_5836c = mot.t_3bcce * t_4fbbf * mot.rE_3
-        + mot.t_15ad1
-        + mot.t_0270f * t_f5326
-        + mot.t_5205f
-        + mot.t_6b4f5
-        + mot.t_acb29
-        + mot.t_ad8e9
-        + mot.t_497b2 * mot.t_67834 * t_9fc3e;
     let t_733cb = t_014ae + t_9a88f + t_b743c;
     let t_7ea6a = t_6de69 + t_c4b41 + t_dc767;
     let t_90ab3 = mot.t_3bcce * t_953d9 * mot.w_E_1
-        + mot.t_b144c * t_e599a
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_aa384 * mot.rE_3;
+        + t_b144c * t_e599a
+        - sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_aa384 * mot.rE_3;
     let t_a6898 = t_61b65 + t_83df2 + t_90ac4;
     let t_af2e9 = t_2d715 + t_760cd + t_eba81;
-    let t_b7d86 = mot.t_0d039
-        + mot.t_3bcce * t_4fbbf * mot.t_90b05
-        + mot.t_e9057 * t_f5326
-        + mot.t_7f705
-        + mot.t_956a2
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_9fc3e * mot.rE_3
-        + mot.t_db765
-        + mot.t_e8666
-        + mot.t_e97ae
-        + mot.t_ee354;
-    let t_f2fc0 = mot.t_0cbae
-        + mot.t_1ce73
-        + mot.t_561ea
-        + mot.t_58cce
-        + mot.t_b144c * t_f5326
-        + mot.t_3bcce * t_4fbbf * mot.w_E_1
-        + mot.t_a3843
-        + mot.t_bf5dc
-        + mot.t_e0253
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_9fc3e * mot.rE_3;
     let t_37000 = pre.t_6f08e
         + pre.sin_theta * own.rWP
         + t_91e73
         + pre.t_937ca
-        + pre.sin_theta * mot.s_E
+        + pre.sin_theta * s_E
         + mot.t_2d4a0 * t_4810f
         + pre.cos_theta * mot.t_b0c6a * p.r
         + t_f3218
@@ -3041,82 +2792,42 @@ pub fn member_i_dynamics(
         - t_18177 * pre.cos_theta
         - t_2f95b * pre.sin_theta * own.rWP
         - pre.t_16ab9 * pre.sin_theta * p.r * mot.t_cfc17;
-    let t_3bef0 = mot.t_3bcce * t_90ab3 * mot.w_E_1
-        + mot.t_3bcce * t_733cb * mot.t_90b05
-        + mot.t_3bcce * t_a6898 * mot.rE_3;
-    let t_4d826 = mot.t_3bcce * t_7ea6a * mot.t_90b05
-        + mot.t_3bcce * t_4810f * mot.w_E_1
-        + mot.t_3bcce * t_af2e9 * mot.rE_3;
-    let t_65cf7 = mot.t_497b2 * mot.t_67834 * t_a6898
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_733cb * mot.rE_3
-        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_90ab3 * mot.rE_3;
-    let t_6ad97 = t_90ab3 * mot.t_b144c + mot.t_0270f * t_a6898 + t_733cb * mot.t_e9057;
-    let t_733a2 = t_4810f * mot.t_b144c + t_7ea6a * mot.t_e9057 + mot.t_0270f * t_af2e9;
     let t_868e5 = pre.t_60f7c
         + pre.cos_theta * own.rWP
+        + t_a93fe
         + mot.t_2cc62 * t_af2e9
         + pre.t_c433d
         + t_ca97a
-        + pre.cos_theta * mot.s_E
+        + pre.cos_theta * s_E
         + t_f2064
         + t_18177 * pre.sin_theta
         - t_2f95b * pre.cos_theta * own.rWP
         - pre.t_16ab9 * pre.cos_theta * p.r * mot.t_cfc17
-        - pre.sin_theta * mot.t_b0c6a * p.r
         - t_4810f * mot.t_713ba;
-    let t_a2811 = mot.t_3bcce * mot.t_90b05 * t_b7d86
-        + mot.t_3bcce * t_f2fc0 * mot.w_E_1
-        + mot.t_3bcce * t_5836c * mot.rE_3;
-    let t_f6a0b = mot.t_497b2 * mot.t_67834 * t_af2e9
-        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_7ea6a * mot.rE_3
-        - mot.t_3678c * mot.t_3bcce * t_4810f * mot.t_67834 * mot.rE_3;
-    let t_2cc42 = (mot.t_177df * mot.t_3bcce * mot.t_67834 * t_b7d86 * mot.rE_3
-                + mot.t_497b2 * t_5836c * mot.t_67834
-                - mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_f2fc0)
-            * own.ICR11
-        + mot.t_5bd7c
-        + mot.t_84be0;
-    let t_7cba9 = mot.t_41c01
-        + own.ICR11 * (mot.t_b144c * t_f2fc0 + t_b7d86 * mot.t_e9057 + mot.t_0270f * t_5836c)
-        + mot.t_95400;
     *out = crate::MemberIDynamics {
+        t_cfc17_sq,
         t_b0c6a_sq: mot.t_b0c6a.powi(2),
-        t_b28ef,
-        t_ed66a,
-        t_ed66a_sq: t_ed66a.powi(2),
-        t_b28ef_sq: t_b28ef.powi(2),
-        t_2f17c,
-        t_f00c0,
-        t_f00c0_sq: t_f00c0.powi(2),
-        t_2f17c_sq: t_2f17c.powi(2),
-        t_18b3e: mot.t_148d8 + t_7bcbc + pre.t_8b067 + mot.t_a2066 + mot.t_bef76 + pre.t_c8dbd,
+        t_ed66a_sq: mot.t_ed66a.powi(2),
+        t_b28ef_sq: mot.t_b28ef.powi(2),
+        t_f00c0_sq: mot.t_f00c0.powi(2),
+        t_2f17c_sq: mot.t_2f17c.powi(2),
+        t_18b3e: mot.t_148d8 + mot.t_7bcbc + pre.t_8b067 + mot.t_a2066 + mot.t_bef76 + pre.t_c8dbd,
         t_2f95b,
         t_377d0,
-        t_4b1eb: t_0dc2b + mot.t_103d5 + mot.t_43655 + pre.t_8339c + pre.t_a59ba + mot.t_cea7c,
+        t_4b1eb: mot.t_0dc2b + mot.t_103d5 + mot.t_43655 + pre.t_8339c + pre.t_a59ba + mot.t_cea7c,
         t_5a72e,
         t_8545e: t_151c2 + pre.t_27e3c + pre.t_4bf8b + t_7abb2 + t_d7075 + pre.t_e0ffb,
         t_b5a8a: t_1e988 + pre.t_22b9d + pre.t_2e831 + t_78f67 + pre.t_ba84b + t_f9745,
-        t_c2bdf: mot.t_5dbd8 + t_766eb,
-        t_ec816: pre.t_0057d + mot.t_cfc17_sq + pre.t_85465 + t_9e325,
-        t_26776: mot.t_5dbd8 + t_766eb + pre.t_d8d6a,
-        t_3e8ab: -(pre.sin_theta * t_ae4f5 * mot.t_b0c6a * own.Ip11)
-            - t_58b02 * pre.sin_theta * own.Ip11 * mot.t_cfc17
-            - t_28cb2 * pre.cos_theta * own.Ip33,
-        t_7b345: t_28cb2 * pre.sin_theta * own.Ip33
-            - t_58b02 * pre.cos_theta * own.Ip11 * mot.t_cfc17
-            - pre.cos_theta * t_ae4f5 * mot.t_b0c6a * own.Ip11,
-        t_c72c6: t_ae4f5 * own.Ip11 * mot.t_cfc17 - t_58b02 * mot.t_b0c6a * own.Ip11,
-        t_45222,
-        t_4769d,
-        t_5d6f8,
-        t_9bbab,
+        t_c2bdf: mot.t_5dbd8 + mot.t_766eb,
+        t_ec816: pre.t_0057d + t_cfc17_sq + pre.t_85465 + t_9e325,
+        t_26776: mot.t_5dbd8 + mot.t_766eb + pre.t_d8d6a,
         t_a552f: t_83a46
             + pre.t_afae0
             + pre.t_baa6d
             + t_dc8c1
             - pre.t_08f12 * mot.t_61c14 * pre.cos_theta,
         t_aa45b: pre.t_3752e
-            + t_74a32
+            + t_35016 * pre.cos_theta
             + t_96b8b
             + pre.t_9f6b4
             - pre.t_08f12 * mot.t_61c14 * pre.sin_theta,
@@ -3126,11 +2837,11 @@ pub fn member_i_dynamics(
             + t_58694
             + pre.t_83803
             + pre.t_9438f
-            + t_9dcc0
             + pre.rI_2
             + t_bb589
             + t_be3d9
-            - pre.t_6614c * mot.t_fea83,
+            - pre.t_6614c * mot.t_fea83
+            - pre.sin_theta * own.rWP,
         t_b8243: pre.t_412e2
             + pre.t_51e42
             + t_5861a
@@ -3143,30 +2854,25 @@ pub fn member_i_dynamics(
             + pre.t_88c5a
             + t_90af1
             + pre.t_a65b1
-            + t_b20ab
             + t_b7267
             + mot.t_02439 * pre.t_6614c
-            - mot.t_61c14 * pre.t_88450,
+            - mot.t_61c14 * pre.t_88450
+            - pre.cos_theta * own.rWP,
         t_ed0b2: pre.t_222cf
             + pre.t_9e130
-            + t_b4c6f
+            + pre.t_16ab9 * mot.t_b0c6a * p.r
             + pre.t_88450 * mot.t_fea83
             - mot.t_02439 * pre.t_b681d,
-        t_4769d_sq: t_4769d.powi(2),
-        t_45222_sq: t_45222.powi(2),
-        t_5d6f8_sq: t_5d6f8.powi(2),
-        t_9bbab_sq: t_9bbab.powi(2),
-        t_8c14d: mot.t_cfc17 * t_d1a72 - mot.t_b0c6a * t_d36e6,
-        t_a5c32: t_19dfa * pre.sin_theta * own.Ip33
-            - pre.cos_theta * mot.t_cfc17 * t_d36e6
-            - pre.cos_theta * mot.t_b0c6a * t_d1a72,
-        t_d8fc6: -(pre.sin_theta * mot.t_b0c6a * t_d1a72)
-            - pre.sin_theta * mot.t_cfc17 * t_d36e6
-            - t_19dfa * pre.cos_theta * own.Ip33,
-        t_21a0e,
-        t_32a04: t_0dc2b
+        t_4769d_sq: mot.t_4769d.powi(2),
+        t_45222_sq: mot.t_45222.powi(2),
+        t_5d6f8_sq: mot.t_5d6f8.powi(2),
+        t_9bbab_sq: mot.t_9bbab.powi(2),
+        t_8c14d: mot.t_423f6 + mot.t_db47f,
+        t_a5c32: mot.t_2970d + mot.t_88187 + mot.t_8c24d,
+        t_d8fc6: mot.t_8e387 + mot.t_c234b + mot.t_c639a,
+        t_32a04: mot.t_0dc2b
             + mot.t_103d5
-            + t_2ecb9
+            + mot.t_2ecb9
             + mot.t_43655
             + pre.t_5503f
             + mot.t_5edac
@@ -3174,58 +2880,28 @@ pub fn member_i_dynamics(
             + pre.t_6c72d
             + mot.t_a1565
             + mot.t_cea7c,
-        t_60c66,
-        t_7d9ee,
-        t_a59d1,
-        t_f02bd,
-        t_fc233,
         t_ffab0: mot.t_148d8
             + mot.t_6e161
-            + t_7bcbc
+            + mot.t_7bcbc
             + mot.t_8e9ca
             + pre.t_96d0b
             + mot.t_a2066
-            + t_a77e9
+            + mot.t_a77e9
             + mot.t_bef76
             + pre.t_cb311
             + mot.t_cf5cc,
-        t_044f8: mot.t_4833d * mot.V * p.rho * t_ae4f5 * mot.t_cfc17
-            - mot.t_4833d * t_58b02 * mot.V * p.rho * mot.t_b0c6a,
-        t_a59d1_sq: t_a59d1.powi(2),
-        t_21a0e_sq: t_21a0e.powi(2),
-        t_5ee4c: -(mot.t_4833d * mot.V * pre.sin_theta * p.rho * t_ae4f5 * mot.t_b0c6a)
-            - mot.t_4833d * t_58b02 * mot.V * pre.sin_theta * p.rho * mot.t_cfc17
-            - 0.5 * t_28cb2 * pre.cos_theta * mot.V * p.rho * pre.rp_sq,
-        t_8466d: 0.5 * t_28cb2 * mot.V * pre.sin_theta * p.rho * pre.rp_sq
-            - mot.t_4833d * pre.cos_theta * mot.V * p.rho * t_ae4f5 * mot.t_b0c6a
-            - mot.t_4833d * t_58b02 * pre.cos_theta * mot.V * p.rho * mot.t_cfc17,
-        t_fc233_sq: t_fc233.powi(2),
-        t_7d9ee_sq: t_7d9ee.powi(2),
-        t_f02bd_sq: t_f02bd.powi(2),
-        t_60c66_sq: t_60c66.powi(2),
-        t_83a69: t_7f7af * mot.t_cfc17 - t_7d374 * mot.t_b0c6a,
-        t_a60a6: 0.5 * t_19dfa * mot.V * pre.sin_theta * p.rho * pre.rp_sq
-            - pre.cos_theta * t_7f7af * mot.t_b0c6a
-            - pre.cos_theta * t_7d374 * mot.t_cfc17,
-        t_e8407: -(t_7f7af * pre.sin_theta * mot.t_b0c6a)
-            - t_7d374 * pre.sin_theta * mot.t_cfc17
-            - 0.5 * t_19dfa * pre.cos_theta * mot.V * p.rho * pre.rp_sq,
-        t_1b930: mot.t_3730e
-            + mot.t_3bcce * own.rCR * t_f42e1
-            + mot.t_92dff
-            + mot.t_9cb66
-            + pre.t_ba79e
-            - 0.5 * t_2ff3c * own.rCR * mot.t_90b05 * mot.t_9f9fd,
-        t_e787d: mot.t_2ce32
-            + mot.t_3f3f1
-            + pre.t_a05a0
-            + mot.t_3bcce * own.rCR * t_d60d9
-            + mot.t_f50dc
-            - 0.5 * t_2ff3c * own.rCR * mot.t_9f9fd * mot.w_E_1,
-        t_ed6a1: mot.t_0ebc1
-            + mot.t_724af
-            + t_26242 * mot.t_3bcce * own.rCR
-            - 0.5 * t_2ff3c * own.rCR * mot.t_9f9fd * mot.rE_3,
+        t_a59d1_sq: mot.t_a59d1.powi(2),
+        t_21a0e_sq: mot.t_21a0e.powi(2),
+        t_fc233_sq: mot.t_fc233.powi(2),
+        t_7d9ee_sq: mot.t_7d9ee.powi(2),
+        t_f02bd_sq: mot.t_f02bd.powi(2),
+        t_60c66_sq: mot.t_60c66.powi(2),
+        t_83a69: mot.t_50c73 + mot.t_966fe,
+        t_a60a6: mot.t_13ebf + mot.t_2d7e4 + mot.t_3fc87,
+        t_e8407: mot.t_2072c + mot.t_407a0 + mot.t_7bb21,
+        t_1b930: mot.t_3730e + mot.t_4c617 + mot.t_82f59 + mot.t_92dff + mot.t_9cb66 + pre.t_ba79e,
+        t_e787d: mot.t_2ce32 + mot.t_3f3f1 + pre.t_a05a0 + mot.t_e5de3 + mot.t_ed8f8 + mot.t_f50dc,
+        t_ed6a1: mot.t_0ebc1 + mot.t_724af + mot.t_e5b66 + mot.t_eb7ab,
         t_0812f,
         t_4810f,
         t_5a64a: t_014ae + pre.t_79c51 + t_9a88f + t_b743c,
@@ -3247,9 +2923,9 @@ pub fn member_i_dynamics(
             + t_dc767
             + pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
             - pre.cos_theta * mot.t_cfc17 * t_e4b3e,
-        t_ee959: t_0843e + t_84147 + t_b2a37 - mot.t_cfc17_sq - mot.t_b0c6a * t_e4b3e,
+        t_ee959: t_0843e + t_84147 + t_b2a37 - t_cfc17_sq - mot.t_b0c6a * t_e4b3e,
         t_036ad: pre.e_flange_1
-            + t_50621
+            + sin_phi_i * p.R
             + t_35016 * pre.sin_theta
             + t_7572f
             + t_98661
@@ -3316,40 +2992,16 @@ pub fn member_i_dynamics(
             + t_ca97a
             + t_f2064
             - mot.t_3bcce * own.rCR * t_af2e9 * mot.w_E_1,
-        t_0832a: -(mot.t_3bcce * t_3bef0 * mot.rE_3 * own.ICR33)
-            - mot.t_0270f * t_6ad97 * own.ICR11
-            - mot.t_497b2 * t_65cf7 * mot.t_67834 * own.ICR11,
-        t_5a31f: mot.t_3678c * mot.t_3bcce * t_65cf7 * mot.t_67834 * own.ICR11 * mot.rE_3
-            - t_6ad97 * own.ICR11 * mot.t_b144c
-            - mot.t_3bcce * t_3bef0 * own.ICR33 * mot.w_E_1,
-        t_72bac: -(mot.t_497b2 * mot.t_67834 * own.ICR11 * t_f6a0b)
-            - mot.t_3bcce * t_4d826 * mot.rE_3 * own.ICR33
-            - mot.t_0270f * t_733a2 * own.ICR11,
-        t_9a0d0: mot.t_3678c * mot.t_3bcce * mot.t_67834 * own.ICR11 * mot.rE_3 * t_f6a0b
-            - mot.t_3bcce * t_4d826 * own.ICR33 * mot.w_E_1
-            - t_733a2 * own.ICR11 * mot.t_b144c,
-        t_b34cc: -(mot.t_177df * mot.t_3bcce * t_65cf7 * mot.t_67834 * own.ICR11 * mot.rE_3)
-            - t_6ad97 * own.ICR11 * mot.t_e9057
-            - mot.t_3bcce * t_3bef0 * mot.t_90b05 * own.ICR33,
-        t_f47d5: -(t_733a2 * own.ICR11 * mot.t_e9057)
-            - mot.t_177df * mot.t_3bcce * mot.t_67834 * own.ICR11 * mot.rE_3 * t_f6a0b
-            - mot.t_3bcce * t_4d826 * mot.t_90b05 * own.ICR33,
-        t_0dab2: t_2cc42 * mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3
-            - mot.t_3bcce * t_a2811 * own.ICR33 * mot.w_E_1
-            - t_7cba9 * mot.t_b144c,
-        t_7ff67: -(mot.t_0270f * t_7cba9)
-            - mot.t_3bcce * t_a2811 * mot.rE_3 * own.ICR33
-            - t_2cc42 * mot.t_497b2 * mot.t_67834,
-        t_83ca3: -(t_7cba9 * mot.t_e9057)
-            - mot.t_177df * t_2cc42 * mot.t_3bcce * mot.t_67834 * mot.rE_3
-            - mot.t_3bcce * mot.t_90b05 * t_a2811 * own.ICR33,
+        t_0dab2: mot.t_11f2a + mot.t_321bf + mot.t_405e2,
+        t_7ff67: mot.t_38bb7 + mot.t_a2a9d + mot.t_da008,
+        t_83ca3: mot.t_09bfe + mot.t_7dec4 + mot.t_a3b1b,
     };
 }
 /// Stage `prelude_i_frame`, one of the family over `i`.
 ///
 /// What the members' frame share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_frame`. Operations: 605.
+/// From `family i / stage prelude_i_frame`. Operations: 616.
 pub fn prelude_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3378,11 +3030,13 @@ pub fn prelude_i_frame(
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
+    let cos_theta_sq = cos_theta.powi(2);
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let L_KI_sq = L_KI.powi(2);
@@ -3399,7 +3053,8 @@ pub fn prelude_i_frame(
         - phi_dd * sin_ecc_flange_phase * cos_phi
         - phi_d_sq * cos_ecc_flange_phase * cos_phi
         - phi_dd * cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
     let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let beta1 = if abs_cv_offset > 0.0 {
@@ -3517,13 +3172,19 @@ pub fn prelude_i_frame(
         - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
     *out = crate::PreludeIFrame {
         inv_N,
+        theta_d_sq,
+        phi_d_sq,
+        LCR_sq: p.LCR.powi(2),
         cos_theta,
         sin_theta,
+        minus_Ry: -p.Ry,
         R_sq: p.R.powi(2),
         t_06523: p.LC2 * sin_theta,
         t_18d72: -(cos_theta * p.LC2),
+        t_1a298: -(cos_theta * rK_3),
         t_1b855: cos_theta * p.LC2 * theta_dd,
         t_1f474: -(cos_theta * L_KI * theta_dd),
+        cos_theta_sq,
         t_2af67: -(L_KI * sin_theta * theta_dd),
         t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
         t_3ae9a: theta_d * sin_theta * rK_3,
@@ -3538,7 +3199,7 @@ pub fn prelude_i_frame(
         t_77d7e: -(theta_d * sin_theta * p.LYtoVP),
         t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
         t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
-        t_8d4ad: half_theta.cos(),
+        t_8d4ad: cos_half_theta,
         t_8d8f5: theta_d * cos_theta * p.LC2,
         sin_theta_sq,
         t_92304: cos_theta * p.LYtoVP,
@@ -3550,16 +3211,19 @@ pub fn prelude_i_frame(
         rI_2,
         t_c183b: sin_theta * rK_3 * theta_dd,
         minus_sin_theta: -sin_theta,
+        t_c40a0: -p.r.powi(2),
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
         t_cbddb: std::f64::consts::PI * inv_N,
         t_cd873: -(theta_d * cos_theta * p.LYtoVP),
         t_dfafa: p.Lp1 * cos_theta,
         plate_2,
         t_eb25b: theta_d * p.LC2 * sin_theta,
+        t_365b2: -(rK_3_sq * sin_theta_sq),
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
+        t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta.powi(2),
         t_a8240: p.r - p.R * cos_theta,
-        t_d35e1: -(2.0 * theta_d_sq * cos_theta.powi(2) * rK_3_sq),
+        t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad: -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta),
         e_flange_2,
@@ -3569,6 +3233,7 @@ pub fn prelude_i_frame(
         t_64963: -(t_909da * p.ecc_flange),
         t_8e7bc: t_c6d21 * p.ecc_flange,
         t_940ce: -(t_42b5e * p.ecc_flange),
+        t_c999f: -(p.ecc_flange * t_e24f0),
         t_f7dbb: -(t_c6d21 * p.ecc_flange),
         t_f97c4: t_921d4 * p.ecc_flange,
         t_ff93c: t_42b5e * p.ecc_flange,
@@ -3578,6 +3243,7 @@ pub fn prelude_i_frame(
         e_barrel_1,
         e_barrel_3,
         t_34a92,
+        t_34a92_sq,
         t_1ee57,
         t_269b7,
         t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
@@ -3600,7 +3266,7 @@ pub fn prelude_i_frame(
 /// What two or more of one member's bodies' motions, joints' geometry and loads share: computed
 /// once per member and instant, read by each of them.
 ///
-/// From `family i / stage member_i_frame`. Operations: 542.
+/// From `family i / stage member_i_frame`. Operations: 839.
 pub fn member_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3613,27 +3279,27 @@ pub fn member_i_frame(
     i: usize,
     out: &mut crate::MemberIFrame,
 ) {
+    let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
     let i = i as f64;
-    let t_10d79 = -(mot.t_3678c * phi_d * p.R);
     let t_1daaf = -(pre.cos_theta * mot.t_b0c6a * p.r * theta_dd);
     let t_34bac = pre.sin_theta * mot.t_b0c6a * p.r * theta_dd;
     let port_1 = p.r * mot.t_cfc17;
     let t_3e707 = -(theta_d * pre.cos_theta * mot.t_b0c6a * p.r);
+    let t_cfc17_sq = mot.t_cfc17.powi(2);
+    let t_b0c6a_sq = mot.t_b0c6a.powi(2);
     let t_58694 = -(pre.cos_theta * mot.t_b0c6a * p.r);
     let t_6924d = theta_d * pre.sin_theta * mot.t_b0c6a * p.r;
     let t_a93fe = -(pre.sin_theta * mot.t_b0c6a * p.r);
-    let t_bb589 = -(pre.sin_theta * mot.s_E);
-    let t_c9f9e = -(mot.t_3678c * p.R * phi_dd);
-    let t_ef027 = pre.cos_theta * mot.s_E;
     let t_10aec = pre.t_1ee57 * mot.t_b0c6a * p.r;
     let oil_cg_3 = pre.t_18d72 + p.Ry + p.Lis + pre.t_92304 + t_a93fe;
     let port_2 = t_58694 + pre.plate_2;
     let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * mot.t_cfc17;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
     let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * mot.t_cfc17;
     let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * mot.t_cfc17;
     let port_3 = p.Ry + p.Lis + pre.t_92304 + t_a93fe;
@@ -3641,118 +3307,155 @@ pub fn member_i_frame(
     let t_b90a4 = pre.t_34a92 * mot.t_b0c6a * p.r;
     let rE_1 = port_1 + pre.e_barrel_1;
     let oil_cg_2 = pre.t_06523 + t_58694 + pre.plate_2;
-    let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - mot.t_177df * phi_d * p.R;
+    let t_15737 = theta_d * pre.cos_theta * mot.t_cfc17 + pre.t_34a92 * pre.sin_theta * mot.t_b0c6a;
+    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * mot.t_cfc17) - theta_d * pre.sin_theta * mot.t_b0c6a;
+    let t_5c2bf = theta_d * pre.cos_theta * mot.t_b0c6a - pre.t_34a92 * pre.sin_theta * mot.t_cfc17;
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let w_E_1_sq = mot.w_E_1.powi(2);
+    let t_ec421 = pre.t_34a92 * pre.cos_theta * mot.t_b0c6a - theta_d * pre.sin_theta * mot.t_cfc17;
+    let t_1ad8a = pre.cos_theta * mot.t_b0c6a * theta_dd
+        - pre.t_1ee57 * pre.sin_theta * mot.t_cfc17
+        - pre.theta_d_sq * pre.sin_theta * mot.t_b0c6a
+        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * mot.t_cfc17
+        - pre.t_34a92_sq * pre.sin_theta * mot.t_b0c6a;
+    let phi_i = phi + t_bf276;
+    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
+    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * mot.t_cfc17
+        - pre.t_34a92_sq * pre.cos_theta * mot.t_b0c6a
+        - pre.theta_d_sq * pre.cos_theta * mot.t_b0c6a
+        - pre.sin_theta * mot.t_b0c6a * theta_dd
+        - pre.t_1ee57 * pre.cos_theta * mot.t_cfc17;
+    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * mot.t_b0c6a
+        - pre.theta_d_sq * pre.cos_theta * mot.t_cfc17
+        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * mot.t_b0c6a
+        - pre.t_34a92_sq * pre.cos_theta * mot.t_cfc17
+        - pre.sin_theta * mot.t_cfc17 * theta_dd;
+    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * mot.t_b0c6a
+        + pre.cos_theta * mot.t_cfc17 * theta_dd
+        + pre.t_1ee57 * pre.sin_theta * mot.t_b0c6a
+        - pre.theta_d_sq * pre.sin_theta * mot.t_cfc17
+        - pre.t_34a92_sq * pre.sin_theta * mot.t_cfc17;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
+    let cos_t_91a70 = t_91a70.cos();
+    let t_7921a = t_15737 * pre.sin_theta * mot.t_b0c6a
+        + pre.t_34a92 * t_cfc17_sq
+        + pre.cos_theta * mot.t_b0c6a * t_ec421;
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let web_1 = pre.rm_port * t_91a70.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_58209 = t_1ad8a * pre.cos_theta
+        - pre.sin_theta * t_a2a2d
+        - theta_d * t_5c2bf * pre.sin_theta
+        - theta_d * t_3ca1f * pre.cos_theta;
+    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
+    let t_eb6aa = pre.t_1ee57 * t_cfc17_sq
+        + pre.cos_theta * mot.t_b0c6a * t_b80e0
+        + theta_d * t_15737 * pre.cos_theta * mot.t_b0c6a
+        + 2.0 * pre.t_34a92_sq * mot.t_b0c6a * mot.t_cfc17
+        + pre.sin_theta * mot.t_b0c6a * t_fde8a
+        - pre.t_34a92 * pre.cos_theta * mot.t_cfc17 * t_ec421
+        - theta_d * pre.sin_theta * mot.t_b0c6a * t_ec421
+        - t_15737 * pre.t_34a92 * pre.sin_theta * mot.t_cfc17;
+    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
+    let web_2 = pre.plate_2 - pre.rm_port * cos_t_91a70 * pre.cos_theta;
+    let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - cos_phi_i * phi_d * p.R;
+    let web_3 = p.Ry + p.Lis + pre.t_92304 - pre.rm_port * cos_t_91a70 * pre.sin_theta;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + cos_phi_i * p.R + pre.rI_2 + pre.t_c999f;
     let t_e72ad = t_10aec
         + mot.t_5dbd8
         + pre.t_e9976
-        + mot.t_ee2fd
+        + pre.phi_d_sq * sin_phi_i * p.R
         + pre.t_f7dbb
-        - mot.t_177df * p.R * phi_dd;
-    let t_91a70 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
-        + pre.t_cbddb
-        + pre.phi_b;
-    let t_39ba4 = (theta_d * pre.cos_theta * mot.t_b0c6a - pre.t_34a92 * pre.sin_theta * mot.t_cfc17) * pre.cos_theta
-        - (-(pre.t_34a92 * pre.cos_theta * mot.t_cfc17) - theta_d * pre.sin_theta * mot.t_b0c6a) * pre.sin_theta;
-    let t_58209 = mot.t_84554
-        + (mot.t_613ff
-                + pre.cos_theta * mot.t_b0c6a * theta_dd
-                + mot.t_a605d
-                + mot.t_f9de1
-                - pre.t_1ee57 * pre.sin_theta * mot.t_cfc17)
-            * pre.cos_theta
-        + mot.t_9803a
-        - pre.sin_theta
-            * (mot.t_12e1a
-                + mot.t_8f815
-                + mot.t_c64a3
-                - pre.sin_theta * mot.t_b0c6a * theta_dd
-                - pre.t_1ee57 * pre.cos_theta * mot.t_cfc17);
-    let cos_t_91a70 = t_91a70.cos();
-    let t_7921a = (theta_d * pre.cos_theta * mot.t_cfc17 + pre.t_34a92 * pre.sin_theta * mot.t_b0c6a)
-            * pre.sin_theta
-            * mot.t_b0c6a
-        + pre.t_34a92 * mot.t_cfc17_sq
-        + pre.cos_theta
-            * mot.t_b0c6a
-            * (pre.t_34a92 * pre.cos_theta * mot.t_b0c6a - theta_d * pre.sin_theta * mot.t_cfc17);
-    let t_eb6aa = pre.t_1ee57 * mot.t_cfc17_sq
-        + mot.t_74bbd
-        + pre.cos_theta
-            * mot.t_b0c6a
-            * (mot.t_0b913
-                + mot.t_2386c
-                + mot.t_41005
-                + pre.t_1ee57 * pre.cos_theta * mot.t_b0c6a
-                - pre.sin_theta * mot.t_cfc17 * theta_dd)
-        + mot.t_83fbc
-        + mot.t_aab0f
-        + mot.t_daa68
-        + mot.t_e82ce
-        + pre.sin_theta
-            * mot.t_b0c6a
-            * (mot.t_6fee2
-                + mot.t_7d0ae
-                + pre.cos_theta * mot.t_cfc17 * theta_dd
-                + pre.t_1ee57 * pre.sin_theta * mot.t_b0c6a
-                + mot.t_f4900);
-    let web_1 = pre.rm_port * t_91a70.sin();
-    let web_2 = pre.plate_2 - pre.rm_port * cos_t_91a70 * pre.cos_theta;
-    let t_5f68a = mot.t_cfc17_sq * theta_dd + t_58209 * mot.t_b0c6a + mot.t_c763b + mot.t_fb6e8;
-    let web_3 = p.Ry + p.Lis + pre.t_92304 - pre.rm_port * cos_t_91a70 * pre.sin_theta;
+        - cos_phi_i * p.R * phi_dd;
+    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
+    let t_796d0_sq = t_796d0.powi(2);
+    let t_5f68a = t_cfc17_sq * theta_dd
+        + t_58209 * mot.t_b0c6a
+        + 2.0 * theta_d * pre.t_34a92 * mot.t_b0c6a * mot.t_cfc17
+        - pre.t_34a92 * t_39ba4 * mot.t_cfc17;
     let t_bb3e1 = t_58209 * pre.sin_theta * mot.t_cfc17
-        + mot.t_1daee
-        + mot.t_21d35
-        + mot.t_6f8d3
+        + theta_d * t_39ba4 * pre.cos_theta * mot.t_cfc17
+        + theta_d * pre.t_34a92 * t_cfc17_sq * pre.sin_theta
         + pre.cos_theta * t_eb6aa
-        + mot.t_7f413
-        + mot.t_89318
-        + mot.t_e0140
-        - pre.sin_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
+        + pre.t_34a92 * t_39ba4 * pre.sin_theta * mot.t_b0c6a
+        - pre.theta_d_sq * pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
+        - theta_d * t_7921a * pre.sin_theta
+        - pre.sin_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd
+        - theta_d * pre.t_34a92 * t_b0c6a_sq * pre.sin_theta;
     let t_cfb99 = t_58209 * pre.cos_theta * mot.t_cfc17
-        + mot.t_4e1c9
-        + mot.t_5bfe5
-        + mot.t_6a9e2
-        + mot.t_6f79b
-        + mot.t_eeab8
-        + mot.t_efbfc
+        + theta_d * pre.t_34a92 * t_cfc17_sq * pre.cos_theta
+        + pre.theta_d_sq * pre.sin_theta * mot.t_b0c6a * mot.t_cfc17
+        + pre.t_34a92 * t_39ba4 * pre.cos_theta * mot.t_b0c6a
         - pre.sin_theta * t_eb6aa
-        - pre.cos_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
+        - theta_d * pre.t_34a92 * t_b0c6a_sq * pre.cos_theta
+        - pre.cos_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd
+        - theta_d * t_39ba4 * pre.sin_theta * mot.t_cfc17
+        - theta_d * pre.cos_theta * t_7921a;
+    let t_5faad = t_32537 * pre.cos_theta
+        - pre.sin_theta * t_e8005
+        - theta_d * w_E_3 * pre.sin_theta
+        - theta_d * pre.cos_theta * w_E_2;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+            * pre.R_sq
+        + pre.t_e69ad
+        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let t_b6cce = 2.0 * t_5faad * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * mot.w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
     let t_3f4f3 = if pre.t_906eb > 0.0 {
-        let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
-        let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
-        let t_b6cce = 2.0
-                * (t_32537 * pre.cos_theta
-                    - pre.sin_theta * t_e8005
-                    - theta_d * mot.w_E_3 * pre.sin_theta
-                    - theta_d * pre.cos_theta * mot.w_E_2)
-                * mot.t_f021f
-            - 2.0 * t_32537 * mot.w_E_3
-            - 2.0 * t_796d0 * mot.w_E_1
-            - 2.0 * mot.w_E_2 * t_e8005;
-        theta_d * mot.w_E_3 * pre.sin_theta
-            + 0.5 * mot.t_9fdeb * t_b6cce
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_b6cce
             + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * mot.w_E_2
+            + theta_d * pre.cos_theta * w_E_2
             - t_32537 * pre.cos_theta
     } else {
-        let t_81a0f = 2.0
-                * p.R
-                * p.r
-                * (4.0 * mot.t_177df * mot.t_3678c * phi_d * pre.t_6e500_sq
-                    - 2.0 * theta_d * mot.t_177df_sq * pre.t_6e500 * pre.t_8d4ad)
-            + theta_d * mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + theta_d * mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            + (2.0 * theta_d * mot.t_177df_sq * pre.cos_theta * pre.sin_theta
-                    - 2.0 * mot.t_177df * mot.t_3678c * phi_d * pre.sin_theta_sq)
-                * pre.R_sq
-            + pre.t_e69ad
-            - mot.t_3678c * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
         pre.t_3ae9a
-            + theta_d * mot.t_177df * p.R * pre.cos_theta
-            + 0.5 * t_81a0f * mot.t_ea1b5
-            - mot.t_3678c * phi_d * p.R * pre.sin_theta
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
+    let t_bb589 = -(pre.sin_theta * s_E);
+    let t_ef027 = pre.cos_theta * s_E;
     let t_480f0 = if pre.t_906eb > 0.0 {
+        let t_bcbd4 = mot.t_103d5
+            + t_1daaf
+            + pre.t_2af67
+            + mot.t_43655
+            + t_4ca9e
+            + pre.t_6c72d
+            + pre.t_89106
+            + mot.t_cea7c;
         let t_26672 = mot.t_148d8
             + pre.t_1f474
             + t_34bac
@@ -3763,96 +3466,89 @@ pub fn member_i_frame(
             + mot.t_a2066
             + mot.t_bef76
             + t_c9f9e
-            + mot.t_f252b;
-        let t_bcbd4 = mot.t_103d5
-            + t_1daaf
-            + pre.t_2af67
-            + mot.t_43655
-            + t_4ca9e
-            + pre.t_6c72d
-            + pre.t_89106
-            + mot.t_cea7c;
-        let t_c3379 = 2.0
-            * (mot.t_9a693
-                + mot.t_9c82e
-                + mot.t_a0301
-                + pre.cos_theta * t_bcbd4
-                + mot.t_eab2b
-                - mot.w_E_3 * pre.sin_theta * theta_dd
-                - pre.cos_theta * mot.w_E_2 * theta_dd
-                - t_26672 * pre.sin_theta)
-            * mot.t_f021f;
-        mot.t_66186
-            + pre.cos_theta * mot.w_E_2 * theta_dd
-            + mot.t_7d8b3
-            + mot.w_E_3 * pre.sin_theta * theta_dd
-            + mot.t_a141f
+            + t_f252b;
+        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
+            + pre.cos_theta * t_bcbd4
+            - w_E_3 * pre.sin_theta * theta_dd
+            - pre.cos_theta * w_E_2 * theta_dd
+            - pre.theta_d_sq * w_E_3 * pre.cos_theta
+            - 2.0 * theta_d * t_32537 * pre.sin_theta
+            - t_26672 * pre.sin_theta
+            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_29d69 = 2.0 * t_5faad.powi(2)
+            + 2.0 * t_2d8b0 * t_f021f
+            - 2.0 * t_e72ad * mot.w_E_1
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_26672 * w_E_2
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0_sq
+            - 2.0 * w_E_3 * t_bcbd4;
+        pre.cos_theta * w_E_2 * theta_dd
+            + pre.theta_d_sq * w_E_3 * pre.cos_theta
+            + w_E_3 * pre.sin_theta * theta_dd
+            + 2.0 * theta_d * t_32537 * pre.sin_theta
             + t_26672 * pre.sin_theta
-            + mot.t_c9ce1
-            + mot.t_e084c
-            + 0.5
-                * (mot.t_29d9c
-                    + mot.t_96e6c
-                    + mot.t_afced
-                    + mot.t_b67ad
-                    + t_c3379
-                    - 2.0 * t_e72ad * mot.w_E_1
-                    - 2.0 * t_26672 * mot.w_E_2
-                    - 2.0 * mot.w_E_3 * t_bcbd4)
-                * mot.t_9fdeb
+            + 2.0 * theta_d * pre.cos_theta * t_e8005
+            + 0.5 * t_29d69 * inv_sqrt_t_4983b
+            - pre.theta_d_sq * pre.sin_theta * w_E_2
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
             - pre.cos_theta * t_bcbd4
     } else {
-        let t_8beeb = (mot.t_48e18
-                    + mot.t_55fcb
-                    + mot.t_79b0b
-                    + 2.0 * mot.t_177df_sq * pre.cos_theta * pre.sin_theta * theta_dd
-                    + mot.t_c1ba6
-                    + mot.t_ea0dc
-                    - 2.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.sin_theta_sq)
-                * pre.R_sq
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
+            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
+            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
+            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
+            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
+            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
+        let t_8beeb = t_97796 * pre.R_sq
             + pre.t_45584
-            + mot.t_60c27
-            + mot.t_61052
-            + 2.0
-                * p.R
-                * (mot.t_09f71
-                    + 4.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.t_6e500_sq
-                    + mot.t_37b41
-                    + mot.t_5aab3
-                    + mot.t_bf426
-                    + mot.t_d20c4
-                    - 2.0 * mot.t_177df_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd)
-                * p.r
-            + mot.t_a10a7
-            + mot.t_adf8e
-            + mot.t_cd7fb
+            + 2.0 * p.R * t_90fb9 * p.r
+            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
             + pre.t_d35e1
-            + mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
             + pre.t_e4e39
-            + mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-            - mot.t_3678c * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
-        mot.t_3307a
-            + 0.5 * t_8beeb * mot.t_ea1b5
-            + mot.t_5efaa
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
+            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+        0.5 * t_8beeb * inv_sqrt_t_b2ff6
             + pre.t_75c8b
-            + mot.t_95f6c
             + pre.t_c183b
-            + mot.t_177df * p.R * pre.cos_theta * theta_dd
-            + mot.t_f90b6
-            - mot.t_3678c * p.R * phi_dd * pre.sin_theta
+            + cos_phi_i * p.R * pre.cos_theta * theta_dd
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+            - sin_phi_i * p.R * phi_dd * pre.sin_theta
+            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
     };
+    let rE_3_sq = mot.rE_3.powi(2);
     *out = crate::MemberIFrame {
-        t_0bd70: -(mot.t_177df * p.R),
+        t_177df: cos_phi_i,
+        t_3678c: sin_phi_i,
+        t_0bd70: -(cos_phi_i * p.R),
         t_10d79,
-        t_50621: mot.t_3678c * p.R,
+        t_50621: sin_phi_i * p.R,
         t_c9f9e,
+        t_f252b,
         t_163b8: -(theta_d * mot.t_cfc17),
         t_1daaf,
         t_34bac,
         web_1,
         port_1,
         t_3e707,
-        t_b0c6a_sq: mot.t_b0c6a.powi(2),
+        t_cfc17_sq,
+        t_b0c6a_sq,
         t_58694,
         t_6924d,
         oil_cg_3,
@@ -3871,6 +3567,7 @@ pub fn member_i_frame(
         t_39ba4,
         t_7921a,
         t_796d0,
+        t_796d0_sq,
         t_1225b: t_39ba4 * pre.cos_theta * mot.t_cfc17
             - theta_d * pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
             - t_7921a * pre.sin_theta,
@@ -3878,15 +3575,15 @@ pub fn member_i_frame(
             + pre.cos_theta * t_7921a
             - theta_d * pre.sin_theta * mot.t_b0c6a * mot.t_cfc17,
         t_e72ad,
-        t_fbc76: theta_d * mot.t_cfc17_sq + t_39ba4 * mot.t_b0c6a,
-        t_06729: -(theta_d * pre.sin_theta * mot.s_E),
-        t_4a45b: -(pre.cos_theta * mot.s_E * theta_dd),
+        t_fbc76: theta_d * t_cfc17_sq + t_39ba4 * mot.t_b0c6a,
+        t_06729: -(theta_d * pre.sin_theta * s_E),
+        t_4a45b: -(pre.cos_theta * s_E * theta_dd),
         t_5f68a,
         t_bb3e1,
         t_bb589,
-        t_c170c: -(theta_d * pre.cos_theta * mot.s_E),
+        t_c170c: -(theta_d * pre.cos_theta * s_E),
         t_cfb99,
-        t_fb0df: -(pre.sin_theta * mot.s_E * theta_dd),
+        t_fb0df: -(pre.sin_theta * s_E * theta_dd),
         t_8b2e1: p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.t_dfafa + t_ef027,
         t_df2fa: pre.e_barrel_2 + t_58694 + pre.rI_2 + t_bb589 - pre.sin_theta * own.rWP,
         t_eabb8: pre.e_barrel_2 + t_58694 + pre.t_68dc4 + pre.rI_2 + t_bb589,
@@ -3898,12 +3595,14 @@ pub fn member_i_frame(
             + pre.e_barrel_3
             + t_ef027,
         t_0ea6b: pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99,
+        rE_3_sq,
         t_21597: t_5f68a * mot.t_b0c6a
             + pre.cos_theta * t_cfb99 * mot.t_cfc17
             + pre.sin_theta * t_bb3e1 * mot.t_cfc17,
         t_3f519: pre.cos_theta * mot.t_b0c6a * t_cfb99
             + pre.sin_theta * mot.t_b0c6a * t_bb3e1
             - t_5f68a * mot.t_cfc17,
+        t_92daf: rE_3_sq + mot.t_90b05.powi(2) + w_E_1_sq,
         t_38a06: -(t_3f4f3 * pre.sin_theta),
         t_c75c7: t_3f4f3 * pre.cos_theta,
         t_3c038: -(t_480f0 * pre.sin_theta),
@@ -3916,7 +3615,7 @@ pub fn member_i_frame(
 /// and velocities, read by the global stage, every block of every solve and the global generalized
 /// forces.
 ///
-/// From `stage motion_global_reactions`. Operations: 2677.
+/// From `stage motion_global_reactions`. Operations: 4626.
 pub fn motion_global_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3978,10 +3677,12 @@ pub fn motion_global_reactions(
     let t_56497 = 2.0 * p.R3 + p.R4;
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let cos_phi_sq = cos_phi.powi(2);
     let t_75ba8 = p.Lac - p.DG;
     let t_80e05 = sin_theta * p.rvpz;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let sin_phi_sq = sin_phi.powi(2);
+    let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
     let cos_half_theta = half_theta.cos();
     let sin_alpha_y = alpha_y.sin();
     let sin_theta_sq = sin_theta.powi(2);
@@ -3992,6 +3693,7 @@ pub fn motion_global_reactions(
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
     let cos_alpha_y = alpha_y.cos();
     let rI_2 = -(L_KI * sin_theta);
@@ -4000,7 +3702,9 @@ pub fn motion_global_reactions(
     let t_bdc7d = -(sin_theta * p.rB3FtoBz);
     let u_ram_2 = -sin_eps;
     let t_d8c76 = p.rB3StoBz * cos_theta;
+    let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
     let t_e02a1 = p.R3 - p.R4;
+    let t_e1760 = sin_theta * p.L3 * sin_gamma5;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
     let t_05160 = p.Ry + t_60f7c;
@@ -4010,6 +3714,7 @@ pub fn motion_global_reactions(
     let t_9d81d_sq = t_9d81d.powi(2);
     let t_e02a1_sq = t_e02a1.powi(2);
     let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let t_4829c = sin_theta_sq * L_KI_sq;
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
     let inv_t_a11d5 = 1.0 / t_a11d5;
@@ -4045,7 +3750,7 @@ pub fn motion_global_reactions(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let t_a5265 = t_4829c + t_05160.powi(2);
     let t_17c41 = Lim - p.IP;
     let inv_t_a5265 = 1.0 / t_a5265;
     let sin_beta1 = beta1.sin();
@@ -4056,12 +3761,18 @@ pub fn motion_global_reactions(
         -(theta_d * p.Ry * sin_half_theta)
     };
     let PDg = P_H + p.PlossH + minus_p_case;
+    let t_8ed64 = if abs_cv_offset > 0.0 {
+        -(p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    } else {
+        -(p.Ry * sin_half_theta)
+    };
     let PSg = P_L + minus_p_case - p.PlossL;
     let t_0c0b2 = cos_beta1 * Lim;
     let t_59555 = t_17c41 * sin_beta1;
     let t_63e01 = -(t_17c41 * cos_beta1);
     let t_6bfe1 = theta - beta1;
     let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let sin_beta1_sq = sin_beta1.powi(2);
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_a7eff = sin_beta1 * p.rim1z;
     let cos_beta1_sq = cos_beta1.powi(2);
@@ -4079,9 +3790,31 @@ pub fn motion_global_reactions(
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_d66cf = if abs_cv_offset > 0.0 {
+        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
+            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
+    } else {
+        -(0.5 * theta_d_sq * p.Ry * cos_half_theta)
+    };
+    let t_e6321 = if abs_cv_offset > 0.0 {
+        inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
+    } else {
+        0.5
+    };
     let t_f45f2 = t_0c0b2 + t_c9df7;
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
+    let t_5dec9 = if abs_cv_offset > 0.0 {
+        inv_t_a5265
+                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                    - t_05160 * theta_d_sq * L_KI * sin_theta)
+            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * t_316c8
+                / t_a5265.powi(2)
+    } else {
+        0.0
+    };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let sin_delta = delta.sin();
@@ -4089,10 +3822,11 @@ pub fn motion_global_reactions(
     let cos_delta = delta.cos();
     let t_93963 = t_8ff4b + t_d3356 * t_e8342;
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
     let sin_t_9ec79 = t_9ec79.sin();
     let t_93f5c_sq = t_93f5c.powi(2);
     let cos_t_9ec79 = t_9ec79.cos();
+    let t_04dab = sin_beta1 * sin_phi * cos_delta;
     let t_4da41 = -(t_75ba8 * cos_t_9ec79);
     let t_59495 = -(t_75ba8 * sin_t_9ec79);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
@@ -4105,6 +3839,7 @@ pub fn motion_global_reactions(
     let sin_delta_sq = sin_delta.powi(2);
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f6a6f = sin_beta1 * cos_delta * cos_phi;
     let t_f8268 = theta_d - t_93f5c;
     let t_52e94 = 0.08333333333333333
         * t_0972d
@@ -4145,11 +3880,29 @@ pub fn motion_global_reactions(
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
+    let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * inv_t_b8a82
+        + cos_beta1 * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * cos_delta_sq * sin_beta1_sq * inv_t_b8a82;
+    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+        - sin_beta1 * cos_delta * t_e6321;
+    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
+        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
     let t_63466_sq = t_63466.powi(2);
     let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
+    let t_72833 = (-(sin_beta1 * t_5dec9 * sin_phi)
+                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+                - cos_beta1 * sin_phi * t_93f5c_sq
+                - phi_d_sq * cos_beta1 * sin_phi)
+            * cos_phi
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
+    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
+        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * inv_t_b8a82
+        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * inv_t_b8a82;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
         - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
@@ -4158,10 +3911,18 @@ pub fn motion_global_reactions(
         - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
         - phi_d * cos_beta1 * sin_phi * cos_delta
         - sin_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_11809 = phi_d_sq * sin_delta * cos_phi
+        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
     let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
         + cos_beta1 * sin_delta * t_93f5c;
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
         - sin_beta1 * cos_delta * t_93f5c;
+    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
+    let t_3f00e = sin_phi * (t_04dab + sin_beta1 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82)
+        + cos_phi * (t_f6a6f - sin_beta1 * cos_beta1 * sin_delta * sin_phi * inv_t_b8a82);
     let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
         - sin_beta1 * sin_delta * t_93f5c;
     let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
@@ -4173,48 +3934,202 @@ pub fn motion_global_reactions(
     let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
         - sin_beta1 * cos_t_24c23 * t_93f5c;
     let sin_phi_b = phi_b.sin();
+    let t_96d1d = sin_beta1
+            * (cos_beta1 * sin_delta * t_e6321
+                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
+            * cos_delta
+        + (-(sin_beta1 * sin_delta * t_e6321)
+                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
+            * cos_beta1
+            * cos_delta
+        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * inv_t_b8a82 * t_e6321;
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_b582f = t_69026 * t_cf7f9
+        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321
+        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
+    let t_f9f94 = sin_phi
+            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
+                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82 * t_e6321)
+        + (cos_beta1 * sin_phi * cos_delta * t_e6321
+                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321)
+            * cos_phi;
+    let t_22e93 = t_5dec9 * cos_beta1 * sin_delta
+        + sin_beta1 * t_72833 * cos_delta * inv_t_b8a82
+        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
+        - sin_beta1 * sin_delta * t_93f5c_sq
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
     let t_45379 = -(theta_d * sin_phi_b * sin_theta * cos_phi_b);
     let t_62b51 = -(theta_d * cos_theta * sin_phi_b * cos_phi_b);
+    let t_6dcaa = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
+        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
+        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
+        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
+        + sin_beta1 * t_72833 * sin_delta * cos_phi * inv_t_b8a82
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
+        - t_5dec9 * cos_beta1 * cos_delta * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_72341 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
+        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
+        - cos_beta1 * t_72833 * sin_delta * inv_t_b8a82
+        - sin_beta1 * t_5dec9 * cos_delta;
+    let t_76dcc = t_5dec9 * cos_beta1 * cos_t_24c23
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        - sin_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
+        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
     let cos_phi_b_sq = cos_phi_b.powi(2);
     let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_ab832 = cos_beta1 * t_72833 * cos_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
+        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
+        - sin_beta1 * t_5dec9 * sin_delta
+        - cos_beta1 * sin_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
+    let t_ad515 = cos_theta * sin_phi_b;
+    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
+    let t_bbab5 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
+        - cos_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * t_5dec9 * cos_t_24c23;
+    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
+    let t_d864d = -(cos_theta * sin_phi_b * sin_t_24c23);
+    let t_d997e = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
+        + t_5dec9 * cos_beta1 * sin_phi * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
+        - sin_beta1 * t_72833 * sin_delta * sin_phi * inv_t_b8a82
+        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
+        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
+    let t_dbe6f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
+        + t_5dec9 * cos_beta1 * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
+        - sin_beta1 * cos_delta * t_93f5c_sq
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82
+        - sin_beta1 * t_72833 * sin_delta * inv_t_b8a82;
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
     let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
+            - sin_t_24c23
+                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
+        t_33558 * inv_t_a6fc5
+    } else {
+        0.0
+    };
+    let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
+    let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
     let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
     let t_47912 = t_434cb * cos_beta1 * cos_delta
         + t_63466 * sin_delta_sq * inv_t_b8a82
         + t_21661 * sin_beta1 * cos_delta;
     let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
         - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
+    let t_80fe4 = cos_beta1 * t_96d1d
+        + t_3c0af * sin_beta1 * sin_delta
+        - sin_beta1 * sin_delta * cos_delta * t_e6321;
+    let t_821b2 = t_69026.powi(2) + t_3f00e * sin_beta1 * cos_delta;
+    let t_965d8 = t_3c0af * cos_beta1 * sin_delta
+        - sin_beta1 * t_96d1d
+        - cos_beta1 * sin_delta * cos_delta * t_e6321;
+    let t_ae1e6 = cos_phi * t_bd5ba
+        + sin_beta1 * t_69026 * sin_phi * cos_delta
+        - t_3f00e * sin_delta;
+    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
     let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
     let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
+    let t_d1c18 = sin_phi * t_bd5ba
+        + t_3f00e * cos_beta1 * cos_delta
+        - sin_beta1 * t_69026 * cos_delta * cos_phi;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_e38a7 = t_69026 * t_b1141
         - t_2d953 * sin_beta1 * cos_delta * cos_phi
         - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
-    let t_03c3c = -(inv_Mos
-        * p.barrel_unbalance
-        * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd));
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
+    let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
+    let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
     let t_12024 = -(t_3ef71 * inv_Mos * cos_theta * sin_phi_b * p.barrel_unbalance);
     let t_456da = -(inv_Mos
         * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
         * p.barrel_unbalance);
+    let t_8471d = t_07d6f * t_b1141
+        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
+        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
+        + t_69026 * t_dbe6f
+        - sin_beta1 * t_72341 * cos_delta * cos_phi
+        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
+        - sin_beta1 * t_72833 * cos_delta_sq * sin_phi * inv_t_b8a82
+        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
+        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
     let t_932de = t_3ef71 * inv_Mos * sin_theta * cos_phi_b * p.barrel_unbalance;
     let t_b0ec6 = -(t_3ef71 * inv_Mos * cos_theta * cos_phi_b * p.barrel_unbalance);
     let t_c1365 = t_3ef71 * inv_Mos * sin_phi_b * sin_theta * p.barrel_unbalance;
+    let t_ccc4f = t_22e93 * sin_beta1 * cos_delta
+        + t_21661 * cos_beta1 * cos_delta * t_93f5c
+        + t_72833 * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * cos_delta * t_ab832
+        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
+        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
+        - t_434cb * sin_beta1 * cos_delta * t_93f5c
+        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_d505b = t_6dcaa * sin_phi
+        + cos_phi * t_d997e
+        + phi_d * t_5e13f * cos_phi
+        - phi_d * t_5ab77 * sin_phi;
+    let t_e94bb = cos_beta1 * t_dbe6f
+        - t_2d953 * cos_beta1 * t_93f5c
+        - sin_beta1 * t_72341
+        - sin_beta1 * t_93f5c * t_b1141;
+    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82;
+    let t_08519 = sin_beta1 * t_69026 * cos_delta * t_f9f94
+        + t_3b6cd * sin_beta1 * sin_phi * cos_delta
+        - sin_beta1 * cos_delta * cos_phi * t_ea6df;
+    let t_09714 = cos_delta_sq * sin_beta1_sq * t_f9f94
+        + cos_beta1 * cos_delta * t_ea6df
+        - t_3b6cd * sin_delta;
+    let t_0a61a = cos_beta1 * sin_delta * t_965d8
+        + sin_beta1 * sin_delta * t_80fe4
+        + t_371af * cos_delta;
     let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
+    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1
+            * cos_t_24c23
+            * sin_phi_b
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        + t_d864d
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
+        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82 * t_e6321
+        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b;
     let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
+    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_3fde0 = cos_beta1 * cos_delta * t_d1c18
+        + sin_beta1 * t_821b2 * cos_delta
+        - sin_delta * t_ae1e6;
     let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
     let t_50c78 = sin_beta1 * t_726e8 * cos_delta * cos_phi
         + cos_beta1 * sin_delta * t_c0f6a
@@ -4222,7 +4137,54 @@ pub fn motion_global_reactions(
         - cos_beta1 * sin_delta * cos_delta * t_93f5c
         - cos_beta1 * cos_delta * t_ceee7
         - t_47912 * sin_beta1;
+    let t_533ce = t_3b6cd * cos_phi + sin_phi * t_ea6df;
+    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
+        - sin_t_24c23 * inv_t_b8a82 * t_bd797 * cos_beta1_sq
+        - t_56769 * cos_beta1 * cos_t_24c23 * inv_t_b8a82;
+    let t_654d8 = cos_beta1 * t_80fe4 - sin_beta1 * t_965d8;
+    let t_66b63 = sin_beta1 * sin_phi * cos_delta * t_ae1e6
+        + t_69026 * t_821b2
+        - sin_beta1 * cos_delta * cos_phi * t_d1c18;
+    let t_71f44 = sin_beta1 * t_80fe4 * cos_delta
+        + cos_beta1 * cos_delta * t_965d8
+        - t_371af * sin_delta;
+    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
+        + sin_beta1
+            * cos_beta1
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi_b
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        + t_b4edf
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1
+            * cos_t_24c23
+            * cos_theta
+            * sin_phi_b
+            * sin_phi
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
+    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
+        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_b9ea9 = t_ae1e6 * cos_phi + sin_phi * t_d1c18;
+    let t_c00f7 = t_16a23
+            * (cos_beta1 * cos_t_24c23 * t_e6321
+                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321)
+        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                - sin_beta1 * cos_t_24c23 * t_e6321)
+            * t_bd797
+        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
+    let t_d28ae = t_ad515 + t_16ab9 * sin_theta * cos_phi_b;
     let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
+    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82 * cos_beta1_sq
+        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
     let t_ddce7 = t_03c3c + t_066cc + t_438eb;
     let t_e0cea = t_03c3c + t_438eb + t_bdc7d;
     let t_ecda2 = p.Iim113 * t_c0f6a + t_47912 * p.Iim133;
@@ -4230,7 +4192,50 @@ pub fn motion_global_reactions(
         + t_01351 * t_16a23
         - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
     let t_f8aff = t_47912 * p.Iim113 + p.Iim111 * t_c0f6a;
+    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
+        + cos_theta
+            * sin_phi_b
+            * sin_beta1_sq
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1
+            * cos_beta1
+            * sin_phi_b
+            * sin_t_24c23
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
     let t_34a92_sq = t_34a92.powi(2);
+    let t_3f9d2 = sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
+        + phi_d * cos_phi * t_e38a7
+        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
+        + cos_beta1 * cos_delta * t_d505b
+        + t_8471d * sin_phi
+        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
+        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
+        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
+        - t_11809 * sin_beta1 * cos_delta * cos_phi;
+    let t_410d4 = sin_beta1 * cos_delta * t_d505b
+        + t_11809 * t_69026
+        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
+        + t_07d6f * t_726e8
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
+    let t_7470f = inv_Mos
+        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
+            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
+            - sin_theta * cos_phi_b * t_e2edd
+            - sin_phi_b * sin_theta * t_c3f30)
+        * p.barrel_unbalance;
     let t_74e44 = sin_beta1
         * (t_47912 * cos_beta1
             + sin_beta1 * sin_delta * t_c0f6a
@@ -4238,6 +4243,42 @@ pub fn motion_global_reactions(
             - t_69026 * t_726e8
             - sin_beta1 * sin_delta * cos_delta * t_93f5c)
         * cos_delta;
+    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
+            + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
+            - sin_t_24c23 * cos_phi_b * inv_t_b8a82 * cos_beta1_sq)
+        * sin_phi_b
+        * sin_theta;
+    let t_99576 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
+        + t_11809 * sin_beta1 * sin_phi * cos_delta
+        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+        + t_8471d * cos_phi
+        - sin_delta * t_d505b
+        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
+        - phi_d * sin_phi * t_e38a7
+        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7;
+    let t_cd9d8 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
+        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
+        + cos_beta1 * t_ccc4f
+        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + sin_beta1 * sin_delta * t_e94bb
+        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        - sin_beta1 * t_5dec9 * sin_delta * cos_delta
+        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
+        - t_47912 * sin_beta1 * t_93f5c;
+    let t_ebceb = cos_beta1 * sin_delta * t_e94bb
+        + sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
+        - t_5dec9 * cos_beta1 * sin_delta * cos_delta
+        - sin_beta1 * t_ccc4f
+        - t_47912 * cos_beta1 * t_93f5c
+        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
+        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+    let t_f3eda = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        + cos_delta * t_e94bb
+        + t_5dec9 * sin_delta_sq
+        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
     let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
         + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
         - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
@@ -4245,6 +4286,12 @@ pub fn motion_global_reactions(
         - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
         - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
+        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
+    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
+    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
+        + t_30bfb * cos_beta1 * cos_t_24c23
+        + sin_beta1 * cos_t_24c23 * t_d28ae;
     let t_3358d = (sin_beta1 * t_726e8 * sin_phi * cos_delta
                 + cos_phi * t_e38a7
                 - sin_delta * t_ceee7)
@@ -4254,6 +4301,9 @@ pub fn motion_global_reactions(
                 - sin_beta1 * t_726e8 * cos_delta * cos_phi)
             * sin_phi;
     let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
+    let t_5d3d8 = t_0a61a * p.Iim113 + t_654d8 * p.Iim133;
+    let t_5e060 = t_0a61a * p.Iim213 + t_654d8 * p.Iim233;
+    let t_5e6cd = t_0a61a * p.Iim211 + t_654d8 * p.Iim213;
     let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
     let t_6addb = t_50c78 * cos_beta1 * cos_delta
         + t_74e44
@@ -4277,10 +4327,110 @@ pub fn motion_global_reactions(
         - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
         - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
         - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_affdb = t_654d8 * p.Iim113 + t_0a61a * p.Iim111;
+    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
+        + sin_phi_b * sin_theta * t_a0bbf
+        + cos_phi_b * t_ff47e;
     let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
+        + t_30bfb * cos_theta * cos_phi_b
+        + t_16ab9 * sin_phi_b_sq;
+    let t_f42f9 = if cv_exact > 0.0 {
+        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_51c89 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_850d1 * inv_t_a6fc5
+    } else {
+        0.0
+    };
+    let t_1eca1 = cos_beta1 * sin_delta * t_ebceb
+        + sin_beta1 * sin_delta * t_cd9d8
+        + cos_delta * t_f3eda;
+    let t_94c8e = cos_beta1 * cos_delta * t_ebceb
+        + sin_beta1 * cos_delta * t_cd9d8
+        - sin_delta * t_f3eda;
+    let t_d3fee = cos_beta1 * t_cd9d8 - sin_beta1 * t_ebceb;
+    let t_0259b = sin_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
+        + t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
+        + sin_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
+        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
+        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
+        - t_5dec9 * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        - cos_t_24c23 * t_72833 * sin_phi_b * sin_theta * inv_t_b8a82
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        - sin_t_24c23 * sin_theta * cos_phi_b * t_f42f9;
     let t_346c0 = (sin_theta * cos_phi_b * t_e0cea - t_4cf00 * cos_theta * cos_phi_b) * cos_phi_b
         + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_e0cea)
         + cos_theta * sin_phi_b * (t_932de - t_4cf00 * sin_phi_b);
+    let t_359e9 = t_16a23 * t_76dcc
+        + t_005c6 * t_01351
+        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
+        + t_687c4 * t_76ad6
+        + t_bbab5 * t_bd797
+        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
+        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82
+        - t_56769 * cos_t_24c23 * t_72833 * inv_t_b8a82;
+    let t_381bd = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + cos_theta * sin_t_24c23 * cos_phi_b * t_f42f9
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
+        + cos_t_24c23 * t_72833 * cos_theta * sin_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        - cos_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
+        - sin_beta1 * t_5dec9 * cos_t_24c23 * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
+        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23;
+    let t_3c3a5 = t_5662f * cos_theta * sin_phi_b
+        + t_086b4 * cos_beta1 * cos_t_24c23
+        + t_b15f3 * t_bd797;
+    let t_3c7d1 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
+        + cos_theta * cos_phi_b * t_c3f30 * t_f42f9
+        - cos_theta * sin_phi_b * t_e2edd * t_f42f9
+        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
+        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
+        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
+        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
+    let t_435e2 = cos_theta * cos_phi_b * t_f42f9
+        - theta_d_sq * cos_theta * sin_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b;
+    let t_475f5 = t_5662f * sin_phi_b * sin_theta
+        + t_16a23 * t_b15f3
+        + t_086b4 * sin_beta1 * cos_t_24c23;
     let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
     let t_61335 = sin_theta * cos_phi_b * (t_12024 - cos_phi_b * t_ddce7)
         + (t_29ea4 * cos_phi_b + t_c1365) * cos_theta * cos_phi_b
@@ -4288,28 +4438,169 @@ pub fn motion_global_reactions(
     let t_639d0 = t_97769 * cos_phi_b
         + cos_theta * t_76ad6 * sin_phi_b
         + t_005c6 * sin_phi_b * sin_theta;
+    let t_642c9 = t_274bc * t_56769 + cos_phi_b * t_c00f7 - sin_t_24c23 * t_b8966;
+    let t_6614c = sin_phi_b_sq + t_08643 * cos_phi_b;
     let t_7dcce = t_34a92 * sin_phi_b_sq
         + t_04e05 * sin_theta * cos_phi_b
         + cos_theta * cos_phi_b * t_dce6b;
+    let t_80a65 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
+        + sin_theta * cos_phi_b * t_c3f30 * t_f42f9
+        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
+        - sin_phi_b * sin_theta * t_e2edd * t_f42f9
+        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
+        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
+    let t_86a5d = sin_beta1 * cos_t_24c23 * t_b8966
+        + t_16a23 * t_274bc
+        + sin_phi_b * sin_theta * t_c00f7;
+    let t_88450 = cos_theta * t_e3b03
+        + t_08643 * sin_phi_b * sin_theta
+        - sin_phi_b * sin_theta * cos_phi_b;
+    let t_8a238 = t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23;
     let t_9afb9 = (t_c1365 + t_4cf00 * cos_phi_b) * cos_theta * cos_phi_b
         + sin_theta * cos_phi_b * (t_12024 - cos_phi_b * t_e0cea)
         - sin_phi_b * (sin_phi_b * sin_theta * t_e0cea - t_4cf00 * cos_theta * sin_phi_b);
+    let t_9e9d7 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        + sin_beta1 * t_5dec9 * cos_t_24c23 * sin_phi_b * sin_theta
+        + t_5dec9 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        + sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b * t_f42f9
+        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
+        + cos_beta1 * t_72833 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
+        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b * t_f42f9
+        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
+        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        - sin_beta1 * t_72833 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b;
     let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
         + cos_beta1 * cos_t_24c23 * t_dce6b
         + t_04e05 * sin_beta1 * cos_t_24c23;
+    let t_b681d = t_08643 * cos_theta * sin_phi_b
+        - sin_theta * t_e3b03
+        - cos_theta * sin_phi_b * cos_phi_b;
+    let t_d2301 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
+        + sin_theta * cos_phi_b * t_f42f9
+        - theta_d_sq * sin_phi_b * sin_theta
+        - t_34a92_sq * sin_phi_b * sin_theta;
     let t_f646f = (sin_theta * cos_phi_b * t_ddce7 - t_29ea4 * cos_theta * cos_phi_b) * cos_phi_b
         + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_ddce7)
         + cos_theta * sin_phi_b * (t_932de - t_29ea4 * sin_phi_b);
+    let t_feaf0 = t_274bc * t_bd797
+        + cos_theta * sin_phi_b * t_c00f7
+        + cos_beta1 * cos_t_24c23 * t_b8966;
+    let t_10160 = p.Ic13
+            * (sin_beta1 * sin_phi * cos_delta * t_99576
+                + t_410d4 * t_69026
+                - t_3f9d2 * sin_beta1 * cos_delta * cos_phi)
+        + p.Ic12 * t_ceee7 * t_e38a7
+        - p.Ic11 * t_ceee7 * t_e38a7;
+    let t_27bfa = t_1eca1 * p.Iim213
+        + p.Iim233 * t_d3fee
+        + t_19d76 * sin_delta * t_93f5c
+        - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
+    let t_2c7c6 = p.Ic11 * (t_3f9d2 * sin_phi + t_99576 * cos_phi)
+        + p.Ic13 * t_726e8 * t_ceee7
+        - p.Ic12 * t_726e8 * t_ceee7;
+    let t_31e5c = p.Ic11 * t_726e8 * t_e38a7
+        + p.Ic12
+            * (t_3f9d2 * cos_beta1 * cos_delta
+                + t_410d4 * sin_beta1 * cos_delta
+                - sin_delta * t_99576)
+        - p.Ic13 * t_726e8 * t_e38a7;
+    let t_3dbe0 = p.Iim222 * t_94c8e + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
+    let t_64aae = sin_delta * t_93f5c * t_f8aff
+        + t_1eca1 * p.Iim113
+        + p.Iim133 * t_d3fee
+        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
     let t_7a7c8 = t_5d015 * cos_theta * sin_phi_b;
     let t_7ff63 = -(t_7dcce * sin_theta);
+    let t_ae47c = t_1eca1 * p.Iim111
+        + p.Iim122 * t_47912 * sin_delta * t_93f5c
+        + p.Iim113 * t_d3fee
+        - sin_delta * t_93f5c * t_ecda2;
+    let t_c339e = p.Iim211 * t_1eca1
+        + t_47912 * sin_delta * p.Iim222 * t_93f5c
+        + p.Iim213 * t_d3fee
+        - sin_delta * t_93f5c * t_d57fe;
     let t_c9f54 = cos_theta * t_7dcce;
+    let t_d2443 = -((2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
+            - cos_theta * sin_phi_b * t_f42f9
+            - t_34a92_sq * cos_theta * cos_phi_b
+            - theta_d_sq * cos_theta * cos_phi_b)
+        * sin_theta);
     let t_d320d = t_5d015 * sin_phi_b * sin_theta;
+    let t_d415f = p.Iim122 * t_94c8e + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
+    let t_11531 = cos_theta * t_88450 - sin_theta * t_b681d;
+    let t_2a5d3 = t_bd797 * t_feaf0 + t_16a23 * t_86a5d + t_56769 * t_642c9;
+    let t_31e21 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
+        + t_381bd * sin_phi_b * sin_theta
+        + t_005c6 * theta_d * cos_theta * sin_phi_b
+        + t_0259b * cos_theta * sin_phi_b
+        + t_9e9d7 * cos_phi_b
+        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
+        - theta_d * t_76ad6 * sin_phi_b * sin_theta
+        - t_34a92 * sin_phi_b * t_97769;
+    let t_32e43 = t_d2443
+        + cos_theta
+            * (-(sin_phi_b * sin_theta * t_f42f9)
+                - t_34a92_sq * sin_theta * cos_phi_b
+                - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
+                - theta_d_sq * sin_theta * cos_phi_b)
+        - theta_d * t_40159 * sin_theta
+        - theta_d * t_61e55 * cos_theta;
+    let t_55db1 = sin_beta1 * cos_t_24c23 * t_86a5d
+        + cos_beta1 * cos_t_24c23 * t_feaf0
+        - t_642c9 * sin_t_24c23;
+    let t_612e7 = t_475f5 * sin_phi_b * sin_theta
+        + t_8a238 * cos_phi_b
+        + t_3c3a5 * cos_theta * sin_phi_b;
+    let t_61e8b = 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
+        + t_04e05 * theta_d * cos_theta * cos_phi_b
+        + t_435e2 * cos_theta * cos_phi_b
+        + sin_theta * cos_phi_b * t_d2301
+        + sin_phi_b_sq * t_f42f9
+        - theta_d * sin_theta * cos_phi_b * t_dce6b
+        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
+        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
+    let t_64a38 = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + sin_beta1 * cos_t_24c23 * t_d2301
+        + t_435e2 * cos_beta1 * cos_t_24c23
+        + sin_phi_b * sin_t_24c23 * t_f42f9
+        + t_34a92_sq * sin_t_24c23 * cos_phi_b
+        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
+        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
+        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_7c043 = t_88450 * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_b681d
+        - t_6614c * sin_phi_b;
+    let t_8542c = t_16a23 * t_475f5 + t_56769 * t_8a238 + t_3c3a5 * t_bd797;
     let t_8842d = t_47912 * sin_beta1
         + t_af908 * t_bd797
         + cos_beta1 * sin_delta * cos_delta * t_93f5c
         + t_639d0 * cos_beta1 * cos_t_24c23
         + cos_theta * sin_phi_b * t_ef642
         - cos_beta1 * sin_delta * t_c0f6a;
+    let t_9bffc = t_642c9 * cos_phi_b
+        + sin_phi_b * t_86a5d * sin_theta
+        + cos_theta * sin_phi_b * t_feaf0;
     let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
     let t_b0090 = sin_beta1 * t_639d0 * cos_t_24c23
         + t_16a23 * t_af908
@@ -4318,7 +4609,27 @@ pub fn motion_global_reactions(
         - t_47912 * cos_beta1
         - sin_beta1 * sin_delta * t_c0f6a;
     let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
+    let t_b5f8a = cos_theta * sin_phi_b * t_b681d
+        + sin_phi_b * t_88450 * sin_theta
+        + t_6614c * cos_phi_b;
+    let t_c0ef9 = t_3c3a5 * cos_beta1 * cos_t_24c23
+        + t_475f5 * sin_beta1 * cos_t_24c23
+        - t_8a238 * sin_t_24c23;
     let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
+    let t_24438 = t_34a92 * sin_theta * cos_phi_b * t_ef642
+        + theta_d * cos_theta * sin_phi_b * t_ef642
+        + t_359e9 * sin_phi_b * sin_theta
+        + t_16a23 * t_64a38
+        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + t_31e21 * sin_beta1 * cos_t_24c23
+        + t_005c6 * t_af908
+        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
+    let t_2ce81 = t_359e9 * cos_phi_b
+        + t_97769 * t_af908
+        + t_56769 * t_64a38
+        - t_31e21 * sin_t_24c23
+        - t_34a92 * sin_phi_b * t_ef642
+        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
     let t_613f3 = cos_beta1 * cos_t_24c23 * t_8842d
         + sin_beta1 * cos_t_24c23 * t_b0090
         - (t_56769 * t_af908
@@ -4327,6 +4638,19 @@ pub fn motion_global_reactions(
                 - cos_delta * t_c0f6a
                 - t_93f5c * sin_delta_sq)
             * sin_t_24c23;
+    let t_616ea = 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
+        + t_32e43 * cos_phi_b
+        - t_34a92 * t_5d015 * sin_phi_b;
+    let t_6774f = p.Ios23 * t_11531 + t_b5f8a * p.Ios12 + p.Ios22 * t_7c043;
+    let t_722b0 = p.Ios23 * t_7c043 + p.Ios13 * t_b5f8a + t_11531 * p.Ios33;
+    let t_8f15c = t_61e8b * cos_theta
+        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
+        + theta_d * t_5d015 * cos_theta * sin_phi_b
+        + t_32e43 * sin_phi_b * sin_theta
+        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
+        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
+        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
+        - theta_d * t_7dcce * sin_theta;
     let w_barrel = cos_theta * (t_45379 + t_c9f54 + t_d320d)
         - (t_62b51 + t_7a7c8 + t_7ff63) * sin_theta;
     let t_9998e = cos_phi_b
@@ -4351,7 +4675,61 @@ pub fn motion_global_reactions(
                 - sin_phi_b * sin_theta * t_ef642
                 - t_16a23 * t_af908
                 - sin_beta1 * t_639d0 * cos_t_24c23);
+    let t_9a8a0 = t_359e9 * cos_theta * sin_phi_b
+        + t_64a38 * t_bd797
+        + t_76ad6 * t_af908
+        + t_34a92 * cos_theta * cos_phi_b * t_ef642
+        + t_31e21 * cos_beta1 * cos_t_24c23
+        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
+        - theta_d * sin_phi_b * sin_theta * t_ef642;
+    let t_bf472 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
+        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
+        + t_32e43 * cos_theta * sin_phi_b
+        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
+        - t_61e8b * sin_theta
+        - theta_d * t_5d015 * sin_phi_b * sin_theta
+        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
+        - theta_d * cos_theta * t_7dcce;
+    let t_eccae = t_b5f8a * p.Ios11 + t_7c043 * p.Ios12 + t_11531 * p.Ios13;
     let t_0c98b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
+    let t_1726f = t_8f15c * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_bf472
+        - t_616ea * sin_phi_b;
+    let t_23e71 = cos_theta * sin_phi_b * t_bf472
+        + sin_phi_b * t_8f15c * sin_theta
+        + t_616ea * cos_phi_b;
+    let t_591cb = cos_theta * t_8f15c - sin_theta * t_bf472;
+    let t_09809 = p.Ic13 * (t_16a23 * t_24438 + t_2ce81 * t_56769 + t_9a8a0 * t_bd797)
+        + t_639d0 * p.Ic12 * t_ef642
+        - p.Ic11 * t_639d0 * t_ef642;
+    let t_16cc1 = p.Ios23 * t_591cb
+        + t_23e71 * p.Ios12
+        + t_7dcce * t_b137b
+        + t_1726f * p.Ios22
+        - t_5d015 * t_a14b9;
+    let t_28370 = t_23e71 * p.Ios11
+        + t_1726f * p.Ios12
+        + t_591cb * p.Ios13
+        - theta_d * sin_phi_b * t_a14b9
+        - t_7dcce * t_c285e;
+    let t_538a6 = p.Ic13 * t_639d0 * t_af908
+        + p.Ic11
+            * (t_24438 * sin_phi_b * sin_theta
+                + t_2ce81 * cos_phi_b
+                + cos_theta * sin_phi_b * t_9a8a0)
+        - t_639d0 * p.Ic12 * t_af908;
+    let t_bc9c3 = t_591cb * p.Ios33
+        + theta_d * sin_phi_b * t_b137b
+        + p.Ios23 * t_1726f
+        + t_23e71 * p.Ios13
+        + t_5d015 * t_c285e;
+    let t_e7a07 = p.Ic11 * t_af908 * t_ef642
+        + p.Ic12
+            * (cos_beta1 * cos_t_24c23 * t_9a8a0
+                + t_24438 * sin_beta1 * cos_t_24c23
+                - t_2ce81 * sin_t_24c23)
+        - p.Ic13 * t_af908 * t_ef642;
     let t_4ac11 = if t_0c98b >= 2000.0 {
         1e-7 * t_0c98b.powf(0.6666666666666666)
     } else {
@@ -4361,27 +4739,20 @@ pub fn motion_global_reactions(
         inv_C0_ball: 1.0 / p.C0_ball,
         inv_Mos,
         cos_theta,
-        t_78ff9,
         sin_phi,
         L_KI,
         sin_theta,
-        abs_cv_offset,
-        t_97fa5,
         sin_theta_L,
         inv_MMS: 1.0 / p.MMS,
         cos_phi,
         inv_Lac,
         cos_theta_L,
         inv_C0_bthrust: 1.0 / p.C0_bthrust,
-        t_c3f30,
         sin_eps,
-        cos_gamma5,
-        t_e2edd,
         cos_eps,
-        sin_gamma5,
         t_02ea5: -(phi_d_sq * t_78ff9 * sin_phi),
         t_07740: p.r5z + minus_rwmsz + p.Lis,
-        t_18c2f: -(phi_d_sq * p.Ims23),
+        t_192a5: theta_d_sq * cos_theta * p.Ivp13,
         t_20308: theta_d_sq * sin_theta * p.L3 * cos_gamma5,
         t_23d80: minus_rvpx + p.rCtoY68x,
         u_ram_3,
@@ -4389,42 +4760,41 @@ pub fn motion_global_reactions(
         t_30c74: theta_d_sq * cos_theta * p.L3 * sin_gamma5,
         t_322c0: -(phi_d_sq * t_78ff9 * cos_phi),
         t_3a00f: p.r2z + minus_rwmsz,
-        t_3bd81: theta_d_sq * p.Ivp12,
         t_4387b: minus_rvpx - p.r_hose,
         t_5068a: -(phi_d_sq * t_97fa5 * cos_phi),
         minus_cos_phi: -cos_phi,
         minus_sin_phi: -sin_phi,
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
-        t_6e500: sin_half_theta,
-        t_75ba8,
         t_783bf: p.rvpx - p.rCtoY67x,
         t_80e05,
         t_846e5: p.r1z + minus_rwmsz,
         t_86bf0: -(theta_d_sq * p.rOSz * cos_theta),
-        sin_phi_sq,
         t_8b9b4: p.r_hose + minus_rvpx,
-        sin_theta_sq,
         t_96388: -(theta_d_sq * cos_theta * p.L3 * cos_gamma5),
         t_96d0b: theta_d_sq * L_KI * sin_theta,
-        t_a3c80: -(theta_d_sq * p.Ivp13),
+        t_9749f: phi_d_sq * p.Ims23 * sin_phi,
         t_a8508: p.rwmsz - p.r2z,
+        t_a93cd: theta_d_sq * p.Ivp12 * sin_theta,
         t_ad507: cos_alpha_y,
+        t_ae20e: p.Ims13 * phi_d_sq * sin_phi,
         t_afb5e: cos_theta * p.rvpz,
         t_b15bf: -(theta_d_sq * cos_theta * p.rvpz),
-        L_KI_sq,
+        t_b6bed: phi_d_sq * p.Ims23 * cos_phi,
         t_bafb6: p.rwmsz - p.r1z,
+        t_bf314: -(p.Ims13 * phi_d_sq * cos_phi),
         t_cf6ae: theta_d_sq * sin_theta * p.rvpz,
+        t_d796a: -(theta_d_sq * p.Ivp12 * cos_theta),
         u_ram_2,
         t_e19eb: minus_rvpx + p.rCtoY67x,
-        t_e5d20: p.Ims13 * phi_d_sq,
         t_f636d: theta_d_sq * p.rOSz * sin_theta,
+        t_fd1b3: theta_d_sq * p.Ivp13 * sin_theta,
         t_fe40a: phi_d_sq * sin_phi * t_97fa5,
         t_ff658: theta_d_sq * sin_theta * p.L3 * sin_gamma5,
         t_024df: t_425c4 + t_d8c76,
-        t_05160,
-        cv_exact,
+        t_2dd54: -(p.Ims13 * sin_phi) - p.Ims23 * cos_phi,
+        t_32dc0: -(cos_theta * p.Ivp13) - p.Ivp12 * sin_theta,
+        t_4bce6: p.Ivp13 * sin_theta - p.Ivp12 * cos_theta,
         t_5b1b9: 1.0 / (theta_d_sq + w_slip_sq).sqrt(),
-        t_5ea7f: theta_d_sq * cos_theta * sin_theta * L_KI_sq,
         t_7ab9b: t_425c4 + t_b3e99,
         t_896cc: t_425c4 + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5,
         t_97edb: t_80e05 + t_bdc7d,
@@ -4434,72 +4804,54 @@ pub fn motion_global_reactions(
         t_a8c0b: t_78ff9 * sin_phi + t_97fa5 * cos_phi,
         t_b5017: t_78ff9 * cos_phi - sin_phi * t_97fa5,
         t_b82b0: t_80e05 + t_93a58,
+        t_c3c8c: -(t_97fa5 * cos_phi) - t_78ff9 * sin_phi,
         t_e010c: 1.0 / (phi_d_sq + w_slip_sq).sqrt(),
+        t_e4f32: p.Ims23 * sin_phi - p.Ims13 * cos_phi,
         t_e8f94: t_066cc + t_80e05,
         t_edc98: t_425c4 + t_993cb,
-        t_ef007: -(0.5 * theta_d_sq * p.Ry * cos_half_theta),
-        t_46e44: -(t_05160 * theta_d_sq * L_KI * sin_theta),
-        t_b46b9: inv_sqrt_t_131bc,
-        t_8f92d: -(theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc),
         t_00550: -(4500000.0 * p.dm_taper.powi(3) * t_483f0),
-        t_17c41,
-        t_1b19d: -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())),
-        t_22736: inv_t_a5265,
         t_488ea: sin_beta1,
         t_67896: cos_beta1,
         PDg,
         t_a530c: -(2000000.0 * p.dm_ball.powi(3) * t_483f0),
         PSg,
         minus_t_488ea: -sin_beta1,
-        t_457b6: -((2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2)),
         t_84273: p.rim1z * cos_beta1,
         minus_t_67896: -cos_beta1,
         t_a7eff,
-        t_ad606: -(phi_d_sq * cos_beta1 * sin_phi),
-        t_c150b: 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi,
         t_c9df7,
         t_ef45b: -(sin_beta1 * p.rim1z),
         t_1e2d9: t_59555 + rI_2,
-        t_371bd: sin_t_6bfe1,
         t_37594: t_937ca - t_17c41 * sin_beta1,
         t_48cda: inv_sqrt_t_7bcf5,
-        t_56169: cos_t_6bfe1,
         t_7ba66: p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
             - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz,
         t_9a137: PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
             - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz,
         t_ccf08: t_17c41 * cos_beta1 - cos_theta * L_KI - p.Ry,
         t_de4c4: p.Ry + t_60f7c + t_63e01,
+        t_e6321,
         t_2390d: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3),
         t_2fee4: -(2.0 * sin_beta1 * t_6c905 * t_93f5c),
-        t_69ec9: -(2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi),
+        t_72922: -(sin_beta1 * t_d66cf),
         t_748d1: sin_delta,
         t_9387e: cos_delta,
-        t_9a480: -(sin_beta1 * phi_d * sin_phi_sq * t_93f5c),
-        t_c4386: sin_t_9ec79,
-        t_e3333: cos_t_9ec79,
+        t_c3abb: cos_beta1 * t_d66cf,
         t_fafa6: -(2.0 * cos_beta1 * t_6c905 * t_93f5c),
-        t_0105c: -(cos_beta1 * cos_delta * t_93f5c_sq),
         t_03492: t_1de52 * sin_delta,
-        t_0387f: 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi,
-        t_04dab: sin_beta1 * sin_phi * cos_delta,
+        t_04dab,
         t_086dc: theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq,
-        t_097e9: 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c,
+        t_08e3a: -(t_17c41 * t_5dec9 * cos_beta1),
+        t_08e8a: -(p.rim1z * t_5dec9 * cos_beta1),
         t_0b951: -(theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79),
         t_0eed2: -(cos_beta1 * sin_delta),
-        t_11d61: -(cos_beta1 * sin_delta * cos_delta * t_93f5c_sq),
         t_1a054: -(theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79),
         t_1dcc0: cos_beta1 * sin_delta,
         t_23edf: -(sin_beta1 * sin_phi * cos_delta),
         t_2bc8e: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f),
-        t_2f988: phi_d_sq * sin_delta * cos_phi,
         t_304fa: t_57055 * cos_delta,
         t_31449: -(theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3),
         t_317b6: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79),
-        t_3793f: sin_beta1 * sin_delta * cos_delta * t_93f5c_sq,
         t_48069: -(theta_d_sq
             * L3_sq
             * t_75ba8
@@ -4528,345 +4880,231 @@ pub fn motion_global_reactions(
             * t_f360f),
         t_6c290: cos_t_24c23,
         t_72955: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3),
+        t_757fc: cos_beta1 * t_8ed64 - t_17c41 * sin_beta1 * t_e6321,
         t_76eb2: -(cos_beta1 * cos_delta),
         t_7a4e4: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq),
-        t_9387e_sq: cos_delta_sq,
-        t_8911e: sin_beta1 * cos_delta * cos_phi * t_93f5c_sq,
         t_8b23c: sin_t_24c23,
-        t_8c3af: phi_d_sq * sin_beta1 * cos_delta * cos_phi,
-        t_748d1_sq: sin_delta_sq,
-        t_9d776: -(cos_beta1 * sin_phi * t_93f5c_sq),
         t_a185f: t_2295f * cos_delta,
         t_a4bdb: -(t_2295f * sin_delta),
-        t_ab5d1: -(sin_beta1 * sin_phi * cos_delta * t_93f5c_sq),
-        t_b11a5: -(sin_beta1 * cos_delta * t_93f5c_sq),
-        t_b1360: -(sin_beta1 * sin_delta * t_93f5c_sq),
-        t_b19c7: -(phi_d_sq * cos_beta1 * sin_phi * cos_delta),
         t_b4182: sin_beta1 * p.rim1z * t_93f5c_sq,
-        t_b785a: inv_t_b8a82,
         t_b94b0: -(sin_beta1 * sin_delta),
-        t_ba03d: -(phi_d_sq * sin_beta1 * sin_phi * cos_delta),
         t_beedc: cos_beta1 * cos_delta,
         t_bf661: t_17c41 * sin_beta1 * t_93f5c_sq,
         t_c2a1c: -(cos_delta * t_f45f2),
         t_c926b: theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79,
         t_d01d6: sin_beta1 * sin_delta,
         t_d74a8: -(sin_beta1 * cos_delta * cos_phi),
-        t_e2703: -(sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi),
+        t_e8352: -(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64,
+        t_f4903: -(sin_beta1 * p.rim1z * t_5dec9),
         t_f5852: -(theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq),
-        t_f5d35: -(cos_beta1 * sin_delta * t_93f5c_sq),
-        t_f6a6f: sin_beta1 * cos_delta * cos_phi,
+        t_f66ea: -(t_17c41 * sin_beta1 * t_5dec9),
+        t_f6a6f,
         t_f7ee6: -(t_57055 * sin_delta),
         t_fde78: -(t_1de52 * cos_delta),
         t_08e42: t_59495 + sin_t_9ec79 * p.Lac,
         t_222bf: t_1de52 * sin_beta1 * cos_delta - t_2295f * cos_beta1 * cos_delta,
-        t_34213: -(sin_beta1 * cos_t_24c23 * t_93f5c_sq),
-        t_3a035: -(phi_d * sin_phi * t_dd4df),
         t_4738f: -(sin_beta1 * cos_t_24c23),
+        t_4f855: t_8c8ed
+            + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+            + t_e1760,
         F_film,
         t_69026,
         t_8333a,
         t_87b52: cos_beta1 * cos_delta * t_f45f2 - sin_beta1 * t_57055 * cos_delta,
         t_92e9d: -(sin_delta * sin_phi) - cos_beta1 * cos_delta * cos_phi,
+        t_950c9: inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b,
+        t_9d64f: t_a6e0f
+            + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+            + t_db46b,
         t_9f21d: cos_beta1 * sin_delta * t_f45f2 - sin_beta1 * t_57055 * sin_delta,
         t_a6797: -(cos_beta1 * cos_t_24c23),
         t_a6e8d: p.Lac * cos_t_9ec79 + t_4da41,
-        t_6c290_sq: cos_t_24c23_sq,
         t_be849: t_1de52 * sin_beta1 * sin_delta - t_2295f * cos_beta1 * sin_delta,
-        t_d35f4: -(cos_beta1 * cos_t_24c23 * t_93f5c_sq),
-        t_2012f: -(cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi),
-        t_37e4f: -(t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23),
-        t_5caa8: sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi,
+        t_db6a5: inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760,
         t_a691b: sin_beta1 * cos_t_24c23 * cos_theta - cos_beta1 * cos_t_24c23 * sin_theta,
-        t_d0a0f: cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c,
-        t_d9fc7: sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta,
-        t_03f31: -(phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82),
-        t_15564: cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23,
-        t_1ae12: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta,
-        t_36722: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi,
-        t_389a5: t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82,
-        t_396f6: 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82,
-        t_3cc09: sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82,
-        t_46b63: -(t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82),
-        t_54e35: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi,
-        t_552cb: -(t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq),
-        t_5bdd1: 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82,
-        t_5d326: -(sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi),
-        t_5f386: t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta,
-        t_77398: 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82,
-        t_8c8c7: -(cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq),
-        t_94bef: -(2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82),
-        t_995f1: -(sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82),
-        t_9b5f7: -(t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta),
-        t_aa021: -(sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82),
-        t_ab329: 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268,
-        t_b816e: t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23,
-        t_b8d0a: -(sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta),
-        t_d884c: -(sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268),
-        t_d9151: 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82,
-        t_dacb4: -(2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82),
-        t_dde7c: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23,
-        t_deefd: -(2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82),
-        t_e1b4d: -(sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82),
-        t_e6d6f: 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82,
-        t_e70dd: sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82,
-        t_e756e: -(2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82),
-        t_e9f41: -(2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82),
-        t_ed786: -(t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82),
-        t_ef7a2: phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82,
-        t_f8eac: -(2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82),
-        t_010a7: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta),
-        t_097e7: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta),
-        t_17b0a: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23),
-        t_220ea: -(2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23),
-        t_2a12a: -(t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23),
-        t_3486d: t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi,
-        t_3f53f: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta),
+        t_b09c8,
+        t_3cfb7: sin_beta1 * p.Iim133 * t_b09c8 - cos_beta1 * sin_delta * t_b09c8 * p.Iim113,
+        t_55695: -(sin_beta1 * sin_delta * p.Iim213 * t_b09c8)
+            - cos_beta1 * p.Iim233 * t_b09c8,
         t_82e3f: sin_phi_b,
-        t_868bb: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta),
+        t_8de79: sin_beta1 * p.Iim233 * t_b09c8 - cos_beta1 * sin_delta * p.Iim213 * t_b09c8,
         t_a1dec: cos_phi_b,
         t_a9cc2: F_film * sin_theta * (t_425c4 + t_92304)
             + M_film_1
             + F_film * cos_theta * (t_80e05 + plate_2),
-        t_acac4: inv_t_a6fc5,
-        t_c241d: 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta,
-        t_d95c1: 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta,
-        t_dbd0a: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23),
-        t_ffa8c: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta),
-        t_013cd: 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82,
-        t_098e9: 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c,
-        t_0c049: theta_d_sq * sin_phi_b * sin_theta * cos_phi_b,
-        t_0f40d: -(sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq),
-        t_0f910: t_07d6f * t_b1141,
-        t_15cd7: -(t_2d953 * cos_beta1 * t_93f5c),
-        t_1a875: -(theta_d_sq * sin_phi_b * sin_theta * t_c3f30),
-        t_1b26c: 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82,
-        t_1e2b9: -(theta_d_sq * cos_theta * sin_phi_b),
-        t_1e603: -(2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c),
-        t_22226: t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta,
-        t_2c8e7: t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta,
-        t_32a50: -(2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82),
-        t_3c48c: t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
-        t_3c57a: t_21661 * cos_beta1 * cos_delta * t_93f5c,
-        t_3c8b9: -(cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq),
-        t_3dd9e: -(theta_d_sq * cos_theta * sin_phi_b * cos_phi_b),
-        t_47006: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23,
-        t_48643: -(theta_d_sq * sin_phi_b * sin_theta),
-        t_4d91b: -(t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82),
-        t_5d3f4: -(2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82),
-        t_5e2b0: -(theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b),
-        t_5f17d: -(t_434cb * sin_beta1 * cos_delta * t_93f5c),
-        t_61203: -(phi_d * t_5ab77 * sin_phi),
-        t_63d98: -(t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b),
-        t_68d97: -(sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b),
-        t_6917f: -(t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82),
-        t_69223: -(t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta),
-        t_6bed9: theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
-        t_6d9bd: -(2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82),
-        t_6dc31: t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82,
-        t_6df2e: phi_d * t_5e13f * cos_phi,
-        t_6ea05: sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq,
-        t_7c92f: -(theta_d_sq * sin_theta * cos_phi_b * t_e2edd),
-        t_80dd6: -(theta_d_sq * cos_theta * sin_phi_b * t_c3f30),
-        t_81ddd: 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82,
-        t_83e60: -(t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82),
-        t_88f2c: -(theta_d_sq * sin_theta * cos_phi_b),
-        t_8c9d8: -(t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23),
-        t_8d253: cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq,
-        t_a3bca: -(theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23),
-        t_82e3f_sq: sin_phi_b_sq,
-        t_ad515: cos_theta * sin_phi_b,
-        t_bb1e9: t_07d6f * t_726e8,
-        t_ca239: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b),
-        t_ce795: t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta,
-        t_d2bf0: -(2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82),
-        t_d629e: -(theta_d_sq * cos_theta * cos_phi_b),
-        t_d8586: 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82,
-        t_df9e1: t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b,
-        t_e5c17: -(sin_beta1 * t_93f5c * t_b1141),
-        t_e7e5f: theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta,
-        t_e8658: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b),
-        t_ed39a: t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b,
+        t_e28f2: -(cos_beta1 * p.Iim133 * t_b09c8)
+            - sin_beta1 * sin_delta * t_b09c8 * p.Iim113,
+        t_ad515,
         t_ee579: sin_phi_b * sin_theta,
-        t_fb383: -(t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi),
-        t_fbff1: -(theta_d_sq * cos_theta * cos_phi_b * t_e2edd),
         t_16a23,
         t_3ef71,
         t_41554: cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
             - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b,
         t_56769,
         t_bd797,
-        t_f3289: -(cos_beta1 * cos_t_24c23 * cos_phi_b) - cos_theta * sin_phi_b * sin_t_24c23,
+        t_f3289: t_d864d - cos_beta1 * cos_t_24c23 * cos_phi_b,
         t_fe831: sin_phi_b * sin_t_24c23 * sin_theta + sin_beta1 * cos_t_24c23 * cos_phi_b,
-        t_096e9: -(p.Ic12 * t_726e8 * t_ceee7),
-        t_0a063,
-        t_1ba0f: t_47912 * sin_delta * p.Iim222 * t_93f5c,
-        t_1c6a9: -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7),
-        t_3cca4: sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a,
-        t_4a172: -(sin_delta * p.Iim222 * t_93f5c * t_c0f6a),
-        t_5981f: -(sin_beta1 * cos_delta * t_93f5c * t_ceee7),
-        t_5b8fa: p.Ic12 * t_ceee7 * t_e38a7,
-        t_7b5e2: -(t_47912 * cos_beta1 * t_93f5c),
-        t_927f0: cos_beta1 * cos_delta * t_93f5c * t_ceee7,
-        t_936c3: -(p.Ic13 * t_726e8 * t_e38a7),
-        t_93f55: -(sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7),
-        t_9772e: -(p.Iim122 * sin_delta * t_93f5c * t_c0f6a),
-        t_97c95: p.Iim122 * t_47912 * sin_delta * t_93f5c,
-        t_a0211: t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23,
-        t_a1001: phi_d * cos_phi * t_e38a7,
-        t_a926f: -(p.Ic11 * t_ceee7 * t_e38a7),
-        t_af710: cos_beta1 * sin_delta * t_93f5c * t_c0f6a,
-        t_cbde7: -(phi_d * sin_phi * t_e38a7),
-        t_cbf35: -(t_63466 * cos_delta * inv_t_b8a82 * t_ceee7),
-        t_cebcb: p.Ic11 * t_726e8 * t_e38a7,
-        t_d2d3f: -(t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a),
-        t_dd088: -(sin_beta1 * sin_delta * t_93f5c * t_c0f6a),
-        t_e78af: -(t_47912 * sin_beta1 * t_93f5c),
-        t_e8a0b: t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898,
-        t_fd3f9: t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a,
-        t_fe82d: p.Ic13 * t_726e8 * t_ceee7,
         t_15efb: t_03c3c + t_438eb + rI_2,
         t_29ea4,
         t_37bf3: t_1a4ff + t_456da + t_993cb,
         t_3cdb7: t_16a23 * cos_theta - sin_theta * t_bd797,
+        t_4407a: t_08f12 * sin_theta * cos_phi_b * t_c3f30
+            - t_08f12 * sin_phi_b * sin_theta * t_e2edd,
+        t_48fd9: -(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd,
+        t_49a87: -(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd,
         t_4cf00,
         t_7e429: t_1a4ff + t_456da + t_60f7c,
         t_833e6: t_03c3c + t_438eb + t_93a58,
+        t_9fa20: t_08f12 * cos_theta * cos_phi_b * t_c3f30
+            - t_08f12 * cos_theta * sin_phi_b * t_e2edd,
+        t_a18b2: -(t_08f12 * sin_phi_b * p.Ios13 * sin_theta)
+            - t_08f12 * cos_theta * p.Ios33
+            - t_08f12 * p.Ios23 * sin_theta * cos_phi_b,
+        t_a7e0e: t_08f12 * sin_theta * p.Ios33
+            - t_08f12 * p.Ios23 * cos_theta * cos_phi_b
+            - t_08f12 * cos_theta * sin_phi_b * p.Ios13,
+        t_d9f4d: t_08f12 * p.Ios23 * sin_phi_b - t_08f12 * p.Ios13 * cos_phi_b,
         t_ddce7,
         t_e0cea,
-        t_064da: 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd,
-        t_0ce77: 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c,
-        t_15084: -(2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82),
-        t_16fc3: -(theta_d * t_34a92 * cos_phi_b_sq * sin_theta),
-        t_1d4e5: -(sin_delta * t_93f5c * t_ecda2),
-        t_269a9: sin_delta * t_93f5c * t_f8aff,
-        t_2ea68: 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b,
-        t_2ecda: -(t_34a92 * sin_phi_b * t_ef642),
-        t_3192d: theta_d * t_34a92 * sin_theta * sin_phi_b_sq,
-        t_3aa14: t_34a92 * sin_theta * cos_phi_b * t_ef642,
-        t_3c49c: -(2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b),
-        t_3d34a: theta_d * cos_theta * sin_phi_b * t_ef642,
-        t_4a439: 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82,
-        t_4fb50: 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b,
-        t_57c8a: 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82,
-        t_59a66: theta_d * t_34a92 * cos_theta * sin_phi_b_sq,
-        t_5a202: -(sin_delta * t_93f5c * t_d57fe),
-        t_5e585: -(t_c0f6a * t_ecda2),
-        t_61462: t_34a92 * cos_theta * cos_phi_b * t_ef642,
-        t_6504b: 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30,
-        t_65497: -(2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b),
-        t_6636e: -(2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82),
-        t_6aba3: t_47912 * t_f8aff,
-        t_6c6ae: -(2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b),
-        t_93edb: 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b,
-        t_95510: -(2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30),
-        t_960a0: 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta,
-        t_9cf86: -(2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd),
-        t_9e4a0: 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82,
-        t_9f90a: -(theta_d * t_34a92 * cos_theta * cos_phi_b_sq),
-        t_9fc5a: -(2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b),
-        t_a699f: -(2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b),
-        t_af0d0: -(2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82),
-        t_bd941: -(t_c0f6a * t_d57fe),
-        t_caa35: 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c,
-        t_cc472: t_19d76 * sin_delta * t_93f5c,
-        t_cc9d9: t_19d76 * t_47912,
-        t_d1132: -(2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b),
-        t_d60ea: -(theta_d * sin_phi_b * sin_theta * t_ef642),
-        t_e38d3: 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b,
-        t_f97c1: t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82,
+        t_13065: t_3fde0 * p.Ic12 * sin_delta
+            - p.Ic13 * sin_beta1 * t_66b63 * sin_phi * cos_delta
+            - p.Ic11 * cos_phi * t_b9ea9,
         t_3358d,
+        t_348e5: p.Ic13 * sin_beta1 * t_66b63 * cos_delta * cos_phi
+            - t_3fde0 * cos_beta1 * p.Ic12 * cos_delta
+            - p.Ic11 * sin_phi * t_b9ea9,
         t_3d87d: t_34a92_sq * sin_phi_b * t_e2edd,
-        t_4f4c3: 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b,
-        t_5f9b7: -(t_34a92_sq * sin_theta * cos_phi_b),
+        t_54f07: t_09714 * p.Ic12 * sin_delta
+            - t_08519 * p.Ic13 * sin_beta1 * sin_phi * cos_delta
+            - p.Ic11 * t_533ce * cos_phi,
         t_6addb,
-        t_76bf6: t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b,
-        t_7e02a: -(t_34a92_sq * cos_theta * cos_phi_b),
-        t_83f88: t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
-        t_8aa46: -(t_34a92_sq * cos_theta * sin_phi_b * t_c3f30),
-        t_8c00d: -(t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b),
-        t_97a48: t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta,
         t_9996f: -(t_34a92_sq * cos_phi_b * t_c3f30),
-        t_9b0af: -(t_34a92_sq * sin_phi_b * sin_theta),
-        t_a0399: -(t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b),
         t_a1553: cos_theta * t_8333a * (t_03c3c + t_438eb + plate_2)
             + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
             + (t_1a4ff + t_456da + t_92304) * t_8333a * sin_theta,
-        t_ba9f6: -(t_34a92_sq * cos_theta * sin_phi_b),
-        t_cc9a3: t_34a92_sq * sin_t_24c23 * cos_phi_b,
-        t_dc20d: -(t_34a92_sq * cos_theta * cos_phi_b * t_e2edd),
-        t_f1822: -(t_34a92_sq * sin_phi_b * sin_theta * t_c3f30),
-        t_f2817: -(t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23),
-        t_ff2a3: -(t_34a92_sq * sin_theta * cos_phi_b * t_e2edd),
-        t_0022e: t_005c6 * t_34a92 * sin_theta * cos_phi_b,
-        t_01518: -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b),
-        t_1835c: -(sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b),
-        t_18833: -(theta_d * t_76ad6 * sin_phi_b * sin_theta),
-        t_1b836: -(t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82),
-        t_249e6: t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c,
-        t_37b4d: -(t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82),
-        t_39ff4: t_005c6 * theta_d * cos_theta * sin_phi_b,
-        t_3d59a: -(t_34a92 * sin_phi_b * t_97769),
-        t_4ff00: -(theta_d * t_40159 * sin_theta),
-        t_660e7: t_04e05 * theta_d * cos_theta * cos_phi_b,
-        t_79518: t_005c6 * t_01351,
-        t_a4967: t_687c4 * t_76ad6,
-        t_c7de1: t_34a92 * cos_theta * t_76ad6 * cos_phi_b,
-        t_ca3ef: -(theta_d * t_61e55 * cos_theta),
-        t_e0c22: -(theta_d * sin_theta * cos_phi_b * t_dce6b),
-        t_ea930: -(t_04e05 * t_34a92 * sin_phi_b * sin_theta),
-        t_fea98: -(t_34a92 * cos_theta * sin_phi_b * t_dce6b),
+        t_aa088: -(t_08519 * p.Ic13 * t_69026)
+            - t_09714 * sin_beta1 * p.Ic12 * cos_delta,
+        t_b94d3: t_1a4ff + t_7470f,
+        t_c468b: -(t_3fde0 * sin_beta1 * p.Ic12 * cos_delta)
+            - p.Ic13 * t_66b63 * t_69026,
+        t_c551c: (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
+                    + t_abe37
+                    + t_d2f74
+                    - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
+                * inv_Mos
+                * p.barrel_unbalance
+            - p.rOSz * sin_theta,
+        t_ca15d: t_08519 * p.Ic13 * sin_beta1 * cos_delta * cos_phi
+            - t_09714 * cos_beta1 * p.Ic12 * cos_delta
+            - p.Ic11 * t_533ce * sin_phi,
+        t_c69d5: -(cos_phi_b * t_e2edd * t_f42f9),
+        t_f5536: -(sin_phi_b * t_c3f30 * t_f42f9),
+        t_19d07: t_71f44 * sin_delta * p.Iim222 - t_5e6cd * cos_delta,
         t_346c0,
+        t_3ddcd: sin_beta1 * t_5e060
+            - t_5e6cd * cos_beta1 * sin_delta
+            - cos_beta1 * t_71f44 * p.Iim222 * cos_delta,
+        t_5b58a: -(t_5e060 * cos_beta1)
+            - sin_beta1 * t_5e6cd * sin_delta
+            - sin_beta1 * t_71f44 * p.Iim222 * cos_delta,
         t_61335,
         t_9afb9,
+        t_a7c6d: sin_beta1 * t_5d3d8
+            - p.Iim122 * cos_beta1 * t_71f44 * cos_delta
+            - cos_beta1 * sin_delta * t_affdb,
+        t_dbca2: p.Iim122 * t_71f44 * sin_delta - cos_delta * t_affdb,
+        t_f4474: -(t_5d3d8 * cos_beta1)
+            - sin_beta1 * sin_delta * t_affdb
+            - p.Iim122 * sin_beta1 * t_71f44 * cos_delta,
         t_f646f,
         t_17161: 1.0 / (t_6addb.powi(2) + w_slip_sq).sqrt(),
         t_20dea: 1.0 / (t_3358d.powi(2) + w_slip_sq).sqrt(),
-        t_215f3: -(sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82),
-        t_2665c: t_76ad6 * t_af908,
-        t_3f5e9: p.Ic13 * t_639d0 * t_af908,
-        t_4b173: -(t_34a92 * t_5d015 * sin_phi_b),
-        t_5db70: theta_d * t_5d015 * cos_theta * sin_phi_b,
-        t_66437: p.Ic11 * t_af908 * t_ef642,
-        t_75d35: -(theta_d * t_7dcce * sin_theta),
-        t_8ba1d: -(theta_d * t_5d015 * sin_phi_b * sin_theta),
-        t_99d9a: -(t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82),
-        t_9b6c4: -(t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82),
-        t_a2365: -(theta_d * cos_theta * t_7dcce),
-        t_b58e8: t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c,
-        t_bde7d: -(p.Ic11 * t_639d0 * t_ef642),
-        t_c6ebd: -(t_639d0 * p.Ic12 * t_af908),
-        t_d046d: -(sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c),
-        t_d296e: t_34a92 * t_5d015 * sin_theta * cos_phi_b,
-        t_d63a8: t_97769 * t_af908,
-        t_e53fc: t_34a92 * t_5d015 * cos_theta * cos_phi_b,
-        t_e5eec: t_639d0 * p.Ic12 * t_ef642,
-        t_fc89e: -(p.Ic13 * t_af908 * t_ef642),
-        t_fcadf: t_005c6 * t_af908,
-        t_16e3c: -(theta_d * sin_phi_b * t_a14b9),
-        t_30493: -(t_7dcce * t_c285e),
-        t_86b03: theta_d * sin_phi_b * t_b137b,
-        t_a897d: t_7dcce * t_b137b,
-        t_da7e8: t_5d015 * t_c285e,
-        t_f4b84: -(t_5d015 * t_a14b9),
+        t_5d408: inv_Mos * t_80a65 * p.barrel_unbalance,
+        t_f286e: t_3c7d1 * inv_Mos * p.barrel_unbalance,
+        t_0987b: sin_beta1 * t_64aae,
+        t_1734b: -(t_31e5c * sin_beta1 * cos_delta),
+        t_1b1e4: -(t_27bfa * cos_beta1),
+        t_241a4: -(cos_delta * t_ae47c),
+        t_2a4db: -(sin_beta1 * sin_delta * t_ae47c),
+        t_2c505: -(cos_delta * t_c339e),
+        t_2e183: -(sin_beta1 * sin_delta * t_c339e),
+        t_477d0: -(t_3dbe0 * cos_beta1 * cos_delta),
+        t_4b8d8: -(cos_beta1 * sin_delta * t_ae47c),
+        t_5007b: -(t_10160 * t_69026),
+        t_61bb2: -(t_3dbe0 * sin_beta1 * cos_delta),
+        t_659bb: t_31e5c * sin_delta,
+        t_6e770: -(t_64aae * cos_beta1),
+        t_77a9b: -(cos_beta1 * sin_delta * t_c339e),
+        t_7b99e: sin_delta * t_d415f,
+        t_9085e: t_3dbe0 * sin_delta,
+        t_952c8: -(t_2c7c6 * sin_phi),
+        t_98fbd: t_27bfa * sin_beta1,
+        t_9cb6b: -(t_31e5c * cos_beta1 * cos_delta),
+        t_a40b4: -(cos_beta1 * cos_delta * t_d415f),
+        t_abf71: -(t_2c7c6 * cos_phi),
+        t_b33d1: -(t_10160 * sin_beta1 * sin_phi * cos_delta),
+        t_bb0cb: -(sin_beta1 * cos_delta * t_d415f),
+        t_deeea: t_10160 * sin_beta1 * cos_delta * cos_phi,
+        t_18599: -(sin_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9)
+            - p.Ic11 * t_612e7 * sin_phi_b * sin_theta
+            - p.Ic13 * t_16a23 * t_8542c,
+        t_2da35: -(p.Ic11 * t_612e7 * cos_theta * sin_phi_b)
+            - cos_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9
+            - p.Ic13 * t_8542c * t_bd797,
+        t_3274b: p.Ic12 * sin_t_24c23 * t_c0ef9
+            - p.Ic13 * t_56769 * t_8542c
+            - p.Ic11 * t_612e7 * cos_phi_b,
+        t_3f092: t_55db1 * p.Ic12 * sin_t_24c23
+            - p.Ic11 * t_9bffc * cos_phi_b
+            - p.Ic13 * t_2a5d3 * t_56769,
         t_613f3,
         w_barrel,
         t_9998e,
+        t_af45b: -(p.Ic11 * sin_phi_b * sin_theta * t_9bffc)
+            - sin_beta1 * t_55db1 * p.Ic12 * cos_t_24c23
+            - p.Ic13 * t_16a23 * t_2a5d3,
+        t_ed6ce: -(t_55db1 * cos_beta1 * p.Ic12 * cos_t_24c23)
+            - p.Ic13 * t_2a5d3 * t_bd797
+            - p.Ic11 * cos_theta * sin_phi_b * t_9bffc,
         t_0a6e2: t_3ef71 * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
             + inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
             - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
+        t_37ee7: t_722b0 * sin_theta
+            - cos_theta * sin_phi_b * t_eccae
+            - t_6774f * cos_theta * cos_phi_b,
         t_75c28: t_3ef71 * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
             + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
             + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
+        t_abf16: t_6774f * sin_phi_b - cos_phi_b * t_eccae,
         t_b47f3: M_film_3
             + F_film * p.rvpx * sin_theta
             + 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
+        t_bc4fd: -(t_6774f * sin_theta * cos_phi_b)
+            - sin_phi_b * sin_theta * t_eccae
+            - t_722b0 * cos_theta,
         t_be6dc: M_film_2
             + F_film * cos_theta * p.rvpx
             - 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
         t_0c119: 1.0 / (w_slip_sq + t_9998e.powi(2)).sqrt(),
         t_6aad0: 1.0 / (t_613f3.powi(2) + w_slip_sq).sqrt(),
         t_c137f: 1.0 / (w_barrel.powi(2) + w_slip_sq).sqrt(),
+        t_045f7: -(t_09809 * t_bd797),
+        t_07dde: -(t_538a6 * cos_theta * sin_phi_b),
+        t_27c61: -(sin_beta1 * cos_t_24c23 * t_e7a07),
+        t_2a717: sin_theta * t_bc9c3,
+        t_310be: t_16cc1 * sin_phi_b,
+        t_66486: -(t_28370 * sin_phi_b * sin_theta),
+        t_7777d: -(t_09809 * t_16a23),
+        t_a1bcd: -(t_09809 * t_56769),
+        t_a798a: -(t_538a6 * cos_phi_b),
+        t_be326: -(cos_theta * t_bc9c3),
+        t_c7278: -(t_16cc1 * cos_theta * cos_phi_b),
+        t_c8808: -(t_28370 * cos_phi_b),
+        t_c9c30: -(t_16cc1 * sin_theta * cos_phi_b),
+        t_cdda9: -(t_538a6 * sin_phi_b * sin_theta),
+        t_e14b6: -(cos_beta1 * cos_t_24c23 * t_e7a07),
+        t_ed0fb: -(t_28370 * cos_theta * sin_phi_b),
+        t_efec9: sin_t_24c23 * t_e7a07,
         t_55465: -(1500000.0 * t_4ac11 * p.dm_bthrust.powi(3)),
         t_ae170: -(5250000.0 * t_4ac11 * p.dm_needle.powi(3)),
     };
@@ -4876,7 +5114,7 @@ pub fn motion_global_reactions(
 /// What the global reaction blocks share: computed once per instant, read by every block of every
 /// solve.
 ///
-/// From `stage stage_global_reactions`. Operations: 1104.
+/// From `stage stage_global_reactions`. Operations: 199.
 pub fn stage_global_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -4888,537 +5126,80 @@ pub fn stage_global_reactions(
 ) {
     let phi_dd = q.phi[2];
     let theta_dd = q.theta[2];
-    let t_053f1 = gmo.sin_theta * p.L3 * gmo.sin_gamma5 * theta_dd;
-    let t_0eb4d = -(gmo.cos_theta * p.L3 * gmo.cos_gamma5 * theta_dd);
-    let t_13958 = -(gmo.cos_theta * p.L3 * gmo.sin_gamma5 * theta_dd);
-    let t_447e0 = -(gmo.sin_theta * p.L3 * gmo.cos_gamma5 * theta_dd);
-    let t_ae8a4 = gmo.t_18c2f + p.Ims13 * phi_dd;
-    let t_b55f7 = gmo.t_3bd81 + p.Ivp13 * theta_dd;
-    let t_b6bd6 = phi_dd * p.Ims23 + gmo.t_e5d20;
-    let t_f41d9 = gmo.t_a3c80 + p.Ivp12 * theta_dd;
-    let t_49f42 = gmo.t_03f31
-        + phi_dd * gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
-        + gmo.t_2f988
-        + phi_dd * gmo.t_748d1 * gmo.sin_phi
-        + gmo.t_b19c7
-        + gmo.t_e2703
-        + gmo.t_ef7a2;
-    let t_813cf = if gmo.abs_cv_offset > 0.0 {
-        gmo.t_1b19d + gmo.t_8f92d - p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9 * theta_dd
-    } else {
-        gmo.t_ef007 - p.Ry * gmo.t_6e500 * theta_dd
-    };
-    let t_58484 = if gmo.abs_cv_offset > 0.0 {
-        gmo.t_457b6
-            + gmo.t_22736
-                * (gmo.t_46e44
-                    + gmo.t_5ea7f
-                    + gmo.t_05160 * gmo.cos_theta * gmo.L_KI * theta_dd
-                    + gmo.sin_theta_sq * gmo.L_KI_sq * theta_dd)
-    } else {
-        0.5 * theta_dd
-    };
-    let t_91ed8 = gmo.t_3a035
-        + phi_dd * gmo.t_67896 * gmo.sin_phi_sq
-        + gmo.cos_phi
-            * (gmo.t_69ec9
-                + gmo.t_9d776
-                + gmo.t_ad606
-                + phi_dd * gmo.t_67896 * gmo.cos_phi
-                - gmo.t_488ea * t_58484 * gmo.sin_phi)
-        + gmo.t_9a480
-        + gmo.t_c150b;
-    let t_07925 = gmo.t_0387f
-        + t_58484 * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-        + gmo.t_3f53f
-        + gmo.t_54e35
-        + gmo.t_488ea * phi_dd * gmo.t_9387e * gmo.cos_phi
-        + gmo.t_ab5d1
-        + gmo.t_ba03d
-        + gmo.t_dacb4
-        + gmo.t_f8eac
-        - gmo.t_488ea * gmo.t_748d1 * gmo.sin_phi * t_91ed8 * gmo.t_b785a;
-    let t_2d5ea = gmo.t_097e9
-        + gmo.t_488ea * phi_dd * gmo.sin_phi * gmo.t_9387e
-        + gmo.t_3486d
-        + gmo.t_488ea * gmo.t_748d1 * t_91ed8 * gmo.cos_phi * gmo.t_b785a
-        + gmo.t_5bdd1
-        + gmo.t_5d326
-        + gmo.t_8911e
-        + gmo.t_8c3af
-        + gmo.t_94bef
-        - t_58484 * gmo.t_67896 * gmo.t_9387e * gmo.cos_phi;
-    let t_3547f = gmo.t_1ae12
-        + t_58484 * gmo.t_67896 * gmo.t_9387e
-        + gmo.t_868bb
-        + gmo.t_b11a5
-        + gmo.t_e756e
-        - gmo.t_488ea * gmo.t_748d1 * t_91ed8 * gmo.t_b785a;
-    let t_f8096 = gmo.t_0105c
-        + gmo.t_097e7
-        + gmo.t_5f386
-        + gmo.t_e6d6f
-        - gmo.t_488ea * t_58484 * gmo.t_9387e
-        - gmo.t_67896 * gmo.t_748d1 * t_91ed8 * gmo.t_b785a;
-    let t_0856f = gmo.t_37b4d
-        + (gmo.t_17b0a
-                + gmo.t_77398
-                + gmo.t_b816e
-                + gmo.t_d35f4
-                - gmo.t_67896 * gmo.t_8b23c * t_91ed8 * gmo.t_b785a
-                - gmo.t_488ea * t_58484 * gmo.t_6c290)
-            * gmo.t_bd797
-        + gmo.t_79518
-        + gmo.t_a0211
-        + gmo.t_a4967
-        + gmo.t_e8a0b
-        + gmo.t_16a23
-            * (t_58484 * gmo.t_67896 * gmo.t_6c290
-                + gmo.t_34213
-                + gmo.t_dbd0a
-                + gmo.t_dde7c
-                + gmo.t_e9f41
-                - gmo.t_488ea * gmo.t_8b23c * t_91ed8 * gmo.t_b785a)
-        - gmo.t_56769 * gmo.t_6c290 * t_91ed8 * gmo.t_b785a;
-    let t_3861d = gmo.t_3c57a
-        + gmo.t_4d91b
-        + gmo.t_552cb
-        + gmo.t_5f17d
-        + t_91ed8 * gmo.t_748d1_sq * gmo.t_b785a
-        + gmo.t_6917f
-        + gmo.t_488ea
-            * (gmo.t_010a7
-                + gmo.t_488ea * t_91ed8 * gmo.t_9387e * gmo.t_b785a
-                + t_58484 * gmo.t_67896 * gmo.t_748d1
-                + gmo.t_b1360
-                + gmo.t_b8d0a
-                + gmo.t_d9151)
-            * gmo.t_9387e
-        + gmo.t_d95c1
-        + (gmo.t_67896 * t_91ed8 * gmo.t_9387e * gmo.t_b785a
-                + gmo.t_9b5f7
-                + gmo.t_deefd
-                + gmo.t_f5d35
-                + gmo.t_ffa8c
-                - gmo.t_488ea * t_58484 * gmo.t_748d1)
-            * gmo.t_67896
-            * gmo.t_9387e;
-    let t_7047e = t_07925 * gmo.cos_phi + gmo.t_61203 + gmo.t_6df2e + t_2d5ea * gmo.sin_phi;
-    let t_70880 = gmo.t_15cd7 + t_3547f * gmo.t_67896 + gmo.t_e5c17 - gmo.t_488ea * t_f8096;
-    let t_d7ef2 = gmo.t_0f910
-        + t_3547f * gmo.t_69026
-        + gmo.t_22226
-        + gmo.t_36722
-        + gmo.t_46b63
-        + gmo.t_6dc31
-        + gmo.t_995f1
-        + gmo.t_c241d
-        + gmo.t_fb383
-        - gmo.t_488ea * gmo.t_9387e_sq * gmo.sin_phi * t_91ed8 * gmo.t_b785a
-        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_f8096;
-    let t_0289f = gmo.t_396f6 + t_58484 * gmo.t_748d1_sq + t_70880 * gmo.t_9387e + gmo.t_d2d3f;
-    let t_542f1 = gmo.t_1c6a9
-        + gmo.t_2012f
-        + gmo.sin_phi * t_d7ef2
-        + gmo.t_3cc09
-        + gmo.t_5981f
-        + gmo.t_a1001
-        + gmo.t_67896 * t_7047e * gmo.t_9387e
-        + gmo.t_d9fc7
-        - gmo.t_488ea * t_49f42 * gmo.t_9387e * gmo.cos_phi;
-    let t_6cf59 = gmo.t_3793f
-        + gmo.t_389a5
-        + gmo.t_7b5e2
-        + gmo.t_dd088
-        + gmo.t_ed786
-        + gmo.t_67896 * t_70880 * gmo.t_748d1
-        + gmo.t_fd3f9
-        - t_3861d * gmo.t_488ea
-        - t_58484 * gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e;
-    let t_a3e77 = gmo.t_488ea * t_7047e * gmo.t_9387e
-        + t_49f42 * gmo.t_69026
-        + gmo.t_927f0
-        + gmo.t_93f55
-        + gmo.t_bb1e9;
-    let t_b4bf1 = gmo.t_5caa8
-        + gmo.t_aa021
-        + gmo.t_488ea * t_49f42 * gmo.sin_phi * gmo.t_9387e
-        + gmo.cos_phi * t_d7ef2
-        + gmo.t_cbde7
-        + gmo.t_cbf35
-        + gmo.t_d0a0f
-        - t_7047e * gmo.t_748d1;
-    let t_e4543 = gmo.t_11d61
-        + t_3861d * gmo.t_67896
-        + gmo.t_3cca4
-        + gmo.t_af710
-        + gmo.t_488ea * t_70880 * gmo.t_748d1
-        + gmo.t_e1b4d
-        + gmo.t_e70dd
-        + gmo.t_e78af
-        - gmo.t_488ea * t_58484 * gmo.t_748d1 * gmo.t_9387e;
-    let t_1ee57 = if gmo.cv_exact > 0.0 {
-        let t_950b4 = gmo.t_220ea
-            + gmo.t_56169 * t_91ed8 * gmo.t_b785a * gmo.t_6c290_sq
-            + gmo.t_83e60
-            + gmo.t_8c8c7
-            + gmo.t_d884c
-            - (gmo.t_15564
-                    + gmo.t_2a12a
-                    + gmo.t_37e4f
-                    + gmo.t_ab329
-                    - (theta_dd - t_58484) * gmo.t_371bd * gmo.t_6c290
-                    - gmo.t_56169 * gmo.t_8b23c * t_91ed8 * gmo.t_b785a)
-                * gmo.t_8b23c;
-        gmo.t_0a063 + t_950b4 * gmo.t_acac4
-    } else {
-        phi_dd
-    };
-    let t_57b0e = t_0289f * gmo.t_9387e
-        + gmo.t_67896 * t_6cf59 * gmo.t_748d1
-        + gmo.t_488ea * gmo.t_748d1 * t_e4543;
-    let t_6911b = gmo.t_67896 * t_6cf59 * gmo.t_9387e
-        + gmo.t_488ea * gmo.t_9387e * t_e4543
-        - t_0289f * gmo.t_748d1;
-    let t_e23b9 = gmo.t_67896 * t_e4543 - gmo.t_488ea * t_6cf59;
-    let t_0c0a4 = gmo.t_2ea68
-        + gmo.cos_theta * gmo.t_82e3f * theta_dd
-        + gmo.t_48643
-        + t_1ee57 * gmo.sin_theta * gmo.t_a1dec
-        + gmo.t_9b0af;
-    let t_0ef8c = gmo.t_013cd
-        + gmo.t_0ce77
-        + t_1ee57 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
-        + gmo.t_3c49c
-        + gmo.t_3c8b9
-        + gmo.t_57c8a
-        + gmo.t_5d3f4
-        + gmo.t_63d98
-        + gmo.t_8c9d8
-        + gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_91ed8 * gmo.t_b785a
-        + gmo.t_9e4a0
-        + gmo.t_a0399
-        + gmo.t_a3bca
-        + gmo.t_ca239
-        + gmo.t_ed39a
-        + gmo.t_f2817
-        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * theta_dd
-        - gmo.t_488ea * t_58484 * gmo.t_6c290 * gmo.t_a1dec
-        - t_1ee57 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
-        - gmo.t_67896 * gmo.t_8b23c * t_91ed8 * gmo.t_a1dec * gmo.t_b785a;
-    let t_18fa1 = gmo.t_1e2b9
-        + gmo.t_a699f
-        + gmo.t_ba9f6
-        + t_1ee57 * gmo.cos_theta * gmo.t_a1dec
-        - gmo.t_82e3f * gmo.sin_theta * theta_dd;
-    let t_50e53 = gmo.t_1a875
-        + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30 * theta_dd
-        + t_1ee57 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
-        + gmo.t_6504b
-        + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd * theta_dd
-        + gmo.t_7c92f
-        + gmo.t_9cf86
-        + gmo.t_f1822
-        + gmo.t_ff2a3
-        - t_1ee57 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd;
-    let t_65364 = gmo.t_064da
-        + t_1ee57 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
-        + gmo.t_80dd6
-        + gmo.t_8aa46
-        + gmo.t_95510
-        + gmo.t_dc20d
-        + gmo.t_fbff1
-        - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd * theta_dd
-        - t_1ee57 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
-        - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30 * theta_dd;
-    let t_6b19f = gmo.t_2c8e7
-        + gmo.t_32a50
-        + gmo.t_6636e
-        + gmo.t_68d97
-        + gmo.t_6ea05
-        + gmo.t_76bf6
-        + gmo.t_97a48
-        + gmo.t_af0d0
-        + t_1ee57 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_caa35
-        + gmo.t_ce795
-        + gmo.t_d1132
-        + gmo.t_d8586
-        + gmo.t_df9e1
-        + gmo.t_488ea * gmo.t_8b23c * t_91ed8 * gmo.t_a1dec * gmo.t_b785a
-        + gmo.t_e7e5f
-        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * theta_dd
-        - t_58484 * gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec
-        - gmo.t_6c290 * gmo.t_82e3f * t_91ed8 * gmo.sin_theta * gmo.t_b785a
-        - t_1ee57 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec;
-    let t_daf23 = gmo.t_098e9
-        + gmo.t_0f40d
-        + gmo.t_15084
-        + gmo.t_1b26c
-        + gmo.t_1e603
-        + gmo.t_3c48c
-        + gmo.t_47006
-        + gmo.t_4a439
-        + gmo.t_5e2b0
-        + gmo.t_69223
-        + gmo.t_6bed9
-        + gmo.t_6c6ae
-        + gmo.t_6d9bd
-        + gmo.t_81ddd
-        + gmo.t_83f88
-        + gmo.t_8c00d
-        + gmo.t_8d253
-        + gmo.t_93edb
-        + gmo.t_9fc5a
-        + gmo.t_67896 * gmo.t_82e3f * gmo.t_8b23c * t_91ed8 * gmo.sin_theta * gmo.t_b785a
-        + gmo.t_d2bf0
-        + t_1ee57 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.t_e38d3
-        + gmo.t_e8658
-        + gmo.t_488ea * t_58484 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta
-        + t_58484 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * theta_dd
-        - t_1ee57 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * theta_dd
-        - gmo.t_488ea * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_91ed8 * gmo.t_b785a;
-    let t_03de3 = p.Iim122 * t_6911b + gmo.t_5e585 + gmo.t_6aba3;
-    let t_29ea4 = gmo.t_1d4e5 + gmo.t_97c95 + p.Iim111 * t_57b0e + p.Iim113 * t_e23b9;
-    let t_3399f = gmo.t_269a9 + p.Iim133 * t_e23b9 + gmo.t_9772e + t_57b0e * p.Iim113;
-    let t_40e42 = gmo.t_5b8fa
-        + p.Ic13
-            * (gmo.t_488ea * gmo.sin_phi * gmo.t_9387e * t_b4bf1
-                + gmo.t_69026 * t_a3e77
-                - gmo.t_488ea * t_542f1 * gmo.t_9387e * gmo.cos_phi)
-        + gmo.t_a926f;
-    let t_4fb9d = gmo.t_096e9
-        + p.Ic11 * (gmo.cos_phi * t_b4bf1 + t_542f1 * gmo.sin_phi)
-        + gmo.t_fe82d;
-    let t_59c6d = t_6911b * p.Iim222 + gmo.t_bd941 + gmo.t_cc9d9;
-    let t_71de4 = gmo.t_936c3
-        + gmo.t_cebcb
-        + p.Ic12
-            * (t_542f1 * gmo.t_67896 * gmo.t_9387e
-                + gmo.t_488ea * gmo.t_9387e * t_a3e77
-                - gmo.t_748d1 * t_b4bf1);
-    let t_95ddb = gmo.t_1ba0f + p.Iim211 * t_57b0e + gmo.t_5a202 + p.Iim213 * t_e23b9;
-    let t_bccbb = p.Iim233 * t_e23b9 + gmo.t_4a172 + t_57b0e * p.Iim213 + gmo.t_cc472;
-    let t_1ee0e = gmo.t_01518
-        + gmo.t_1835c
-        + gmo.t_1b836
-        + gmo.t_249e6
-        + t_18fa1 * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_cc9a3
-        + t_0c0a4 * gmo.t_488ea * gmo.t_6c290
-        + t_1ee57 * gmo.t_82e3f * gmo.t_8b23c
-        + gmo.t_f97c1;
-    let t_5990b = t_18fa1 * gmo.cos_theta * gmo.t_a1dec
-        + t_1ee57 * gmo.t_82e3f_sq
-        + gmo.t_4f4c3
-        + gmo.t_660e7
-        + gmo.t_e0c22
-        + gmo.t_ea930
-        + t_0c0a4 * gmo.sin_theta * gmo.t_a1dec
-        + gmo.t_fea98;
-    let t_8f0bc = gmo.t_4ff00
-        + (gmo.t_5f9b7
-                + gmo.t_65497
-                + gmo.t_88f2c
-                + gmo.cos_theta * gmo.t_a1dec * theta_dd
-                - t_1ee57 * gmo.t_82e3f * gmo.sin_theta)
-            * gmo.cos_theta
-        + gmo.t_ca3ef
-        - (gmo.t_7e02a
-                + gmo.t_960a0
-                + gmo.t_d629e
-                - gmo.sin_theta * gmo.t_a1dec * theta_dd
-                - t_1ee57 * gmo.cos_theta * gmo.t_82e3f)
-            * gmo.sin_theta;
-    let t_faca7 = gmo.t_0022e
-        + gmo.t_a1dec * t_daf23
-        + gmo.t_18833
-        + gmo.t_39ff4
-        + gmo.t_3d59a
-        + t_0ef8c * gmo.t_82e3f * gmo.sin_theta
-        + t_6b19f * gmo.cos_theta * gmo.t_82e3f
-        + gmo.t_c7de1;
-    let t_0452f = gmo.t_215f3
-        + gmo.t_3aa14
-        + gmo.t_3d34a
-        + gmo.t_16a23 * t_1ee0e
-        + gmo.t_b58e8
-        + t_0856f * gmo.t_82e3f * gmo.sin_theta
-        + gmo.t_fcadf
-        + gmo.t_488ea * gmo.t_6c290 * t_faca7;
-    let t_0dca1 = t_8f0bc * gmo.t_a1dec + gmo.t_4b173 + gmo.t_4fb50 + gmo.t_82e3f_sq * theta_dd;
-    let t_40710 = gmo.t_16fc3
-        + gmo.t_82e3f * t_8f0bc * gmo.sin_theta
-        + gmo.t_3192d
-        + gmo.t_3dd9e
-        + gmo.t_5db70
-        + gmo.t_75d35
-        + t_5990b * gmo.cos_theta
-        + gmo.t_d296e
-        - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec * theta_dd;
-    let t_cf9e4 = gmo.t_0c049
-        + gmo.t_59a66
-        + gmo.t_8ba1d
-        + gmo.t_9f90a
-        + gmo.t_a2365
-        + gmo.t_e53fc
-        + gmo.cos_theta * gmo.t_82e3f * t_8f0bc
-        - t_5990b * gmo.sin_theta
-        - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec * theta_dd;
-    let t_f3d8f = gmo.t_2665c
-        + gmo.t_61462
-        + gmo.t_67896 * gmo.t_6c290 * t_faca7
-        + t_1ee0e * gmo.t_bd797
-        + gmo.t_9b6c4
-        + gmo.t_d046d
-        + gmo.t_d60ea
-        + t_0856f * gmo.cos_theta * gmo.t_82e3f;
-    let t_f69dc = gmo.t_2ecda
-        + t_0856f * gmo.t_a1dec
-        + gmo.t_99d9a
-        + t_1ee0e * gmo.t_56769
-        + gmo.t_d63a8
-        - gmo.t_8b23c * t_faca7;
-    let t_3e5ab = gmo.cos_theta * gmo.t_82e3f * t_cf9e4
-        + t_40710 * gmo.t_82e3f * gmo.sin_theta
-        + t_0dca1 * gmo.t_a1dec;
-    let t_4562a = gmo.cos_theta * gmo.t_a1dec * t_cf9e4
-        + t_40710 * gmo.sin_theta * gmo.t_a1dec
-        - t_0dca1 * gmo.t_82e3f;
-    let t_e28dc = t_40710 * gmo.cos_theta - gmo.sin_theta * t_cf9e4;
-    let t_337d9 = t_3e5ab * p.Ios12
-        + p.Ios23 * t_e28dc
-        + gmo.t_a897d
-        + p.Ios22 * t_4562a
-        + gmo.t_f4b84;
-    let t_345bc = p.Ios23 * t_4562a
-        + gmo.t_86b03
-        + p.Ios33 * t_e28dc
-        + t_3e5ab * p.Ios13
-        + gmo.t_da7e8;
-    let t_7dff7 = p.Ic13 * (gmo.t_56769 * t_f69dc + t_0452f * gmo.t_16a23 + gmo.t_bd797 * t_f3d8f)
-        + gmo.t_bde7d
-        + gmo.t_e5eec;
-    let t_c624a = p.Ic12
-            * (t_0452f * gmo.t_488ea * gmo.t_6c290
-                + gmo.t_67896 * gmo.t_6c290 * t_f3d8f
-                - gmo.t_8b23c * t_f69dc)
-        + gmo.t_66437
-        + gmo.t_fc89e;
-    let t_de0f4 = gmo.t_16e3c
-        + t_3e5ab * p.Ios11
-        + gmo.t_30493
-        + p.Ios13 * t_e28dc
-        + t_4562a * p.Ios12;
-    let t_ecd67 = gmo.t_3f5e9
-        + p.Ic11
-            * (gmo.t_a1dec * t_f69dc
-                + gmo.cos_theta * gmo.t_82e3f * t_f3d8f
-                + t_0452f * gmo.t_82e3f * gmo.sin_theta)
-        + gmo.t_c6ebd;
     *out = crate::StageGlobalReactions {
         t_58762: gmo.t_b15bf - gmo.sin_theta * theta_dd * p.rvpz,
-        t_a2171: gmo.t_02ea5
-            + phi_dd * gmo.t_78ff9 * gmo.cos_phi
-            + gmo.t_5068a
-            - phi_dd * gmo.sin_phi * gmo.t_97fa5,
+        t_a2171: gmo.t_02ea5 + phi_dd * gmo.t_b5017 + gmo.t_5068a,
         t_d0f95: gmo.t_96d0b - gmo.cos_theta * gmo.L_KI * theta_dd,
-        t_d5304: gmo.t_322c0
-            + gmo.t_fe40a
-            - phi_dd * gmo.t_78ff9 * gmo.sin_phi
-            - phi_dd * gmo.t_97fa5 * gmo.cos_phi,
+        t_d5304: gmo.t_322c0 + phi_dd * gmo.t_c3c8c + gmo.t_fe40a,
         t_d6323: gmo.t_cf6ae - gmo.cos_theta * theta_dd * p.rvpz,
         t_f7ffc: gmo.t_6c72d - gmo.L_KI * gmo.sin_theta * theta_dd,
-        t_29e1f: -(gmo.cos_phi * t_b6bd6) - gmo.sin_phi * t_ae8a4,
-        t_4362b: gmo.sin_phi * t_b6bd6 - t_ae8a4 * gmo.cos_phi,
-        t_4f4ef: -(gmo.cos_theta * t_b55f7) - gmo.sin_theta * t_f41d9,
-        t_8119b: gmo.sin_theta * t_b55f7 - gmo.cos_theta * t_f41d9,
-        t_27f26: gmo.t_2fee4
-            + gmo.t_4d67e
-            + gmo.t_67896 * t_813cf
-            - gmo.t_17c41 * gmo.t_488ea * t_58484,
-        t_2ba35: t_053f1
-            + gmo.t_0b951
-            + t_0eb4d
+        t_29e1f: gmo.t_2dd54 * phi_dd + gmo.t_9749f + gmo.t_bf314,
+        t_4362b: gmo.t_ae20e + phi_dd * gmo.t_e4f32 + gmo.t_b6bed,
+        t_4f4ef: gmo.t_32dc0 * theta_dd + gmo.t_d796a + gmo.t_fd1b3,
+        t_8119b: gmo.t_4bce6 * theta_dd + gmo.t_192a5 + gmo.t_a93cd,
+        t_27f26: gmo.t_757fc * theta_dd + gmo.t_2fee4 + gmo.t_4d67e + gmo.t_c3abb + gmo.t_f66ea,
+        t_2ba35: gmo.t_0b951
             + gmo.t_20308
+            + gmo.t_db6a5 * theta_dd
             + gmo.t_30c74
             + gmo.t_317b6
-            + gmo.t_48cda * gmo.t_ad507 * p.L3 * gmo.t_e3333 * theta_dd
             + gmo.t_684f8,
-        t_46017: t_053f1
-            + t_0eb4d
-            + gmo.t_1a054
+        t_46017: gmo.t_1a054
             + gmo.t_20308
             + gmo.t_30c74
             + gmo.t_48069
-            + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * p.L3 * gmo.t_e3333 * theta_dd
+            + gmo.t_4f855 * theta_dd
             + gmo.t_f5852,
-        t_6c7f4: gmo.t_b4182 - p.rim1z * t_58484 * gmo.t_67896,
-        t_824ef: t_13958
-            + t_447e0
+        t_6c7f4: gmo.t_08e8a + gmo.t_b4182 - p.rim1z * gmo.t_67896 * gmo.t_e6321 * theta_dd,
+        t_824ef: gmo.t_950c9 * theta_dd
             + gmo.t_72955
             + gmo.t_7a4e4
             + gmo.t_96388
-            + gmo.t_48cda * gmo.t_ad507 * gmo.t_c4386 * p.L3 * theta_dd
             + gmo.t_c926b
             + gmo.t_ff658,
-        t_aff57: gmo.t_66501 - gmo.t_488ea * p.rim1z * t_58484,
+        t_aff57: gmo.t_66501 + gmo.t_f4903 - gmo.t_488ea * p.rim1z * gmo.t_e6321 * theta_dd,
         t_ce2c3: gmo.t_2390d + gmo.t_2bc8e + gmo.t_48cda * gmo.t_ad507 * gmo.inv_Lac * p.L3 * theta_dd,
-        t_df672: gmo.t_bf661
-            + gmo.t_fafa6
-            - gmo.t_17c41 * t_58484 * gmo.t_67896
-            - gmo.t_488ea * t_813cf,
+        t_df672: gmo.t_08e3a + gmo.t_e8352 * theta_dd + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6,
         t_f7b79: gmo.t_086dc
-            + t_13958
             + gmo.t_31449
-            + t_447e0
-            + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * gmo.t_c4386 * p.L3 * theta_dd
             + gmo.t_6aad2
             + gmo.t_96388
+            + gmo.t_9d64f * theta_dd
             + gmo.t_ff658,
-        t_96263: gmo.t_3d87d
+        t_96263: gmo.t_49a87 * phi_dd
+            + gmo.t_48fd9 * theta_dd
+            + gmo.t_3d87d
             + gmo.t_9996f
-            - t_1ee57 * gmo.t_a1dec * gmo.t_e2edd
-            - t_1ee57 * gmo.t_82e3f * gmo.t_c3f30,
-        t_f2d74: gmo.t_86bf0 + gmo.inv_Mos * t_50e53 * p.barrel_unbalance - p.rOSz * gmo.sin_theta * theta_dd,
-        t_f877a: gmo.inv_Mos * t_65364 * p.barrel_unbalance + gmo.t_f636d - p.rOSz * gmo.cos_theta * theta_dd,
-        t_61973: gmo.t_488ea * t_bccbb
-            - t_59c6d * gmo.t_67896 * gmo.t_9387e
-            - gmo.t_67896 * gmo.t_748d1 * t_95ddb,
-        t_6ca48: -(gmo.t_488ea * t_71de4 * gmo.t_9387e) - t_40e42 * gmo.t_69026,
-        t_af461: t_59c6d * gmo.t_748d1 - gmo.t_9387e * t_95ddb,
-        t_c417d: -(gmo.t_488ea * gmo.t_748d1 * t_95ddb)
-            - gmo.t_488ea * t_59c6d * gmo.t_9387e
-            - gmo.t_67896 * t_bccbb,
-        t_c82c5: t_40e42 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi
-            - gmo.t_67896 * t_71de4 * gmo.t_9387e
-            - t_4fb9d * gmo.sin_phi,
-        t_d1ce6: t_03de3 * gmo.t_748d1 - t_29ea4 * gmo.t_9387e,
-        t_f25bd: t_3399f * gmo.t_488ea
-            - t_29ea4 * gmo.t_67896 * gmo.t_748d1
-            - t_03de3 * gmo.t_67896 * gmo.t_9387e,
-        t_fb846: -(t_03de3 * gmo.t_488ea * gmo.t_9387e)
-            - t_29ea4 * gmo.t_488ea * gmo.t_748d1
-            - t_3399f * gmo.t_67896,
-        t_fce44: t_71de4 * gmo.t_748d1
-            - t_40e42 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
-            - t_4fb9d * gmo.cos_phi,
-        t_23876: -(gmo.t_16a23 * t_7dff7)
-            - gmo.t_82e3f * gmo.sin_theta * t_ecd67
-            - gmo.t_488ea * gmo.t_6c290 * t_c624a,
-        t_636d9: t_337d9 * gmo.t_82e3f - gmo.t_a1dec * t_de0f4,
-        t_856dc: t_345bc * gmo.sin_theta
-            - t_337d9 * gmo.cos_theta * gmo.t_a1dec
-            - gmo.cos_theta * gmo.t_82e3f * t_de0f4,
-        t_92b31: -(t_337d9 * gmo.sin_theta * gmo.t_a1dec)
-            - t_345bc * gmo.cos_theta
-            - gmo.t_82e3f * gmo.sin_theta * t_de0f4,
-        t_9681a: -(gmo.t_67896 * gmo.t_6c290 * t_c624a)
-            - t_7dff7 * gmo.t_bd797
-            - gmo.cos_theta * gmo.t_82e3f * t_ecd67,
-        t_e81df: gmo.t_8b23c * t_c624a - gmo.t_a1dec * t_ecd67 - gmo.t_56769 * t_7dff7,
+            + gmo.t_c69d5
+            + gmo.t_f5536,
+        t_f2d74: gmo.t_c551c * theta_dd
+            + gmo.t_4407a * gmo.inv_Mos * phi_dd * p.barrel_unbalance
+            + gmo.t_5d408
+            + gmo.t_86bf0,
+        t_f877a: gmo.t_b94d3 * theta_dd
+            + gmo.inv_Mos * phi_dd * gmo.t_9fa20 * p.barrel_unbalance
+            + gmo.t_f286e
+            + gmo.t_f636d,
+        t_61973: gmo.t_3ddcd * theta_dd + gmo.t_477d0 + gmo.t_77a9b + gmo.t_98fbd + phi_dd * gmo.t_8de79,
+        t_6ca48: gmo.t_1734b + gmo.t_5007b + phi_dd * gmo.t_c468b + gmo.t_aa088 * theta_dd,
+        t_af461: gmo.t_2c505
+            + gmo.t_9085e
+            + gmo.t_19d07 * theta_dd
+            - phi_dd * p.Iim213 * gmo.t_9387e * gmo.t_b09c8,
+        t_c417d: gmo.t_1b1e4 + gmo.t_55695 * phi_dd + gmo.t_2e183 + gmo.t_61bb2 + gmo.t_5b58a * theta_dd,
+        t_c82c5: gmo.t_ca15d * theta_dd + gmo.t_348e5 * phi_dd + gmo.t_952c8 + gmo.t_9cb6b + gmo.t_deeea,
+        t_d1ce6: gmo.t_241a4
+            + gmo.t_7b99e
+            + gmo.t_dbca2 * theta_dd
+            - phi_dd * gmo.t_9387e * gmo.t_b09c8 * p.Iim113,
+        t_f25bd: gmo.t_0987b + gmo.t_a7c6d * theta_dd + gmo.t_4b8d8 + gmo.t_a40b4 + gmo.t_3cfb7 * phi_dd,
+        t_fb846: gmo.t_2a4db + gmo.t_f4474 * theta_dd + phi_dd * gmo.t_e28f2 + gmo.t_6e770 + gmo.t_bb0cb,
+        t_fce44: gmo.t_54f07 * theta_dd + gmo.t_659bb + gmo.t_abf71 + gmo.t_b33d1 + gmo.t_13065 * phi_dd,
+        t_23876: gmo.t_18599 * phi_dd + gmo.t_27c61 + gmo.t_7777d + gmo.t_af45b * theta_dd + gmo.t_cdda9,
+        t_636d9: gmo.t_310be + gmo.t_abf16 * theta_dd + gmo.t_c8808 + phi_dd * gmo.t_d9f4d,
+        t_856dc: gmo.t_37ee7 * theta_dd + phi_dd * gmo.t_a7e0e + gmo.t_2a717 + gmo.t_c7278 + gmo.t_ed0fb,
+        t_92b31: gmo.t_66486 + phi_dd * gmo.t_a18b2 + gmo.t_be326 + gmo.t_c9c30 + gmo.t_bc4fd * theta_dd,
+        t_9681a: gmo.t_045f7 + gmo.t_07dde + gmo.t_ed6ce * theta_dd + gmo.t_2da35 * phi_dd + gmo.t_e14b6,
+        t_e81df: gmo.t_3f092 * theta_dd + gmo.t_3274b * phi_dd + gmo.t_a1bcd + gmo.t_a798a + gmo.t_efec9,
     };
 }

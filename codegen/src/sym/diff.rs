@@ -165,6 +165,48 @@ impl Graph {
 }
 
 impl Graph {
+    /// `n` as `n|ₓ₌₀ + Σₖ (∂n/∂xₖ)·xₖ` over the symbols `xs` it reads, when it is
+    /// affine in them (no derivative reads any of them; a branch on one of them, an
+    /// absolute value or a product of two is not): the same value, with the parts
+    /// that do not read them apart, for a caller that computes those once and the
+    /// sum at every value of the symbols. `None` if `n` reads none of them or is not
+    /// affine in them.
+    pub fn affine_in(&mut self, n: NodeId, xs: &[Sym]) -> Option<NodeId> {
+        let read: Vec<Sym> = xs
+            .iter()
+            .filter(|x| {
+                self.find(&Node::Sym((*x).clone()))
+                    .is_some_and(|s| self.reads(n, s))
+            })
+            .cloned()
+            .collect();
+        if read.is_empty() {
+            return None;
+        }
+        let zero = self.zero();
+        let at_zero: std::collections::HashMap<Sym, NodeId> =
+            read.iter().map(|x| (x.clone(), zero)).collect();
+        let mut terms = vec![self.substitute(n, &at_zero)];
+        for x in &read {
+            let d = self.diff(n, &Wrt::Sym(x.clone()));
+            let reads_any = read.iter().any(|y| {
+                self.find(&Node::Sym(y.clone()))
+                    .is_some_and(|s| self.reads(d, s))
+            });
+            if reads_any {
+                return None;
+            }
+            let sym = self.find(&Node::Sym(x.clone())).expect("read by n");
+            terms.push(self.mul(&[d, sym]));
+        }
+        Some(self.add(&terms))
+    }
+
+    /// Whether `n`'s expression reads node `leaf`.
+    fn reads(&self, n: NodeId, leaf: NodeId) -> bool {
+        self.topo(&[n]).contains(&leaf)
+    }
+
     /// `n` with every symbol in `with` replaced by its node, rebuilt through the
     /// canonicalising constructors.
     pub fn substitute(

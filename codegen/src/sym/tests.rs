@@ -287,3 +287,48 @@ fn time_derivative_follows_coordinates() {
     let expect = 0.4f64.cos() * -3.0 - 0.4f64.sin() * 4.0;
     assert!((v - expect).abs() < 1e-14);
 }
+
+#[test]
+fn affine_forms_keep_the_value_and_refuse_what_is_not_affine() {
+    let mut g = Graph::new();
+    let (x, y, z) = vars(&mut g);
+    let (sx, sy) = (Sym::Var(0), Sym::Var(1));
+    // z·sin(z)·x + 3·y·z + cos(z) − x: affine in x and y, with coefficients in z.
+    let sin_z = g.f1(F1::Sin, z);
+    let cos_z = g.f1(F1::Cos, z);
+    let three = g.constant(3.0);
+    let t1 = g.mul(&[z, sin_z, x]);
+    let t2 = g.mul(&[three, y, z]);
+    let neg_x = g.neg(x);
+    let n = g.add(&[t1, t2, cos_z, neg_x]);
+    let form = g
+        .affine_in(n, &[sx.clone(), sy.clone()])
+        .expect("affine in x and y");
+    assert_ne!(form, n, "the form sets the parts apart");
+    for xs in [[0.3, -1.7, 0.9], [2.5, 0.4, -2.2], [-4.0, 3.0, 0.05]] {
+        let (a, b) = (at(&g, n, xs), at(&g, form, xs));
+        assert!((a - b).abs() <= 1e-14 * a.abs().max(1.0), "{a} against {b}");
+    }
+    // Its part at x = y = 0 and its coefficients read neither.
+    let Node::Add(terms) = g.node(form).clone() else {
+        panic!("a sum")
+    };
+    let reads_xy = |g: &Graph, t: NodeId| g.topo(&[t]).iter().any(|&m| m == x || m == y);
+    let apart: Vec<NodeId> = terms
+        .iter()
+        .copied()
+        .filter(|&t| !reads_xy(&g, t))
+        .collect();
+    assert!(!apart.is_empty());
+    // A symbol it does not read: no form.
+    assert_eq!(g.affine_in(cos_z, std::slice::from_ref(&sx)), None);
+    // A product of two, a square, a branch's condition, an absolute value: not affine.
+    let xy = g.mul(&[x, y]);
+    let x2 = g.powi(x, 2);
+    let zero = g.zero();
+    let branch = g.select(Cmp::Gt, x, zero, z, y);
+    let abs_x = g.f1(F1::Abs, x);
+    for n in [xy, x2, branch, abs_x] {
+        assert_eq!(g.affine_in(n, &[sx.clone(), sy.clone()]), None);
+    }
+}

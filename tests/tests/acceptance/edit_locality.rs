@@ -296,8 +296,18 @@ fn a_rename_changes_the_lines_with_the_name() {
     let added = c.lines.iter().filter(|(sign, _)| *sign == '+').count();
     assert_eq!(removed, added, "{}", report(&c));
     // model.json names a symbol once, at its node, and the stage fields named
-    // for what they compute from it.
-    assert!(c.json <= 10, "{}", report(&c));
+    // for what they compute from it: every changed line of it is one of those, and
+    // the node's line is one line.
+    let json: Vec<&String> = c
+        .lines
+        .iter()
+        .map(|(_, l)| l)
+        .filter(|l| l.starts_with("generated/model.json"))
+        .collect();
+    let node = |l: &str| l.contains(r#""sym",{"kind":"param","name":"#);
+    let field = |l: &str| l.contains(r#"{"name":""#) && l.contains(r#"","nodes":["#);
+    assert!(json.iter().all(|l| node(l) || field(l)), "{}", report(&c));
+    assert_eq!(json.iter().filter(|l| node(l)).count(), 2, "{}", report(&c));
 }
 
 #[test]
@@ -311,7 +321,10 @@ fn a_body_s_point_changes_its_own_motion_and_not_its_member_s_frame() {
     // The rod's centre of gravity is its own among its member's bodies and joints:
     // the frame's member stage, which holds only what two or more of them share,
     // stays as it is, and so does every other body's motion. The reaction solve and
-    // the generalized forces read the rod's acceleration.
+    // the generalized forces read the rod's acceleration. (The reaction solve's
+    // motion holds each inertial term's part at rest and its coefficient of each
+    // acceleration, apart since the stages' affine forms: 858 → 880 lines of Rust
+    // and 530 → 558 of model.json, the same functions.)
     assert_eq!(
         c.functions,
         [
@@ -326,7 +339,7 @@ fn a_body_s_point_changes_its_own_motion_and_not_its_member_s_frame() {
             "member_i_dynamics"
         ]
     );
-    within(&c, 650, 880, 540);
+    within(&c, 650, 900, 570);
 }
 
 #[test]
