@@ -5600,6 +5600,11 @@ pub struct FamilyReactions {
     /// Fills the family's prelude of the reaction solve from the global
     /// variables of `v`, for `solve`, `sums` and `friction` to read.
     pub prelude: PreludeFn<ReactionsPrelude>,
+    /// Whether the prelude reads an acceleration. If it does not, it is
+    /// the same for every iterate of the free coordinates'
+    /// accelerations at one instant's positions and velocities, as the
+    /// motion is.
+    pub prelude_reads_accelerations: bool,
     /// Fills a member's motion in the reaction solve from the member's
     /// variables of `v` and the prelude, for `member_stage`, `solve`, `sums`
     /// and `friction` to read through `v.reactions_motion`: what the
@@ -6270,6 +6275,7 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
             v.ext_global,
             &mut out.i,
         ),
+        prelude_reads_accelerations: false,
         member_motion: |p, q, v, i, out| {
             crate::motion_i_reactions(
                 p,

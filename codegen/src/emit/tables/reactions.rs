@@ -57,6 +57,20 @@ impl RustFiles<'_> {
                 None => quote!(|_, _, _, _, _| {}),
             };
             let prelude = self.filler(Holder::Prelude(Group::Reactions), s.family, false);
+            let prelude_reads_accelerations = self
+                .plan
+                .stages
+                .stages
+                .iter()
+                .find(|st| st.holder == Holder::Prelude(Group::Reactions) && st.family == s.family)
+                .is_some_and(|st| {
+                    !self
+                        .symbols_read(
+                            |f| f.name == st.function,
+                            |sym| matches!(sym, crate::sym::Sym::Coord { order: 2, .. }).then_some(0),
+                        )
+                        .is_empty()
+                });
             // The motion, then the blocks factored at it.
             let motion: Vec<_> = self.stage_call(Holder::Motion(Group::Reactions), s.family).into_iter().collect();
             let Factors { function, field, .. } = Factors::of(self.plan, s);
@@ -97,6 +111,7 @@ impl RustFiles<'_> {
                 n_friction: #n_friction,
                 sources: &[#(#sources),*],
                 prelude: #prelude,
+                prelude_reads_accelerations: #prelude_reads_accelerations,
                 member_motion: #member_motion,
                 member_stage: #member_stage,
                 friction: #friction,
@@ -218,6 +233,11 @@ impl RustFiles<'_> {
                 /// Fills the family's prelude of the reaction solve from the global
                 /// variables of `v`, for `solve`, `sums` and `friction` to read.
                 pub prelude: PreludeFn<ReactionsPrelude>,
+                /// Whether the prelude reads an acceleration. If it does not, it is
+                /// the same for every iterate of the free coordinates'
+                /// accelerations at one instant's positions and velocities, as the
+                /// motion is.
+                pub prelude_reads_accelerations: bool,
                 /// Fills a member's motion in the reaction solve from the member's
                 /// variables of `v` and the prelude, for `member_stage`, `solve`, `sums`
                 /// and `friction` to read through `v.reactions_motion`: what the
