@@ -102,6 +102,8 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
     plan::check_finite(&low, &dynamics.functions, &[]).map_err(err)?;
     let forms = stages::affine_forms(&mut low, &plan, &reactions, &dynamics);
     let stages = stages::build(&low, &plan, &reactions, &dynamics, &forms);
+    // The stages compute new nodes too: the fields' affine forms.
+    plan::check_finite(&low, &stages.functions, &[]).map_err(err)?;
     let input = emit::Input::new(&low, &plan, &reactions, &dynamics, &stages);
     let out = emit::emit(&input, &model_source.name);
     Ok(Generated {

@@ -43,9 +43,14 @@
 //!   at rest plus each acceleration times its coefficient
 //!   ([`crate::sym::Graph::affine_in`], [`affine_forms`]): the part at rest and the
 //!   coefficients read no acceleration, so the motion (the global motion) holds
-//!   them, and each iterate of the free coordinates' accelerations computes the
-//!   sums alone, where it computed the whole stage again. The fields keep their
-//!   names and readers; their values move in the last bits.
+//!   what they are made of, and each iterate of the free coordinates'
+//!   accelerations computes the form alone (the canonical form spreads the part at
+//!   rest into its terms and a coefficient into its factors, each a field or a
+//!   parameter), where it computed the whole stage again. The fields keep their
+//!   names and readers; their values move in the last bits. In the reaction
+//!   solve's group what reads an acceleration is at level 2 even where the members
+//!   share it, so that its prelude reads none and is computed once per positions
+//!   and velocities (the runtime reads `prelude_reads_accelerations`).
 //! - The **frame** (a member's bodies' motions, joints' geometry and loads, which a
 //!   sample's checks compute all together) has a prelude and a member stage too
 //!   (`FramePrelude`, `FrameMember`) of what reads the positions, velocities and
@@ -331,6 +336,11 @@ fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8>
             (_, true, _) => 3,
             (true, false, Calls::Reactions) if !v.accel => 1,
             (true, false, _) => 2,
+            // What reads an acceleration is computed at every iterate of the free
+            // coordinates' accelerations: in the member stage, so that the prelude
+            // reads none and serves them all (an acceleration times a coefficient
+            // the members share, of an affine form).
+            (false, false, Calls::Reactions) if v.accel => 2,
             (false, false, _) => 0,
         };
         level.insert(n, l);
@@ -694,6 +704,12 @@ pub fn build(
             // stage from the motion and the prelude, the motion (or the rates'
             // states tier, which no member stage reads) from the prelude.
             let member: Vec<NodeId> = ordered(g, &by_level[2]);
+            // Only the reaction solve's member stage computes affine forms (the
+            // others' levels do not hold them).
+            let computed = |fields: &[NodeId]| match calls {
+                Calls::Reactions => computed(fields),
+                _ => fields.to_vec(),
+            };
             let member_computed = computed(&member);
             reads(g, &member_computed, &level, 2, &mut by_level);
             // A shared motion's fields are the reaction solve's: what they read is

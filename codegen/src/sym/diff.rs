@@ -166,45 +166,72 @@ impl Graph {
 
 impl Graph {
     /// `n` as `n|ₓ₌₀ + Σₖ (∂n/∂xₖ)·xₖ` over the symbols `xs` it reads, when it is
-    /// affine in them (no derivative reads any of them; a branch on one of them, an
-    /// absolute value or a product of two is not): the same value, with the parts
-    /// that do not read them apart, for a caller that computes those once and the
-    /// sum at every value of the symbols. `None` if `n` reads none of them or is not
-    /// affine in them.
+    /// affine in them: the same value, with the parts that do not read them apart,
+    /// for a caller that computes those once and the sum at every value of the
+    /// symbols. Affine means a polynomial in them (on every path from `n` to one of
+    /// them only sums, products, whole positive powers and the branches of a
+    /// `select` whose comparison reads none of them, so that `n` is defined at zero
+    /// and a derivative tells its degree) whose derivatives read none of them. `None`
+    /// if `n` reads none of them or is not affine in them.
     pub fn affine_in(&mut self, n: NodeId, xs: &[Sym]) -> Option<NodeId> {
-        let read: Vec<Sym> = xs
+        let under = self.topo(&[n]);
+        let read: Vec<(Sym, NodeId)> = xs
             .iter()
-            .filter(|x| {
-                self.find(&Node::Sym((*x).clone()))
-                    .is_some_and(|s| self.reads(n, s))
+            .filter_map(|x| {
+                let node = self.find(&Node::Sym(x.clone()))?;
+                under.contains(&node).then(|| (x.clone(), node))
             })
-            .cloned()
             .collect();
-        if read.is_empty() {
+        let nodes: Vec<NodeId> = read.iter().map(|(_, node)| *node).collect();
+        if read.is_empty() || !self.polynomial_in(&under, &nodes) {
             return None;
+        }
+        let mut slopes = Vec::new();
+        for (x, node) in &read {
+            let d = self.diff(n, &Wrt::Sym(x.clone()));
+            if self.topo(&[d]).iter().any(|m| nodes.contains(m)) {
+                return None;
+            }
+            slopes.push((d, *node));
         }
         let zero = self.zero();
         let at_zero: std::collections::HashMap<Sym, NodeId> =
-            read.iter().map(|x| (x.clone(), zero)).collect();
+            read.iter().map(|(x, _)| (x.clone(), zero)).collect();
         let mut terms = vec![self.substitute(n, &at_zero)];
-        for x in &read {
-            let d = self.diff(n, &Wrt::Sym(x.clone()));
-            let reads_any = read.iter().any(|y| {
-                self.find(&Node::Sym(y.clone()))
-                    .is_some_and(|s| self.reads(d, s))
-            });
-            if reads_any {
-                return None;
-            }
-            let sym = self.find(&Node::Sym(x.clone())).expect("read by n");
-            terms.push(self.mul(&[d, sym]));
+        for (d, node) in slopes {
+            terms.push(self.mul(&[d, node]));
         }
         Some(self.add(&terms))
     }
 
-    /// Whether `n`'s expression reads node `leaf`.
-    fn reads(&self, n: NodeId, leaf: NodeId) -> bool {
-        self.topo(&[n]).contains(&leaf)
+    /// Whether the nodes `under` (a root and everything under it, operands first,
+    /// as [`Graph::topo`] lists them) are polynomials in the symbols `xs`: each node
+    /// that reads one of them is one, a sum or a product, a whole positive power, or
+    /// a `select` whose comparison reads none of them.
+    fn polynomial_in(&self, under: &[NodeId], xs: &[NodeId]) -> bool {
+        let mut reads: std::collections::HashMap<NodeId, bool> = std::collections::HashMap::new();
+        for &m in under {
+            let kids = self.children(m);
+            let r = xs.contains(&m) || kids.iter().any(|k| reads[k]);
+            reads.insert(m, r);
+            if !r || xs.contains(&m) {
+                continue;
+            }
+            let whole_power = |e: NodeId| {
+                self.as_const(e)
+                    .is_some_and(|v| v >= 1.0 && v.fract() == 0.0)
+            };
+            let allowed = match self.node(m) {
+                Node::Add(_) | Node::Mul(_) => true,
+                Node::Pow(_, e) => !reads[e] && whole_power(*e),
+                Node::Select(_, [a, b, _, _]) => !reads[a] && !reads[b],
+                Node::Const(_) | Node::Sym(_) | Node::F1(..) | Node::F2(..) => false,
+            };
+            if !allowed {
+                return false;
+            }
+        }
+        true
     }
 
     /// `n` with every symbol in `with` replaced by its node, rebuilt through the

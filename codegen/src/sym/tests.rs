@@ -292,8 +292,9 @@ fn time_derivative_follows_coordinates() {
 fn affine_forms_keep_the_value_and_refuse_what_is_not_affine() {
     let mut g = Graph::new();
     let (x, y, z) = vars(&mut g);
-    let (sx, sy) = (Sym::Var(0), Sym::Var(1));
-    // z·sin(z)·x + 3·y·z + cos(z) − x: affine in x and y, with coefficients in z.
+    let xy_syms = [Sym::Var(0), Sym::Var(1)];
+    // z·sin(z)·x + 3·y·z + cos(z) − x, and a branch on z between two forms: affine
+    // in x and y, with coefficients in z.
     let sin_z = g.f1(F1::Sin, z);
     let cos_z = g.f1(F1::Cos, z);
     let three = g.constant(3.0);
@@ -301,34 +302,61 @@ fn affine_forms_keep_the_value_and_refuse_what_is_not_affine() {
     let t2 = g.mul(&[three, y, z]);
     let neg_x = g.neg(x);
     let n = g.add(&[t1, t2, cos_z, neg_x]);
-    let form = g
-        .affine_in(n, &[sx.clone(), sy.clone()])
-        .expect("affine in x and y");
-    assert_ne!(form, n, "the form sets the parts apart");
-    for xs in [[0.3, -1.7, 0.9], [2.5, 0.4, -2.2], [-4.0, 3.0, 0.05]] {
-        let (a, b) = (at(&g, n, xs), at(&g, form, xs));
-        assert!((a - b).abs() <= 1e-14 * a.abs().max(1.0), "{a} against {b}");
+    let zero = g.zero();
+    let two = g.constant(2.0);
+    let two_x = g.mul(&[two, x]);
+    let on_z = g.select(Cmp::Gt, z, zero, n, two_x);
+    for n in [n, on_z] {
+        let form = g.affine_in(n, &xy_syms).expect("affine in x and y");
+        assert_ne!(form, n, "the form sets the parts apart");
+        for xs in [[0.3, -1.7, 0.9], [2.5, 0.4, -2.2], [-4.0, 3.0, 0.05]] {
+            let (a, b) = (at(&g, n, xs), at(&g, form, xs));
+            assert!((a - b).abs() <= 1e-14 * a.abs().max(1.0), "{a} against {b}");
+        }
+        // Each of its terms reads neither, or is a product with one of them as a
+        // factor and no other factor that reads either.
+        let reads_xy = |g: &Graph, t: NodeId| g.topo(&[t]).iter().any(|&m| m == x || m == y);
+        let terms = match g.node(form).clone() {
+            Node::Add(terms) => terms,
+            _ => vec![form],
+        };
+        for t in terms {
+            if !reads_xy(&g, t) {
+                continue;
+            }
+            let factors = match g.node(t).clone() {
+                Node::Mul(f) => f,
+                _ => vec![t],
+            };
+            let direct = factors.iter().filter(|&&f| f == x || f == y).count();
+            let other = factors
+                .iter()
+                .filter(|&&f| f != x && f != y && reads_xy(&g, f))
+                .count();
+            assert_eq!(
+                (direct, other),
+                (1, 0),
+                "a term of the form reads x or y once"
+            );
+        }
     }
-    // Its part at x = y = 0 and its coefficients read neither.
-    let Node::Add(terms) = g.node(form).clone() else {
-        panic!("a sum")
-    };
-    let reads_xy = |g: &Graph, t: NodeId| g.topo(&[t]).iter().any(|&m| m == x || m == y);
-    let apart: Vec<NodeId> = terms
-        .iter()
-        .copied()
-        .filter(|&t| !reads_xy(&g, t))
-        .collect();
-    assert!(!apart.is_empty());
     // A symbol it does not read: no form.
-    assert_eq!(g.affine_in(cos_z, std::slice::from_ref(&sx)), None);
-    // A product of two, a square, a branch's condition, an absolute value: not affine.
+    assert_eq!(g.affine_in(cos_z, std::slice::from_ref(&xy_syms[0])), None);
+    // Not affine: a product of two, a square, a branch on x (even between constants),
+    // a sign, an absolute value, a quotient that cancels (1/x + z)·x, a function of
+    // degree zero atan2(3x, x).
     let xy = g.mul(&[x, y]);
     let x2 = g.powi(x, 2);
-    let zero = g.zero();
-    let branch = g.select(Cmp::Gt, x, zero, z, y);
+    let branch = g.select(Cmp::Gt, x, zero, z, three);
+    let sign_x = g.f1(F1::Sign, x);
+    let sign_z_x = g.mul(&[sign_x, z]);
     let abs_x = g.f1(F1::Abs, x);
-    for n in [xy, x2, branch, abs_x] {
-        assert_eq!(g.affine_in(n, &[sx.clone(), sy.clone()]), None);
+    let inv_x = g.powi(x, -1);
+    let inv_x_z = g.add(&[inv_x, z]);
+    let cancels = g.mul(&[inv_x_z, x]);
+    let three_x = g.mul(&[three, x]);
+    let degree_zero = g.f2(F2::Atan2, three_x, x);
+    for n in [xy, x2, branch, sign_z_x, abs_x, cancels, degree_zero] {
+        assert_eq!(g.affine_in(n, &xy_syms), None);
     }
 }

@@ -339,7 +339,7 @@ fn a_body_s_point_changes_its_own_motion_and_not_its_member_s_frame() {
             "member_i_dynamics"
         ]
     );
-    within(&c, 650, 900, 570);
+    within(&c, 650, 880, 570);
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use super::{Member, Snapshot};
 use generated::{
-    FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalMotion, GlobalStage, ReactionsMember,
+    Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalMotion, GlobalStage, ReactionsMember,
     ReactionsMotion, ReactionsPrelude, Vars,
 };
 use std::borrow::Cow;
@@ -33,8 +33,19 @@ pub struct Motions {
     /// The prelude they were computed with: the iterates' too, where no family's
     /// prelude reads an acceleration ([`prelude_at_rest`]).
     prelude: ReactionsPrelude,
+    /// The coordinates they were computed at: their positions and velocities are
+    /// every snapshot's that reads them.
+    at: Coords,
     members: Vec<ReactionsMotion>,
     pub(crate) global: GlobalMotion,
+}
+
+/// Whether `a` and `b` have the same positions and velocities.
+fn same_motion(a: &Coords, b: &Coords) -> bool {
+    a.values()
+        .iter()
+        .zip(b.values())
+        .all(|(a, b)| a[0] == b[0] && a[1] == b[1])
 }
 
 /// Whether no family's reaction prelude reads an acceleration: then it is the same
@@ -56,6 +67,7 @@ impl Default for Motions {
     fn default() -> Motions {
         Motions {
             prelude: ReactionsPrelude::UNSET,
+            at: Coords::default(),
             members: Vec::new(),
             global: GlobalMotion::UNSET,
         }
@@ -106,6 +118,10 @@ impl<'a> Snapshot<'a> {
     /// Every stage of the reaction solve at this instant from `motions`, computed
     /// at a snapshot with these positions and velocities and other accelerations.
     pub fn stages_with<'m>(&self, motions: &'m Motions) -> Stages<'m> {
+        debug_assert!(
+            same_motion(&motions.at, &self.q),
+            "motions of another motion"
+        );
         let prelude = if prelude_at_rest() {
             motions.prelude
         } else {
@@ -117,10 +133,12 @@ impl<'a> Snapshot<'a> {
     /// The prelude and the motions into `out`.
     fn member_motions(&self, out: &mut Motions, kept: Option<(&Motions, Changed)>) {
         self.fill_prelude(&mut out.prelude);
+        out.at = self.q;
         let Motions {
             prelude,
             members,
             global,
+            ..
         } = out;
         // Each generated motion writes every field of its family's part, so a
         // slot refilled holds nothing of the motion before it.
@@ -169,6 +187,10 @@ impl<'a> Snapshot<'a> {
     /// accelerations, as the free coordinates' iterates move them. A fresh set at
     /// every iterate moved its kilobytes a dozen times.
     pub fn restage(&self, stages: &mut Stages) {
+        debug_assert!(
+            same_motion(&stages.motions.at, &self.q),
+            "stages of another motion"
+        );
         if !prelude_at_rest() {
             self.fill_prelude(&mut stages.prelude);
         }
@@ -271,6 +293,8 @@ mod tests {
         let fresh = moved.stages();
         let mut refilled = s.stages_with(&motions);
         moved.restage(&mut refilled);
+        // The reference pump's prelude reads no acceleration: the motions' serves.
+        assert!(super::prelude_at_rest());
         let bits = |x: &dyn std::fmt::Debug| format!("{x:?}");
         for stages in [moved.stages_with(&motions), refilled] {
             assert_eq!(bits(&stages.prelude), bits(&fresh.prelude));
