@@ -572,14 +572,22 @@ impl<'a> Cx<'a> {
         Cx {
             low,
             plan,
-            functions: plan
-                .functions
-                .iter()
-                .chain(&reactions.functions)
-                .chain(&dynamics.functions)
-                .collect(),
+            functions: functions_before(plan, reactions, dynamics).collect(),
         }
     }
+}
+
+/// Every function the passes before the stages made, in their order: the plan's,
+/// the reaction solve's, the dynamics'.
+pub fn functions_before<'a>(
+    plan: &'a Plan,
+    reactions: &'a Reactions,
+    dynamics: &'a Dynamics,
+) -> impl Iterator<Item = &'a Function> {
+    plan.functions
+        .iter()
+        .chain(&reactions.functions)
+        .chain(&dynamics.functions)
 }
 
 /// The affine forms in the accelerations of the fields of the reaction solve's

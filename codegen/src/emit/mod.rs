@@ -56,11 +56,7 @@ impl<'a> Input<'a> {
     ) -> Input<'a> {
         Input {
             low,
-            functions: plan
-                .functions
-                .iter()
-                .chain(&reactions.functions)
-                .chain(&dynamics.functions)
+            functions: crate::stages::functions_before(plan, reactions, dynamics)
                 .chain(&stages.functions)
                 .collect(),
             layout: &plan.layout,
