@@ -120,13 +120,17 @@ def test_a_long_run_releases_the_gil():
     t = threading.Thread(target=tick)
     t.start()
     start = time.monotonic()
-    bentaxis.simulate(speed_rpm=1500, yoke_deg=30, duration=0.4, rate=5000, friction=False, contributions=False)
+    bentaxis.simulate(speed_rpm=1500, yoke_deg=30, duration=1.0, rate=5000, friction=False, contributions=False)
     end = time.monotonic()
     done.set()
     t.join()
     during = [x for x in ticks if start < x < end]
-    assert end - start > 0.2
-    assert len(during) > 10, f"{len(during)} ticks in {end - start:.2f} s"
+    # The other thread ticks through the run at its pace (a tick every 5 ms and
+    # its own work), however fast the run: a run that held the GIL would leave it
+    # none. The run is long enough for a few dozen ticks on any machine.
+    elapsed = end - start
+    assert elapsed > 0.05, f"a run of {elapsed:.3f} s is too short to tell"
+    assert len(during) >= 0.3 * elapsed / 0.005, f"{len(during)} ticks in {elapsed:.2f} s"
 
 
 def test_a_local_sweep_is_one_run_per_point_in_the_grids_order():
