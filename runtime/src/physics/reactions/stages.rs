@@ -92,7 +92,7 @@ impl<'a> Snapshot<'a> {
     /// [`Snapshot::solve_staged`] and [`Snapshot::each_share`].
     pub fn stages(&self) -> Stages<'static> {
         let mut motions = Motions::default();
-        self.member_motions(&mut motions, None);
+        self.motions_into(&mut motions, None);
         self.stages_from(motions.prelude, Cow::Owned(motions))
     }
 
@@ -112,27 +112,15 @@ impl<'a> Snapshot<'a> {
     /// the positions and velocities, the global states and runtime values and its
     /// own (its generated signature), so the others' are the same to the bit.
     pub fn motions_into(&self, out: &mut Motions, kept: Option<(&Motions, Changed)>) {
-        self.member_motions(out, kept);
-    }
-
-    /// Every stage of the reaction solve at this instant from `motions`, computed
-    /// at a snapshot with these positions and velocities and other accelerations.
-    pub fn stages_with<'m>(&self, motions: &'m Motions) -> Stages<'m> {
-        debug_assert!(
-            same_motion(&motions.at, &self.q),
-            "motions of another motion"
-        );
-        let prelude = if prelude_at_rest() {
-            motions.prelude
-        } else {
-            self.prelude()
-        };
-        self.stages_from(prelude, Cow::Borrowed(motions))
-    }
-
-    /// The prelude and the motions into `out`.
-    fn member_motions(&self, out: &mut Motions, kept: Option<(&Motions, Changed)>) {
-        self.fill_prelude(&mut out.prelude);
+        // The prelude reads the positions, velocities and global states, which a
+        // kept evaluation shares.
+        match kept {
+            Some((kept, _)) => {
+                debug_assert!(same_motion(&kept.at, &self.q), "kept at another motion");
+                out.prelude = kept.prelude;
+            }
+            None => self.fill_prelude(&mut out.prelude),
+        }
         out.at = self.q;
         let Motions {
             prelude,
@@ -159,6 +147,21 @@ impl<'a> Snapshot<'a> {
         if let Some(gr) = GLOBAL_REACTIONS {
             (gr.motion)(self.p, &self.q, &self.global_vars(), global);
         }
+    }
+
+    /// Every stage of the reaction solve at this instant from `motions`, computed
+    /// at a snapshot with these positions and velocities and other accelerations.
+    pub fn stages_with<'m>(&self, motions: &'m Motions) -> Stages<'m> {
+        debug_assert!(
+            same_motion(&motions.at, &self.q),
+            "motions of another motion"
+        );
+        let prelude = if prelude_at_rest() {
+            motions.prelude
+        } else {
+            self.prelude()
+        };
+        self.stages_from(prelude, Cow::Borrowed(motions))
     }
 
     /// The global variables and sums, the global stages' and scopes' inputs.
