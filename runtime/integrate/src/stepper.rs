@@ -7,6 +7,16 @@ use diffsol::{
     OdeSolverStopReason, VectorCommon,
 };
 
+/// The most Newton iterations a BDF step's solve may take before it counts as failed
+/// (diffsol's default is 10). A failed solve refreshes the Jacobian and solves again,
+/// then cuts the step: at the ports' transitions a solve with the Jacobian of some
+/// steps before converges slowly (at 1500 rpm and 30°, a seventh of the solves took 4
+/// to 9 iterations, a third of all iterations), where one with a fresh Jacobian takes
+/// two. Measured, the lean 1 s case: 176,181 → 149,571 right-hand sides, 3,211 → 4,026
+/// Jacobians; the braking event's first 0.1 s 7 % fewer instructions (5 fewer did
+/// about as well, 4 worse: each failure costs its iterations and a Jacobian).
+const BDF_NEWTON_ITERATIONS: usize = 6;
+
 /// A diffsol solver, whichever the method, of equations `Eqn` that live for `'a`.
 struct Solver<'a, Eqn, S>(S, std::marker::PhantomData<&'a Eqn>);
 
@@ -98,6 +108,7 @@ fn run(
             n,
         )
         .build()?;
+    let mut problem = problem;
     macro_rules! start {
         ($solver:expr) => {{
             let mut solver = $solver?;
@@ -106,7 +117,10 @@ fn run(
         }};
     }
     match settings.method {
-        Method::Bdf => start!(problem.bdf::<SparseLu>()),
+        Method::Bdf => {
+            problem.ode_options.max_nonlinear_solver_iterations = BDF_NEWTON_ITERATIONS;
+            start!(problem.bdf::<SparseLu>())
+        }
         Method::Esdirk34 => start!(problem.esdirk34::<SparseLu>()),
         Method::TrBdf2 => start!(problem.tr_bdf2::<SparseLu>()),
         Method::Tsit45 => start!(problem.tsit45()),
