@@ -7,14 +7,19 @@ use diffsol::{
     OdeSolverStopReason, VectorCommon,
 };
 
-/// The most Newton iterations a BDF step's solve may take before it counts as failed
-/// (diffsol's default is 10). A failed solve refreshes the Jacobian and solves again,
-/// then cuts the step: at the ports' transitions a solve with the Jacobian of some
-/// steps before converges slowly (at 1500 rpm and 30°, a seventh of the solves took 4
-/// to 9 iterations, a third of all iterations), where one with a fresh Jacobian takes
+/// The most Newton iterations a BDF step's solve may take (diffsol's default is 10).
+/// diffsol gives a solve up at that many, or sooner where its rate of convergence
+/// says it will not converge within them; it then solves the step again with a fresh
+/// Newton matrix (with the Jacobian evaluated again, where the step is within a fifth
+/// of the one the Jacobian was evaluated at), and cuts the step only at a second
+/// failure. At the ports' transitions a solve with a Jacobian some steps old converges
+/// slowly: at 1500 rpm and 30°, over 0.1 s, a seventh of the solves took 4 to 9
+/// iterations, a third of all the iterations, where one with a fresh Jacobian takes
 /// two. Measured, the lean 1 s case: 176,181 → 149,571 right-hand sides, 3,211 → 4,026
-/// Jacobians; the braking event's first 0.1 s 7 % fewer instructions (5 fewer did
-/// about as well, 4 worse: each failure costs its iterations and a Jacobian).
+/// Jacobians, 59,480 → 60,135 steps (the step-size controller's safety factor falls
+/// with the limit, 0.859 → 0.836 at two iterations); the braking event's first 0.1 s
+/// 7 % fewer instructions. A limit of 5 did about as well, 4 worse (each failure costs
+/// its iterations and a Jacobian). ESDIRK34 and TR-BDF2 keep the default: not measured.
 const BDF_NEWTON_ITERATIONS: usize = 6;
 
 /// A diffsol solver, whichever the method, of equations `Eqn` that live for `'a`.
@@ -94,7 +99,7 @@ fn run(
         });
     }
     let init = x0.to_vec();
-    let problem = OdeBuilder::<NalgebraMat<f64>>::new()
+    let mut problem = OdeBuilder::<NalgebraMat<f64>>::new()
         .rtol(settings.rtol)
         .atol(settings.atol.clone())
         .rhs_implicit(
@@ -108,7 +113,6 @@ fn run(
             n,
         )
         .build()?;
-    let mut problem = problem;
     macro_rules! start {
         ($solver:expr) => {{
             let mut solver = $solver?;
