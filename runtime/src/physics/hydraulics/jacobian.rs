@@ -14,16 +14,73 @@ pub(super) struct Differenced<'d> {
     pub(super) reuse: Reuse<'d>,
 }
 
-/// A Jacobian (row-major) and the time and state it belongs to.
+/// How often the integrator's Jacobian computes its free coordinates' difference
+/// columns: at its first and then every this many; the others take them from the
+/// last Jacobian and compute only the hydraulics' exact blocks. The Jacobian serves
+/// the Newton iteration's matrix alone, so a stale column slows the iteration at
+/// most, and these barely move it: with steps of microseconds the mechanics' entries
+/// of `I − γhJ` are small against the identity, and the integrator asks for most of
+/// its Jacobians where the ports' areas change (a Newton solve that converged slowly),
+/// which the exact blocks follow. Measured over the braking event's first 0.1 s
+/// (every 1 → 8 → never after the first): 20,486 → 13,937 → 12,981 right-hand sides,
+/// 12,770 → 12,966 → 12,960 Newton iterations; the whole event 961,981 → 660,147
+/// right-hand sides, 616,084 → 616,863 iterations; a free shaft of 0.001 kg·m² and a
+/// controlled yoke alike (within 2 %). A solve that fails on stale columns asks again
+/// and gets fresh ones within as many requests.
+pub(super) const FREE_COLUMNS_EVERY: usize = 8;
+
+/// A Jacobian (row-major), the time and state it belongs to, and how many Jacobians
+/// ago its free coordinates' columns were computed (0: by this one).
 pub(super) struct CachedJacobian {
     t: f64,
     x: Vec<f64>,
     j: Vec<f64>,
+    free_age: usize,
 }
 
 impl System<'_> {
-    /// The Jacobian d(rhs)/dx, row-major, exact from the generated blocks.
+    /// The Jacobian d(rhs)/dx, row-major: exact from the generated blocks for the
+    /// hydraulics, by differences for the free coordinates ([`System::free_columns`]).
     pub fn jacobian(&self, t: f64, x: &[f64]) -> Vec<f64> {
+        let mut j = self.hydraulic_jacobian(t, x);
+        if self.free_offset < self.len {
+            self.free_columns(t, x, &mut j, true);
+        }
+        j
+    }
+
+    /// The integrator's Jacobian at `(t, x)`: the hydraulics' blocks, with the free
+    /// coordinates' columns computed afresh or taken from `last` as
+    /// [`FREE_COLUMNS_EVERY`] says.
+    fn newton_jacobian(&self, t: f64, x: &[f64], last: Option<&CachedJacobian>) -> CachedJacobian {
+        let mut j = self.hydraulic_jacobian(t, x);
+        let free_age = match last {
+            Some(last) if last.free_age + 1 < FREE_COLUMNS_EVERY => {
+                for (c, rows) in self.free_entries() {
+                    for r in rows {
+                        j[r * self.len + c] = last.j[r * self.len + c];
+                    }
+                }
+                last.free_age + 1
+            }
+            _ => {
+                if self.free_offset < self.len {
+                    self.free_columns(t, x, &mut j, true);
+                }
+                0
+            }
+        };
+        CachedJacobian {
+            t,
+            x: x.to_vec(),
+            j,
+            free_age,
+        }
+    }
+
+    /// The Jacobian with the hydraulics' exact blocks and zeros where the free
+    /// coordinates' entries go ([`System::free_entries`]).
+    fn hydraulic_jacobian(&self, t: f64, x: &[f64]) -> Vec<f64> {
         self.counters.borrow_mut().jacobian_evals += 1;
         let n = self.len;
         let g0 = self.global_offset;
@@ -97,18 +154,24 @@ impl System<'_> {
                 }
             }
         }
-        if self.free_offset < n {
-            // The differences evaluate the rates, which refill the cache.
-            drop(at);
-            self.free_columns(t, x, &mut j, true);
-        }
         j
     }
 
-    /// The Jacobian's entries that the free coordinates bring, by forward
-    /// differences of the rates: every row of a free coordinate's column, and the
-    /// free coordinates' rows of every hydraulic column the mechanics read (the
-    /// others' are exactly zero: no acceleration reads them). The accelerations of
+    /// The entries that the free coordinates bring, as columns and their rows: every
+    /// row of a free state's column, and the free states' rows of every hydraulic
+    /// column the mechanics read (the others' are exactly zero: no acceleration reads
+    /// them).
+    fn free_entries(&self) -> impl Iterator<Item = (usize, std::ops::Range<usize>)> + '_ {
+        let (n, f0) = (self.len, self.free_offset);
+        (0..n).filter_map(move |c| match c < f0 {
+            true => self.mechanical[c].then_some((c, f0..n)),
+            false => Some((c, 0..n)),
+        })
+    }
+
+    /// The Jacobian's entries that the free coordinates bring
+    /// ([`System::free_entries`]), by forward differences of the rates. The
+    /// accelerations of
     /// each difference take two solves from the reactions converged at `x`
     /// ([`Until::Solves`]), where converging each would cost three or four.
     ///
@@ -139,10 +202,7 @@ impl System<'_> {
         let q = self.coords(t, x);
         let mut moved = x.to_vec();
         let mut rates = vec![0.0; n];
-        for c in 0..n {
-            if c < f0 && !self.mechanical[c] {
-                continue;
-            }
+        for (c, rows) in self.free_entries() {
             let floor = if c < f0 { 1e-6 } else { 1.0 };
             let h = 1e-7 * x[c].abs().max(floor);
             moved[c] = x[c] + h;
@@ -162,7 +222,6 @@ impl System<'_> {
             let differenced = from.as_ref().map(|from| Differenced { from, reuse });
             self.rates(t, &moved, &mut rates, differenced);
             moved[c] = x[c];
-            let rows = if c < f0 { f0..n } else { 0..n };
             for r in rows {
                 j[r * n + c] = (rates[r] - base[r]) / h;
             }
@@ -183,12 +242,8 @@ impl System<'_> {
     pub fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
         let fresh = matches!(&*self.jacobian.borrow(), Some(c) if c.t == t && c.x.as_slice() == x);
         if !fresh {
-            let j = self.jacobian(t, x);
-            *self.jacobian.borrow_mut() = Some(CachedJacobian {
-                t,
-                x: x.to_vec(),
-                j,
-            });
+            let next = self.newton_jacobian(t, x, self.jacobian.borrow().as_ref());
+            *self.jacobian.borrow_mut() = Some(next);
         }
         let cache = self.jacobian.borrow();
         let j = &cache.as_ref().expect("just computed").j;
@@ -210,6 +265,7 @@ impl System<'_> {
 #[cfg(test)]
 mod tests {
     use super::super::*;
+    use super::{CachedJacobian, FREE_COLUMNS_EVERY};
     use crate::model::drive::{DEG, RPM};
     use crate::physics::dynamics::{Controller, Free};
 
@@ -287,6 +343,71 @@ mod tests {
                     k % n
                 );
             }
+        }
+    }
+
+    /// The integrator's Jacobians compute the free coordinates' columns at the first
+    /// and at every [`FREE_COLUMNS_EVERY`]-th after, and take the last one's in
+    /// between; the hydraulics' blocks are those at each one's own state, to the bit.
+    #[test]
+    fn the_integrator_s_jacobians_compute_the_free_columns_every_so_often() {
+        let p = crate::model::params::reference();
+        let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
+        let shaft = Coordinate::Free(Free {
+            force: Forcing::Law(Arc::new(|_: f64, _: &Coords| -100.0)),
+            inertia: 1.0,
+            start: [0.0, speed.at(0.0).v],
+        });
+        let sys = System::with_coordinates(
+            &p,
+            vec![shaft, Coordinate::Position(&yoke)],
+            Externs::for_model(&p),
+        )
+        .expect("the reference pump");
+        let n = sys.len;
+        let free: Vec<usize> = sys
+            .free_entries()
+            .flat_map(|(c, rows)| rows.map(move |r| r * n + c))
+            .collect();
+        let x0 = sys.initial();
+        let mut last: Option<CachedJacobian> = None;
+        let mut computed: Option<Vec<f64>> = None;
+        for k in 0..=FREE_COLUMNS_EVERY {
+            // A state and time that move from each Jacobian to the next.
+            let t = 1e-4 * (1 + k) as f64;
+            let x: Vec<f64> = x0
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v * (1.0 + 1e-3 * (k * (1 + i % 5)) as f64))
+                .collect();
+            let next = sys.newton_jacobian(t, &x, last.as_ref());
+            assert_eq!(next.free_age, k % FREE_COLUMNS_EVERY, "Jacobian {k}");
+            let blocks = sys.hydraulic_jacobian(t, &x);
+            for (e, (a, b)) in next.j.iter().zip(&blocks).enumerate() {
+                if !free.contains(&e) {
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "Jacobian {k}, J[{}][{}]",
+                        e / n,
+                        e % n
+                    );
+                }
+            }
+            let entries: Vec<f64> = free.iter().map(|&e| next.j[e]).collect();
+            match &computed {
+                // Taken from the Jacobian that computed them.
+                Some(then) if next.free_age > 0 => assert_eq!(&entries, then, "Jacobian {k}"),
+                // Computed afresh: at another state they are other numbers.
+                _ => {
+                    assert!(entries.iter().any(|v| *v != 0.0), "Jacobian {k}");
+                    if let Some(then) = &computed {
+                        assert_ne!(&entries, then, "Jacobian {k}");
+                    }
+                    computed = Some(entries);
+                }
+            }
+            last = Some(next);
         }
     }
 }
