@@ -424,6 +424,77 @@ fn a_state_the_mechanics_do_not_read_moves_no_acceleration() {
     );
 }
 
+/// The accelerations stop where what is left of their iteration's error, from the
+/// rate at which the friction's changes fall, is within their tolerance: warm started
+/// from the reactions at a nearby state, as the integrator's Newton iterations start
+/// them, the accelerations at the integrator's tolerance (`tolerance_for(1e-6)`) are
+/// within it of those converged to the strictest, relative to the largest, at states
+/// around the start of a free shaft with friction, and of a free shaft and a free yoke.
+#[test]
+fn the_accelerations_stop_within_their_tolerance() {
+    let p = bentaxis::model::params::reference();
+    let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
+    let free = |start: [f64; 2], inertia: f64, force: f64| {
+        Coordinate::Free(Free {
+            force: Forcing::Law(std::sync::Arc::new(move |_: f64, _: &generated::Coords| {
+                force
+            })),
+            inertia,
+            start,
+        })
+    };
+    let shaft = || free([0.0, speed.at(0.0).v], 1.0, -100.0);
+    let setups = [
+        vec![shaft(), Coordinate::Position(&yoke)],
+        vec![shaft(), free([yoke.at(0.0).v, 0.0], 0.0, -2.0e4)],
+    ];
+    let tolerance = bentaxis::physics::dynamics::tolerance_for(1e-6);
+    for coordinates in setups {
+        let mut sys = bentaxis::physics::hydraulics::System::with_coordinates(
+            &p,
+            coordinates,
+            Externs::for_model(&p),
+        )
+        .unwrap();
+        sys.friction = true;
+        let x0 = sys.initial();
+        let n = sys.len;
+        let accelerations = |sys: &bentaxis::physics::hydraulics::System, t: f64, x: &[f64]| {
+            let mut dx = vec![0.0; n];
+            sys.rhs(t, x, &mut dx);
+            sys.free().map(|(_, at)| dx[at + 1]).collect::<Vec<f64>>()
+        };
+        let mut rng = Rng::new(5);
+        let mut worst = 0.0_f64;
+        for _ in 0..6 {
+            let t = rng.between(0.0, 2e-3);
+            let x: Vec<f64> = x0.iter().map(|v| v * rng.between(0.9, 1.1)).collect();
+            sys.forget_reactions();
+            sys.tolerance = bentaxis::physics::dynamics::ACCELERATION_TOLERANCE;
+            let strict = accelerations(&sys, t, &x);
+            let scale = strict.iter().fold(1.0_f64, |m, a| m.max(a.abs()));
+            // From a Newton update's size to far beyond a step's, where three
+            // reaction solves are needed.
+            for nearby in [1e-7, 1e-5, 1e-3, 0.1] {
+                let near: Vec<f64> = x
+                    .iter()
+                    .map(|v| v * (1.0 + nearby * rng.between(-1.0, 1.0)))
+                    .collect();
+                sys.tolerance = tolerance;
+                accelerations(&sys, t, &near);
+                let loose = accelerations(&sys, t, &x);
+                for (a, b) in loose.iter().zip(&strict) {
+                    worst = worst.max((a - b).abs() / scale);
+                }
+            }
+        }
+        assert!(
+            worst <= tolerance,
+            "the accelerations are {worst:e} from the converged ones, relative"
+        );
+    }
+}
+
 /// The free coordinates' Jacobian entries (the rows of their rates, the columns of
 /// their states) against central differences of the rates solved to the strictest
 /// tolerance, at states around the start of a free shaft with friction, and of a
