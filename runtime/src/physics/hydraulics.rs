@@ -148,7 +148,8 @@ pub struct Counters {
     /// Evaluations of the rates ([`System::rhs`]), the finite differences of the free
     /// coordinates' Jacobian columns included.
     pub rhs_evals: usize,
-    /// Jacobians assembled ([`System::jacobian`]), not the products with a cached one.
+    /// Jacobians assembled ([`System::jacobian`], or the integrator's, which
+    /// `jacobian_times` caches), not the products with a cached one.
     pub jacobian_evals: usize,
     /// The reaction solves of the free coordinates' accelerations over every
     /// evaluation of the rates, one per iterate but the last

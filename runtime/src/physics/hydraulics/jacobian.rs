@@ -14,23 +14,29 @@ pub(super) struct Differenced<'d> {
     pub(super) reuse: Reuse<'d>,
 }
 
-/// How often the integrator's Jacobian computes its free coordinates' difference
-/// columns: at its first and then every this many; the others take them from the
-/// last Jacobian and compute only the hydraulics' exact blocks. The Jacobian serves
-/// the Newton iteration's matrix alone, so a stale column slows the iteration at
-/// most, and these barely move it: with steps of microseconds the mechanics' entries
-/// of `I − γhJ` are small against the identity, and the integrator asks for most of
-/// its Jacobians where the ports' areas change (a Newton solve that converged slowly),
-/// which the exact blocks follow. Measured over the braking event's first 0.1 s
-/// (every 1 → 8 → never after the first): 20,486 → 13,937 → 12,981 right-hand sides,
-/// 12,770 → 12,966 → 12,960 Newton iterations; the whole event 961,981 → 660,147
-/// right-hand sides, 616,084 → 616,863 iterations; a free shaft of 0.001 kg·m² and a
-/// controlled yoke alike (within 2 %). A solve that fails on stale columns asks again
-/// and gets fresh ones within as many requests.
+/// How often the integrator's Jacobian computes the free coordinates' entries by
+/// differences (the accelerations' rows, and the hydraulic rates' dependence on the
+/// free positions and rates): at a system's first Jacobian and then every this many;
+/// the others take them from the last Jacobian and compute only the hydraulics'
+/// exact blocks. The Jacobian serves the Newton iteration's matrix alone, so a stale
+/// entry slows the iteration at most, and these barely move it: with steps of
+/// microseconds the mechanics' entries of `I − γhJ` are small against the identity,
+/// and the integrator asks for most of its Jacobians where the ports' areas change (a
+/// Newton solve that converged slowly), which the exact blocks follow. diffsol asks
+/// for a new Jacobian after a failed Newton solve at most once per step attempt (at
+/// the first failure, where the step is within a fifth of the Jacobian's), then cuts
+/// the step: a failure that stale entries cause costs a shorter step, and the counts
+/// here include those. Measured over the braking event's first 0.1 s (every 1 → 8 →
+/// never after the first): 20,486 → 13,937 → 12,981 right-hand sides, 12,770 → 12,966
+/// → 12,960 Newton iterations; the whole event 961,981 → 660,147 right-hand sides,
+/// 616,084 → 616,863 iterations; for a free shaft of 0.001 kg·m² and a controlled
+/// yoke, Newton iterations within 2 % of those with fresh entries.
 pub(super) const FREE_COLUMNS_EVERY: usize = 8;
 
 /// A Jacobian (row-major), the time and state it belongs to, and how many Jacobians
-/// ago its free coordinates' columns were computed (0: by this one).
+/// ago its free coordinates' entries were computed (0: by this one). The count runs
+/// on over a system's life: a system integrated again (a periodic start's passes,
+/// which take no free coordinates) starts from its last Jacobian's.
 pub(super) struct CachedJacobian {
     t: f64,
     x: Vec<f64>,
@@ -43,9 +49,7 @@ impl System<'_> {
     /// hydraulics, by differences for the free coordinates ([`System::free_columns`]).
     pub fn jacobian(&self, t: f64, x: &[f64]) -> Vec<f64> {
         let mut j = self.hydraulic_jacobian(t, x);
-        if self.free_offset < self.len {
-            self.free_columns(t, x, &mut j, true);
-        }
+        self.free_columns(t, x, &mut j, true);
         j
     }
 
@@ -64,9 +68,7 @@ impl System<'_> {
                 last.free_age + 1
             }
             _ => {
-                if self.free_offset < self.len {
-                    self.free_columns(t, x, &mut j, true);
-                }
+                self.free_columns(t, x, &mut j, true);
                 0
             }
         };
@@ -163,17 +165,20 @@ impl System<'_> {
     /// them).
     fn free_entries(&self) -> impl Iterator<Item = (usize, std::ops::Range<usize>)> + '_ {
         let (n, f0) = (self.len, self.free_offset);
-        (0..n).filter_map(move |c| match c < f0 {
-            true => self.mechanical[c].then_some((c, f0..n)),
-            false => Some((c, 0..n)),
+        (0..n).filter_map(move |c| {
+            if c < f0 {
+                self.mechanical[c].then_some((c, f0..n))
+            } else {
+                Some((c, 0..n))
+            }
         })
     }
 
     /// The Jacobian's entries that the free coordinates bring
-    /// ([`System::free_entries`]), by forward differences of the rates. The
-    /// accelerations of
-    /// each difference take two solves from the reactions converged at `x`
-    /// ([`Until::Solves`]), where converging each would cost three or four.
+    /// ([`System::free_entries`]), by forward differences of the rates; none without
+    /// free coordinates. The accelerations of each difference take two solves from
+    /// the reactions converged at `x` ([`Until::Solves`]), where converging each
+    /// would cost three or four.
     ///
     /// With `reuse_members`, a difference in one member's states takes every other
     /// member's motions and stages from the base evaluation's, and one in a free
@@ -181,6 +186,9 @@ impl System<'_> {
     /// bits: a unit test compares the columns both ways).
     fn free_columns(&self, t: f64, x: &[f64], j: &mut [f64], reuse_members: bool) {
         let (n, f0) = (self.len, self.free_offset);
+        if f0 == n {
+            return;
+        }
         let mut base = vec![0.0; n];
         self.rhs(t, x, &mut base);
         // Without a solution at `x` the differences converge each of theirs.
@@ -265,7 +273,7 @@ impl System<'_> {
 #[cfg(test)]
 mod tests {
     use super::super::*;
-    use super::{CachedJacobian, FREE_COLUMNS_EVERY};
+    use super::FREE_COLUMNS_EVERY;
     use crate::model::drive::{DEG, RPM};
     use crate::physics::dynamics::{Controller, Free};
 
@@ -346,9 +354,11 @@ mod tests {
         }
     }
 
-    /// The integrator's Jacobians compute the free coordinates' columns at the first
-    /// and at every [`FREE_COLUMNS_EVERY`]-th after, and take the last one's in
-    /// between; the hydraulics' blocks are those at each one's own state, to the bit.
+    /// The integrator's Jacobians (`jacobian_times`) compute the free coordinates'
+    /// entries at the first and at every [`FREE_COLUMNS_EVERY`]-th after, evaluating
+    /// the rates for their differences only then, and take the last ones' in between;
+    /// the computed entries are the exact Jacobian's there (to its differences' warm
+    /// start), and the hydraulics' blocks are those at each one's own state, to the bit.
     #[test]
     fn the_integrator_s_jacobians_compute_the_free_columns_every_so_often() {
         let p = crate::model::params::reference();
@@ -369,18 +379,37 @@ mod tests {
             .free_entries()
             .flat_map(|(c, rows)| rows.map(move |r| r * n + c))
             .collect();
+        let (_, angle) = sys.free().next().expect("a free shaft");
         let x0 = sys.initial();
-        let mut last: Option<CachedJacobian> = None;
+        let (mut unit, mut product) = (vec![0.0; n], vec![0.0; n]);
+        unit[0] = 1.0;
         let mut computed: Option<Vec<f64>> = None;
         for k in 0..=FREE_COLUMNS_EVERY {
-            // A state and time that move from each Jacobian to the next.
+            // A time and state that move from each Jacobian to the next, the shaft's
+            // angle with them.
             let t = 1e-4 * (1 + k) as f64;
-            let x: Vec<f64> = x0
+            let mut x: Vec<f64> = x0
                 .iter()
                 .enumerate()
                 .map(|(i, v)| v * (1.0 + 1e-3 * (k * (1 + i % 5)) as f64))
                 .collect();
-            let next = sys.newton_jacobian(t, &x, last.as_ref());
+            x[angle] += 0.01 * k as f64;
+            let before = sys.counters();
+            sys.jacobian_times(t, &x, &unit, &mut product);
+            let after = sys.counters();
+            let fresh = k % FREE_COLUMNS_EVERY == 0;
+            assert_eq!(
+                after.jacobian_evals,
+                before.jacobian_evals + 1,
+                "Jacobian {k}"
+            );
+            assert_eq!(
+                after.rhs_evals > before.rhs_evals,
+                fresh,
+                "Jacobian {k}'s differences"
+            );
+            let cache = sys.jacobian.borrow();
+            let next = cache.as_ref().expect("the Jacobian just cached");
             assert_eq!(next.free_age, k % FREE_COLUMNS_EVERY, "Jacobian {k}");
             let blocks = sys.hydraulic_jacobian(t, &x);
             for (e, (a, b)) in next.j.iter().zip(&blocks).enumerate() {
@@ -395,19 +424,28 @@ mod tests {
                 }
             }
             let entries: Vec<f64> = free.iter().map(|&e| next.j[e]).collect();
-            match &computed {
-                // Taken from the Jacobian that computed them.
-                Some(then) if next.free_age > 0 => assert_eq!(&entries, then, "Jacobian {k}"),
-                // Computed afresh: at another state they are other numbers.
-                _ => {
-                    assert!(entries.iter().any(|v| *v != 0.0), "Jacobian {k}");
-                    if let Some(then) = &computed {
-                        assert_ne!(&entries, then, "Jacobian {k}");
-                    }
-                    computed = Some(entries);
+            if fresh {
+                let exact = sys.jacobian(t, &x);
+                for &e in &free {
+                    let row = &exact[(e / n) * n..(e / n + 1) * n];
+                    let scale = row.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+                    assert!(
+                        (next.j[e] - exact[e]).abs() <= 1e-6 * scale,
+                        "Jacobian {k}, J[{}][{}]: {:e} against {:e}",
+                        e / n,
+                        e % n,
+                        next.j[e],
+                        exact[e]
+                    );
                 }
+                // At another state they are other numbers.
+                if let Some(then) = &computed {
+                    assert_ne!(&entries, then, "Jacobian {k}");
+                }
+                computed = Some(entries);
+            } else {
+                assert_eq!(Some(&entries), computed.as_ref(), "Jacobian {k}");
             }
-            last = Some(next);
         }
     }
 }
