@@ -424,16 +424,16 @@ fn a_state_the_mechanics_do_not_read_moves_no_acceleration() {
     );
 }
 
-/// The accelerations stop where what is left of their iteration's error, from the
-/// rate at which the friction's changes fall, is within their tolerance: warm started
-/// from the reactions at a nearby state, as the integrator's Newton iterations start
-/// them, the accelerations at the integrator's tolerance (`tolerance_for(1e-6)`) are
-/// within it of those converged to the strictest, relative to the largest, at states
-/// around the start of a free shaft with friction, and of a free shaft and a free yoke.
-#[test]
-fn the_accelerations_stop_within_their_tolerance() {
-    let p = bentaxis::model::params::reference();
-    let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
+/// Two systems with friction at 1500 rpm and the `yoke`'s angle: a free shaft under
+/// −100 N·m with 1 kg·m² of drive line and the yoke prescribed, and the same shaft with
+/// a free yoke under −2e4 N·m (whose rods' moving spin constraint the accelerations
+/// iterate on too).
+fn shafts_with_friction<'a>(
+    p: &'a Params,
+    yoke: &'a Drive,
+) -> impl Iterator<Item = bentaxis::physics::hydraulics::System<'a>> {
+    let speed = Drive::constant(1500.0, RPM);
+    // A coordinate under a constant drive force.
     let free = |start: [f64; 2], inertia: f64, force: f64| {
         Coordinate::Free(Free {
             force: Forcing::Law(std::sync::Arc::new(move |_: f64, _: &generated::Coords| {
@@ -445,18 +445,33 @@ fn the_accelerations_stop_within_their_tolerance() {
     };
     let shaft = || free([0.0, speed.at(0.0).v], 1.0, -100.0);
     let setups = [
-        vec![shaft(), Coordinate::Position(&yoke)],
+        vec![shaft(), Coordinate::Position(yoke)],
         vec![shaft(), free([yoke.at(0.0).v, 0.0], 0.0, -2.0e4)],
     ];
-    let tolerance = bentaxis::physics::dynamics::tolerance_for(1e-6);
-    for coordinates in setups {
+    setups.into_iter().map(move |coordinates| {
         let mut sys = bentaxis::physics::hydraulics::System::with_coordinates(
-            &p,
+            p,
             coordinates,
-            Externs::for_model(&p),
+            Externs::for_model(p),
         )
-        .unwrap();
+        .expect("the reference pump");
         sys.friction = true;
+        sys
+    })
+}
+
+/// The accelerations stop where what is left of their iteration's error, from the
+/// rate at which the friction's changes fall, is within their tolerance: warm started
+/// from the reactions at a nearby state, as the integrator's Newton iterations start
+/// them, the accelerations at the integrator's tolerance (`tolerance_for(1e-6)`) are
+/// within it of those converged to the strictest, relative to the largest, at states
+/// around the start of a free shaft with friction, and of a free shaft and a free yoke.
+#[test]
+fn the_accelerations_stop_within_their_tolerance() {
+    let p = bentaxis::model::params::reference();
+    let yoke = Drive::constant(30.0, DEG);
+    let tolerance = bentaxis::physics::dynamics::tolerance_for(1e-6);
+    for mut sys in shafts_with_friction(&p, &yoke) {
         let x0 = sys.initial();
         let n = sys.len;
         let accelerations = |sys: &bentaxis::physics::hydraulics::System, t: f64, x: &[f64]| {
@@ -507,30 +522,8 @@ fn the_accelerations_stop_within_their_tolerance() {
 #[test]
 fn the_free_jacobian_matches_differences_of_converged_rates() {
     let p = bentaxis::model::params::reference();
-    let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
-    // A coordinate under a constant drive force.
-    let free = |start: [f64; 2], inertia: f64, force: f64| {
-        Coordinate::Free(Free {
-            force: Forcing::Law(std::sync::Arc::new(move |_: f64, _: &generated::Coords| {
-                force
-            })),
-            inertia,
-            start,
-        })
-    };
-    let shaft = || free([0.0, speed.at(0.0).v], 1.0, -100.0);
-    let setups = [
-        vec![shaft(), Coordinate::Position(&yoke)],
-        vec![shaft(), free([yoke.at(0.0).v, 0.0], 0.0, -2.0e4)],
-    ];
-    for coordinates in setups {
-        let mut sys = bentaxis::physics::hydraulics::System::with_coordinates(
-            &p,
-            coordinates,
-            Externs::for_model(&p),
-        )
-        .unwrap();
-        sys.friction = true;
+    let yoke = Drive::constant(30.0, DEG);
+    for mut sys in shafts_with_friction(&p, &yoke) {
         let x0 = sys.initial();
         let (n, f0) = (sys.len, sys.free_offset);
         let mut rng = Rng::new(11);

@@ -46,7 +46,7 @@ pub(super) struct CachedJacobian {
 
 impl System<'_> {
     /// The Jacobian d(rhs)/dx, row-major: exact from the generated blocks for the
-    /// hydraulics, by differences for the free coordinates ([`System::free_columns`]).
+    /// hydraulics, by differences for the free coordinates (`free_columns`).
     pub fn jacobian(&self, t: f64, x: &[f64]) -> Vec<f64> {
         let mut j = self.hydraulic_jacobian(t, x);
         self.free_columns(t, x, &mut j, true);
