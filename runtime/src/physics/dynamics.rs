@@ -8,7 +8,7 @@
 //! ([`accelerations`]).
 
 use crate::model::drive::Drive;
-use crate::physics::reactions::{Changed, Failure, Motions, Snapshot, Solved};
+use crate::physics::reactions::{Changed, FRICTION_TOLERANCE, Failure, Motions, Snapshot, Solved};
 use generated::{
     Coords, DRIVE_FACTORS, DRIVES, DynamicsMember, DynamicsPrelude, GENERALIZED, GlobalMotion,
     N_COORDS, NON_IDEAL, ReactionsMotion, Vars,
@@ -110,9 +110,10 @@ pub struct Free<'a> {
     pub start: [f64; 2],
 }
 
-/// The accelerations converge when an iterate changes them by at most a tolerance,
-/// relative to the largest of them and of each generalized force over its inertia
-/// (or absolutely, in rad/s², below 1), and their friction likewise
+/// The accelerations converge when what is left of an iterate's change of them
+/// ([`remaining`]) is within a tolerance, relative to the largest of them and of each
+/// generalized force over its inertia (or absolutely, in rad/s², below 1), and what is
+/// left of their friction's last change likewise
 /// ([`crate::physics::reactions::FRICTION_TOLERANCE`]'s measure): this one at the
 /// strictest.
 pub const ACCELERATION_TOLERANCE: f64 = 1e-10;
@@ -184,9 +185,11 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 /// reactions of the moving constraints ([`generated::NON_IDEAL`]), so each iterate
 /// solves for the accelerations exactly and a reaction solve updates those; without
 /// friction and moving constraints one iterate is exact. They have converged when
-/// an iterate moves the accelerations by at most the tolerance and the reaction
-/// solve before it left the friction as it found it: the reactions that gave these
-/// accelerations are then the solution, and the iterate solves no reactions again.
+/// what is left of an iterate's change of the accelerations is within the tolerance,
+/// and what is left of the friction's change at the reaction solve before it
+/// likewise ([`remaining`], at the rate the friction's changes fall): the reactions
+/// that gave these accelerations are then the solution, and the iterate solves no
+/// reactions again.
 /// A prescribed coordinate's drive force is solved alongside. The members'
 /// motions and stages are computed, kept or taken from a kept evaluation as
 /// `reuse` says, and refilled in `scratch`. Returns the coordinates, the reactions
@@ -239,7 +242,8 @@ pub fn accelerations(
         (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
-    // Whether the last reaction solve left the friction as it was, to the tolerance.
+    // Whether what is left of the friction's error after the last reaction solve is
+    // within the tolerance.
     let mut settled = false;
     // The friction's last change (relative to its scale), and the rate at which its
     // changes fall once two are known.
@@ -346,7 +350,19 @@ pub fn accelerations(
             (Until::Converged(_), None) => true,
             (Until::Converged(tolerance), Some((f_change, f_scale))) => {
                 let relative = f_change / f_scale.max(1.0);
+                // A rate from changes that happened (a step within the friction's own
+                // tolerance writes nothing back), and from a first change already
+                // small: a large jump from another state's reactions can hide a
+                // slower part. In a trace of the braking event's first 0.02 s the
+                // second change was 100 to 250 times smaller than the first, the
+                // third 500 to 10,000 times smaller than the second; but from states
+                // 0.1 away (the acceptance test's), a rate taken from any first change
+                // left the accelerations 1.2e-8 from the converged ones, against a
+                // tolerance of 1e-8 (1.5e-9 with this bound, 1.8e-10 without a rate).
+                let happened = |c: f64| c > FRICTION_TOLERANCE;
                 rate = last_friction
+                    .filter(|&last| happened(last) && happened(relative))
+                    .filter(|&last| last <= tolerance.sqrt())
                     .map(|last| relative / last)
                     .filter(|r| *r < 1.0);
                 last_friction = Some(relative);
@@ -362,15 +378,14 @@ pub fn accelerations(
 }
 
 /// What is left of an iteration's error after a change `change`, where its changes
-/// fall at `rate` (the friction's fixed point contracts linearly, and the
-/// accelerations follow its changes): the sum of the changes to come, `change·ρ/(1 −
-/// ρ)`, but no more than the change itself, the test before the rate was known
-/// (where the changes fall slowly, an evaluation takes no more solves than it did);
-/// without a rate, the change. Near the solution the friction's changes fall by a
-/// factor of 100 or more per reaction solve, so that a change of 1e-6 leaves some
-/// 1e-8 to come, where the change alone would have taken another solve to fall below
-/// the tolerance: the braking event's iterates of the accelerations 1,931,757 →
-/// 1,396,730, the results within the integrator's spread.
+/// fall at `rate` (the friction's fixed point contracts linearly near its solution,
+/// and the accelerations, one iteration with it, follow its changes): the sum of the
+/// changes to come, `change·ρ/(1 − ρ)`; without a rate, the change. It is capped at
+/// the change itself, the test before the rate was known: where ρ ≥ 1/2 the test is
+/// that one, and no evaluation takes more solves than it did. Near the solution the
+/// friction's changes fall by a factor of 100 or more per reaction solve, so that a
+/// change of 1e-7 leaves some 1e-9 to come, where the change alone would have taken
+/// another solve to fall below a tolerance of 1e-8.
 fn remaining(change: f64, rate: Option<f64>) -> f64 {
     match rate {
         Some(r) => change.min(change * r / (1.0 - r)),

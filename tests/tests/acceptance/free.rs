@@ -474,6 +474,7 @@ fn the_accelerations_stop_within_their_tolerance() {
     for mut sys in shafts_with_friction(&p, &yoke) {
         let x0 = sys.initial();
         let n = sys.len;
+        let (_, angle) = sys.free().next().expect("a free shaft");
         let accelerations = |sys: &bentaxis::physics::hydraulics::System, t: f64, x: &[f64]| {
             let mut dx = vec![0.0; n];
             sys.rhs(t, x, &mut dx);
@@ -483,7 +484,9 @@ fn the_accelerations_stop_within_their_tolerance() {
         let mut worst = 0.0_f64;
         for _ in 0..6 {
             let t = rng.between(0.0, 2e-3);
-            let x: Vec<f64> = x0.iter().map(|v| v * rng.between(0.9, 1.1)).collect();
+            let mut x: Vec<f64> = x0.iter().map(|v| v * rng.between(0.9, 1.1)).collect();
+            // The shaft's angle starts at 0, which the factors leave.
+            x[angle] += rng.between(0.0, std::f64::consts::TAU);
             sys.forget_reactions();
             sys.tolerance = bentaxis::physics::dynamics::ACCELERATION_TOLERANCE;
             let strict = accelerations(&sys, t, &x);

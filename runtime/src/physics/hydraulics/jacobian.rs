@@ -360,7 +360,7 @@ mod tests {
     /// the computed entries are the exact Jacobian's there (to its differences' warm
     /// start), and the hydraulics' blocks are those at each one's own state, to the bit.
     #[test]
-    fn the_integrator_s_jacobians_compute_the_free_columns_every_so_often() {
+    fn the_integrator_s_jacobians_compute_the_free_entries_every_so_often() {
         let p = crate::model::params::reference();
         let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
         let shaft = Coordinate::Free(Free {
@@ -408,6 +408,7 @@ mod tests {
                 fresh,
                 "Jacobian {k}'s differences"
             );
+            // The cached Jacobian (the field), not a call of `System::jacobian`.
             let cache = sys.jacobian.borrow();
             let next = cache.as_ref().expect("the Jacobian just cached");
             assert_eq!(next.free_age, k % FREE_COLUMNS_EVERY, "Jacobian {k}");
@@ -427,8 +428,12 @@ mod tests {
             if fresh {
                 let exact = sys.jacobian(t, &x);
                 for &e in &free {
-                    let row = &exact[(e / n) * n..(e / n + 1) * n];
-                    let scale = row.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+                    // Against the largest free entry of its row: the exact blocks
+                    // in a hydraulic row can be far larger.
+                    let scale = free
+                        .iter()
+                        .filter(|&&f| f / n == e / n)
+                        .fold(f64::MIN_POSITIVE, |m, &f| m.max(exact[f].abs()));
                     assert!(
                         (next.j[e] - exact[e]).abs() <= 1e-6 * scale,
                         "Jacobian {k}, J[{}][{}]: {:e} against {:e}",
