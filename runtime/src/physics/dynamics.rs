@@ -111,7 +111,7 @@ pub struct Free<'a> {
 }
 
 /// The accelerations converge when what is left of an iterate's change of them
-/// ([`remaining`]) is within a tolerance, relative to the largest of them and of each
+/// (`remaining`) is within a tolerance, relative to the largest of them and of each
 /// generalized force over its inertia (or absolutely, in rad/s², below 1), and what is
 /// left of their friction's last change likewise
 /// ([`crate::physics::reactions::FRICTION_TOLERANCE`]'s measure): this one at the
@@ -187,7 +187,7 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 /// friction and moving constraints one iterate is exact. They have converged when
 /// what is left of an iterate's change of the accelerations is within the tolerance,
 /// and what is left of the friction's change at the reaction solve before it
-/// likewise ([`remaining`], at the rate the friction's changes fall): the reactions
+/// likewise (`remaining`, at the rate the friction's changes fall): the reactions
 /// that gave these accelerations are then the solution, and the iterate solves no
 /// reactions again.
 /// A prescribed coordinate's drive force is solved alongside. The members'
