@@ -206,9 +206,18 @@ impl Geometry {
     pub fn plate(&self) -> Plate {
         Plate {
             g: *self,
-            ends: [self.disc_within(self.r3), self.disc_within(self.r2)],
+            ends: self.ends(),
             reach: self.w(self.rm()),
             sin_zeta_1: self.zeta_1.sin(),
+        }
+    }
+
+    /// What most pieces of a land start or end at: `disc_within` at R3 and R2, and
+    /// past what half-width no two arcs' round ends meet.
+    fn ends(&self) -> Ends {
+        Ends {
+            discs: [self.disc_within(self.r3), self.disc_within(self.r2)],
+            apart: apart(self.rk(), self.rm()),
         }
     }
 
@@ -216,12 +225,11 @@ impl Geometry {
     /// `phase + spacing` that lies over kidney `k`: the area on which the kidney's
     /// pressure pushes the barrel away from the plate between those two ports.
     pub fn solid_area(&self, phase: f64, spacing: f64, k: Kidney) -> f64 {
-        let ends = [self.disc_within(self.r3), self.disc_within(self.r2)];
-        self.land_over(phase, spacing, k, ends)
+        self.land_over(phase, spacing, k, self.ends())
     }
 
-    /// [`Geometry::solid_area`], with `disc_within` at R3 and R2 (`ends`) given.
-    fn land_over(&self, phase: f64, spacing: f64, k: Kidney, ends: [f64; 2]) -> f64 {
+    /// [`Geometry::solid_area`], with its [`Ends`] given.
+    fn land_over(&self, phase: f64, spacing: f64, k: Kidney, ends: Ends) -> f64 {
         let (a2, b2) = self.kidney_span(k);
         let gap_start = wrap(phase) + self.zeta_c / 2.0;
         let gap_end = gap_start + spacing - self.zeta_c;
@@ -229,11 +237,26 @@ impl Geometry {
     }
 
     /// `∫ |[g0 + w, g1 − w] ∩ [k0 − w, k1 + w]| ρ dρ`: the land between two ports
-    /// (whose facing arc ends are at `g0` and `g1`) that lies over a kidney `[k0, k1]`;
-    /// `ends` are `disc_within` at R3 and R2, where most pieces start or end.
-    fn land_integral(&self, g0: f64, g1: f64, k0: f64, k1: f64, ends: [f64; 2]) -> f64 {
+    /// (whose facing arc ends are at `g0` and `g1`) that lies over a kidney `[k0, k1]`.
+    fn land_integral(&self, g0: f64, g1: f64, k0: f64, k1: f64, ends: Ends) -> f64 {
         let shift = nearest_turns(0.5 * (g0 + g1) - 0.5 * (k0 + k1));
         let (g0, g1) = (g0 - shift, g1 - shift);
+        // Most lands lie wholly beside the kidney or wholly over it, with the two
+        // ports' round ends apart: nothing, or one piece over all radii. These are
+        // the pieces the general case below finds there, to the bit, without the
+        // cuts' and pieces' trigonometry.
+        if g1 <= k0 || g0 >= k1 {
+            return 0.0;
+        }
+        if g0 >= k0 && g1 <= k1 && (g1 - g0) / 2.0 > ends.apart {
+            return annulus_and_disc([self.r3, self.r2], ends.discs, g1 - g0, -2.0);
+        }
+        self.land_pieces(g0, g1, k0, k1, ends.discs)
+    }
+
+    /// [`Geometry::land_integral`] in general, its arcs on one winding, piece by
+    /// piece.
+    fn land_pieces(&self, g0: f64, g1: f64, k0: f64, k1: f64, ends: [f64; 2]) -> f64 {
         // The integrand changes form where an end of one interval meets an end of
         // the other: where w equals half the differences of those ends. Between
         // those radii each end is one of its two, so the integrand is `a + b·w` or
@@ -290,6 +313,21 @@ impl Geometry {
     }
 }
 
+/// The round ends' constants a land's pieces read: `disc_within` at R3 and R2, and
+/// a half-width past which `w(ρ)` never reaches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Ends {
+    discs: [f64; 2],
+    apart: f64,
+}
+
+/// A half-width past the widest `w(ρ)`, `asin(Rk/Rm)` (at `ρ² = Rm² − Rk²`), by a
+/// margin far above its round-off: an arc end that far from another's never meets
+/// it, and [`Geometry::radii_where_w_is`] finds no radius there.
+fn apart(rk: f64, rm: f64) -> f64 {
+    (rk / rm).min(1.0).asin() * (1.0 + 1e-9)
+}
+
 /// `∫ (a + b·w(ρ)) ρ dρ` between `radii`, from the round end's integrals at them
 /// ([`Geometry::disc_within`]).
 fn annulus_and_disc(radii: [f64; 2], discs: [f64; 2], a: f64, b: f64) -> f64 {
@@ -303,8 +341,8 @@ fn annulus_and_disc(radii: [f64; 2], discs: [f64; 2], a: f64, b: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plate {
     g: Geometry,
-    /// `disc_within(R3)` and `disc_within(R2)`.
-    ends: [f64; 2],
+    /// `disc_within(R3)` and `disc_within(R2)`, and where round ends stay apart.
+    ends: Ends,
     /// `w(Rm)`.
     reach: f64,
     /// `sin ζ1`.
@@ -334,7 +372,11 @@ impl Plate {
         if d >= 0.0 {
             // The whole radial extent: the round ends' integrals are the plate's
             // constants.
-            return annulus_and_disc([self.r3, self.r2], self.ends, d, 2.0);
+            return annulus_and_disc([self.r3, self.r2], self.ends.discs, d, 2.0);
+        }
+        // Round ends that never meet, without the radii's trigonometry.
+        if -d / 2.0 > self.ends.apart {
+            return 0.0;
         }
         match self.radii_where_w_is(-d / 2.0) {
             Some([r0, r1]) => self.annulus_and_disc(r0, r1, d, 2.0).max(0.0),
@@ -373,11 +415,18 @@ impl Plate {
             self.overlap(a1, b1, a2, b2)
         });
         let open = (overlaps[0] + overlaps[1]) / self.port_area();
-        let shares = self.leak_shares(phase);
+        let closed = (1.0 - open).max(0.0);
+        // A port wholly open leaks nothing over the lands, whatever the shares: their
+        // sine is taken only where a share of the leak is left.
+        let shares = if closed > 0.0 {
+            self.leak_shares(phase)
+        } else {
+            [0.0; 2]
+        };
         let mut out = [0.0; 2];
         for (j, k) in kidneys.into_iter().enumerate() {
             let (a2, _) = self.kidney_span(k);
-            let leak = self.leak_area() * shares[j] * (1.0 - open).max(0.0);
+            let leak = self.leak_area() * shares[j] * closed;
             out[j] = overlaps[j] + self.notch(a1, b1, a2) + leak;
         }
         out
@@ -844,6 +893,64 @@ mod tests {
         assert!((land - exact).abs() < 1e-12 * exact, "{land} vs {exact}");
         // Far from the kidney, nothing.
         assert!(g.solid_area(3.0 * PI / 2.0, spacing, Kidney::Suction) < 1e-18);
+    }
+
+    /// The lands' shortcuts (wholly beside a kidney, wholly over it with the ports'
+    /// round ends apart) give what the pieces give there, to the bit: over the
+    /// reference ports, wide lands and ports whose round ends meet, at every phase
+    /// of several turns.
+    #[test]
+    fn the_lands_shortcuts_are_their_pieces_to_the_bit() {
+        let reference = Geometry {
+            zeta_c: 19.3f64.to_radians(),
+            zeta_2: 22f64.to_radians(),
+            l45: 0.003,
+            a45: 1e-6,
+            ..wide_lands()
+        };
+        let (mut beside, mut over) = (0, 0);
+        for (g, spacing) in [
+            (reference, TAU / 9.0),
+            (wide_lands(), TAU / 9.0),
+            (wide_lands(), TAU / 7.0),
+            // Gaps between the ports narrower than their round ends' widening, by far
+            // and by a little.
+            (wide_lands(), wide_lands().zeta_c + 0.1),
+            (
+                wide_lands(),
+                wide_lands().zeta_c + 1.9 * (wide_lands().rk() / wide_lands().rm()).asin(),
+            ),
+        ] {
+            let ends = g.ends();
+            for k in [Kidney::Suction, Kidney::Discharge] {
+                let (k0, k1) = g.kidney_span(k);
+                for n in -30_000..30_000 {
+                    let phase = n as f64 * 7.3e-4;
+                    let got = g.solid_area(phase, spacing, k);
+                    let g0 = wrap(phase) + g.zeta_c / 2.0;
+                    let g1 = g0 + spacing - g.zeta_c;
+                    let shift = nearest_turns(0.5 * (g0 + g1) - 0.5 * (k0 + k1));
+                    let want = g.land_pieces(g0 - shift, g1 - shift, k0, k1, ends.discs);
+                    assert!(
+                        got.to_bits() == want.to_bits(),
+                        "{k:?} at {phase}, spacing {spacing}: {got:e}, not {want:e}"
+                    );
+                    beside += usize::from(got == 0.0);
+                    over += usize::from(
+                        got == g.land_over(
+                            PI / 2.0 - spacing / 2.0,
+                            spacing,
+                            Kidney::Suction,
+                            ends,
+                        ),
+                    );
+                }
+            }
+        }
+        assert!(
+            beside > 10_000 && over > 10_000,
+            "{beside} beside, {over} over"
+        );
     }
 
     #[test]
