@@ -31,7 +31,7 @@ pub fn closure_first_cross_pins_orthogonal(
 ///
 /// the second joint's pins are orthogonal: the condition that defines phi_b.
 ///
-/// From `closure second_cross_pins_orthogonal`. Operations: 45.
+/// From `closure second_cross_pins_orthogonal`. Operations: 43.
 #[must_use]
 pub fn closure_second_cross_pins_orthogonal(
     p: &crate::Params,
@@ -60,8 +60,7 @@ pub fn closure_second_cross_pins_orthogonal(
         phi
     };
     let sin_phi_b = phi_b.sin();
-    let t_63ff8 = (cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        + beta1.sin() * cos_t_24c23 * sin_phi_b * sin_theta
+    let t_63ff8 = (cos_t_24c23 * sin_phi_b * (cos_beta1 * cos_theta + beta1.sin() * sin_theta)
         - sin_t_24c23 * phi_b.cos()).abs();
     crate::Residual { error: t_63ff8, scale: t_63ff8.max(0.0) }
 }
@@ -116,7 +115,7 @@ pub fn closure_tdc_closed_form(p: &crate::Params, q: &crate::Coords) -> crate::R
     let t_e6b40 = p.LCR.powi(2)
         + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2)) * p.R * p.r
         + (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (t_a1478 + p.r)
-        + (-1.0 + sin_theta_sq) * p.R.powi(2)
+        + (sin_theta_sq - 1.0) * p.R.powi(2)
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
@@ -130,7 +129,7 @@ pub fn closure_tdc_closed_form(p: &crate::Params, q: &crate::Coords) -> crate::R
 ///
 /// s_E solves |E - B| = LCR.
 ///
-/// From `family i / closure rod_length`. Operations: 191.
+/// From `family i / closure rod_length`. Operations: 189.
 #[must_use]
 pub fn closure_rod_length(
     p: &crate::Params,
@@ -155,7 +154,7 @@ pub fn closure_rod_length(
     let t_60f7c = cos_theta * L_KI;
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
     let cos_phi_i = phi_i.cos();
@@ -179,9 +178,9 @@ pub fn closure_rod_length(
     let port_1 = p.r * phi_bi.sin();
     let t_58694 = -(cos_theta * cos_phi_bi * p.r);
     let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
     let w_E_1 = port_1
         + e_barrel_1
         - phi_i.sin() * p.R
@@ -202,7 +201,7 @@ pub fn closure_rod_length(
         let cos_phi_i_sq = cos_phi_i.powi(2);
         let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
@@ -229,7 +228,7 @@ pub fn closure_rod_length(
 ///
 /// pin 90 stays on the ram's line.
 ///
-/// From `closure ram_on_its_line`. Operations: 48.
+/// From `closure ram_on_its_line`. Operations: 46.
 #[must_use]
 pub fn closure_ram_on_its_line(p: &crate::Params, q: &crate::Coords) -> crate::Residual {
     let theta = q.theta[0];
@@ -241,12 +240,10 @@ pub fn closure_ram_on_its_line(p: &crate::Params, q: &crate::Coords) -> crate::R
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
     let t_9ec79 = gamma8 - p.eps;
     let r90_2 = t_9ec79.sin() * p.Lac
-        - sin_theta * p.L3 * cos_gamma5
-        - cos_theta * p.L3 * sin_gamma5;
+        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5);
     let t_328df = r90_2 * p.eps.cos();
-    let t_ce31f = -((cos_theta * p.L3 * cos_gamma5
-            - p.Lac * t_9ec79.cos()
-            - sin_theta * p.L3 * sin_gamma5)
+    let t_ce31f = -((p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
+            - p.Lac * t_9ec79.cos())
         * p.eps.sin());
     crate::Residual {
         error: (t_328df + p.L4 + t_ce31f).abs(),
@@ -257,7 +254,7 @@ pub fn closure_ram_on_its_line(p: &crate::Params, q: &crate::Coords) -> crate::R
 ///
 /// the closed form of x moves pin 90 along the ram.
 ///
-/// From `closure ram_travel`. Operations: 79.
+/// From `closure ram_travel`. Operations: 71.
 #[must_use]
 pub fn closure_ram_travel(p: &crate::Params, q: &crate::Coords) -> crate::Residual {
     let theta = q.theta[0];
@@ -278,12 +275,16 @@ pub fn closure_ram_travel(p: &crate::Params, q: &crate::Coords) -> crate::Residu
     let t_48cda = 1.0 / (1.0 - t_f360f_sq / p.Lac.powi(2)).sqrt();
     let t_9ec79 = gamma8 - p.eps;
     let t_7b413 = theta_d * cos_alpha_y * p.L3 * t_f360f / (p.Lac.powi(2) - t_f360f_sq).sqrt();
-    let t_31618 = theta_d * sin_theta * p.L3 * sin_gamma5
-        + theta_d * t_48cda * cos_alpha_y * p.L3 * t_9ec79.cos()
-        - theta_d * cos_theta * p.L3 * cos_gamma5;
-    let t_480bc = theta_d * t_48cda * cos_alpha_y * t_9ec79.sin() * p.L3
-        - theta_d * cos_theta * p.L3 * sin_gamma5
-        - theta_d * sin_theta * p.L3 * cos_gamma5;
+    let t_31618 = theta_d
+            * p.L3
+            * (sin_theta * sin_gamma5
+                + t_48cda * cos_alpha_y * t_9ec79.cos()
+                - cos_theta * cos_gamma5);
+    let t_480bc = theta_d
+            * p.L3
+            * (t_48cda * cos_alpha_y * t_9ec79.sin()
+                - cos_theta * sin_gamma5
+                - sin_theta * cos_gamma5);
     crate::Residual {
         error: (t_70f92 + t_7b413 + t_480bc * cos_eps + t_31618 * sin_eps).abs(),
         scale: (t_70f92 + t_7b413).abs().max((-(t_31618 * sin_eps) - t_480bc * cos_eps).abs()),
@@ -315,7 +316,7 @@ pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let cos_phi_i = phi_i.cos();
     let cos_phi_i_sq = cos_phi_i.powi(2);
     cos_phi_i
@@ -323,7 +324,7 @@ pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
             * sin_theta
             * (p.r - p.R * theta.cos())
         + p.LCR.powi(2)
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2)
@@ -332,7 +333,7 @@ pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
 ///
 /// the rod stays within the piston skirt's relief.
 ///
-/// From `family i / requirement rod_angle`. Operations: 194.
+/// From `family i / requirement rod_angle`. Operations: 192.
 #[must_use]
 pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -353,7 +354,7 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let t_60f7c = cos_theta * L_KI;
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
     let cos_phi_i = phi_i.cos();
@@ -377,9 +378,9 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let port_1 = p.r * phi_bi.sin();
     let t_58694 = -(cos_theta * cos_phi_bi * p.r);
     let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
     let w_E_1 = port_1
         + e_barrel_1
         - phi_i.sin() * p.R
@@ -400,7 +401,7 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
         let cos_phi_i_sq = cos_phi_i.powi(2);
         let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
@@ -425,7 +426,7 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
 ///
 /// enough of the piston stays in its bore at BDC.
 ///
-/// From `family i / requirement bore_engagement`. Operations: 174.
+/// From `family i / requirement bore_engagement`. Operations: 172.
 #[must_use]
 pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -437,7 +438,7 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
     let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
@@ -467,9 +468,9 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
         let cos_phi_b = phi_b.cos();
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
@@ -492,7 +493,7 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
         let cos_phi_i_sq = cos_phi_i.powi(2);
         let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
@@ -507,7 +508,7 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
 ///
 /// the piston's face stops short of the cylinder's end at TDC.
 ///
-/// From `family i / requirement port_clearance`. Operations: 174.
+/// From `family i / requirement port_clearance`. Operations: 172.
 #[must_use]
 pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -520,7 +521,7 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
     let minus_Ry = -p.Ry;
     let half_theta = 0.5 * theta;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
@@ -550,9 +551,9 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
         let cos_phi_b = phi_b.cos();
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
@@ -575,7 +576,7 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
         let cos_phi_i_sq = cos_phi_i.powi(2);
         let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
@@ -590,7 +591,7 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
 ///
 /// the rod clears the CV joint.
 ///
-/// From `family i / requirement cv_clearance`. Operations: 231.
+/// From `family i / requirement cv_clearance`. Operations: 229.
 #[must_use]
 pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -612,7 +613,7 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
@@ -649,9 +650,9 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let port_1 = p.r * phi_bi.sin();
     let t_58694 = -(cos_theta * cos_phi_bi * p.r);
     let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
     let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
     let w_E_1_sq = w_E_1.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
@@ -669,7 +670,7 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
         let cos_phi_i_sq = cos_phi_i.powi(2);
         let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
@@ -872,7 +873,7 @@ pub fn require_dead_volume(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let t_e6b40 = p.LCR.powi(2)
         + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2)) * p.R * p.r
         + (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + (-1.0 + sin_theta_sq) * p.R.powi(2)
+        + (sin_theta_sq - 1.0) * p.R.powi(2)
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
     let LC1 = p.LYtoVP

@@ -11,7 +11,7 @@
 /// with every reaction slot at zero: the whole force adds the inertia times the accelerations and
 /// each slot times its coefficients.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 287.
+/// From `family i / dynamics generalized forces over i`. Operations: 199.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -28,65 +28,65 @@ pub fn generalized_i(
     i: usize,
 ) -> [f64; 2] {
     let own = p.member_i(i);
-    let t_1ec33 = w[7] * p.g * own.Mp - w[2] * own.Mp * mem.t_ffab0;
-    let t_2fbc0 = w[7] * p.g * own.MCR - w[2] * mem.t_1b930 * own.MCR;
-    let t_6948f = w[7] * p.g * mot.V * p.rho
-        - mem.t_18b3e * mot.V * p.rho * w[5];
-    let t_cec12 = w[0] * pre.cos_theta * mot.t_b99f9 * pre.t_c551c
-        + w[2] * mem.t_32a04 * mot.t_5d6f8 * own.Mp
-        + w[0] * p.Ac * mot.t_4769d * pre.sin_theta * mot.t_a1fa9
-        + w[2] * own.MCR * mem.t_ed6a1 * mot.t_f02bd
-        + w[2] * own.MCR * mem.t_e787d * mot.t_fc233
-        + mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9 * mot.t_ed66a
-        + mot.t_08e7a * w[0] * p.Ac * pre.sin_theta * mot.t_b28ef
-        + mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * mem.t_377d0 * pre.t_59546 * pre.cos_theta
-        + w[0] * mot.t_7622c * pre.sin_theta * mot.t_b28ef * mot.A_port
-        + mem.t_4b1eb * mot.V * p.rho * w[5] * mot.t_ed66a
-        + mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mem.t_5a72e * pre.sin_theta
-        + pre.t_16ab9 * mot.V * p.rho * mot.t_b0c6a * w[5] * p.r * mem.t_c2bdf
-        + w[2] * mem.t_26776 * mot.t_2f17c * own.Mp
-        - mot.t_05b70 * w[0]
-        - w[0] * mot.t_52b73 * pre.t_88450 * pre.sin_theta * mot.t_b99f9
-        - mem.t_2f95b * mem.t_83a69 * w[5]
-        - w[2] * mem.t_2f95b * mem.t_8c14d
-        - w[0] * mot.t_a94db
-        - w[0] * pre.sin_theta * pre.t_b94d3 * mot.t_b99f9
-        - mot.t_061d1 * pre.sin_theta * p.rho * mot.t_b28ef * w[5] * mot.t_d62a9
+    let t_1ec33 = own.Mp * (w[7] * p.g - w[2] * mem.t_ffab0);
+    let t_2fbc0 = own.MCR * (w[7] * p.g - w[2] * mem.t_1b930);
+    let t_6948f = mot.V * p.rho * (w[7] * p.g - mem.t_18b3e * w[5]);
+    let t_cec12 = w[0]
+            * (mot.t_b99f9
+                    * (pre.cos_theta * pre.t_c551c
+                        - mot.t_52b73 * (pre.t_88450 * pre.sin_theta + pre.cos_theta * pre.t_b681d)
+                        - pre.sin_theta * pre.t_b94d3)
+                + p.Ac
+                    * (mot.t_a1fa9 * (mot.t_4769d * pre.sin_theta - mot.t_5d6f8 * pre.cos_theta)
+                        + mot.t_08e7a
+                            * (pre.sin_theta * mot.t_b28ef
+                                + p.ecc_barrel * pre.t_59546 * (mem.t_377d0 * pre.cos_theta + mem.t_5a72e * pre.sin_theta)
+                                - pre.cos_theta * mot.t_ed66a))
+                + mot.t_7622c * mot.A_port * (pre.sin_theta * mot.t_b28ef - pre.cos_theta * mot.t_ed66a)
+                - mot.t_05b70
+                - mot.t_a94db
+                - mem.t_2f95b * (mot.t_a5559 + mot.t_0718c)
+                - pre.t_6614c * mot.t_b19b8)
+        + w[2]
+            * (own.Mp * (mem.t_32a04 * mot.t_5d6f8 + mem.t_26776 * mot.t_2f17c)
+                + own.MCR * (mem.t_ed6a1 * mot.t_f02bd + mem.t_e787d * mot.t_fc233)
+                - mem.t_2f95b * mem.t_8c14d
+                - mem.t_5a72e * mem.t_d8fc6
+                - mem.t_0dab2 * mem.t_4810f
+                - mem.t_7ff67 * mem.t_af2e9
+                - mem.t_7ea6a * mem.t_83ca3
+                - mem.t_377d0 * mem.t_a5c32)
+        + w[5]
+            * (p.rho
+                    * (mot.t_d62a9 * (mot.t_061d1 * pre.cos_theta * mot.t_ed66a - mot.t_061d1 * pre.sin_theta * mot.t_b28ef)
+                        + mot.V * (mem.t_4b1eb * mot.t_ed66a + pre.t_16ab9 * mot.t_b0c6a * p.r * mem.t_c2bdf))
+                - mem.t_2f95b * mem.t_83a69
+                - mem.t_5a72e * mem.t_e8407
+                - mem.t_377d0 * mem.t_a60a6)
         - t_6948f * mot.t_b28ef
         - t_1ec33 * mot.t_4769d
-        - mot.t_08e7a * w[0] * p.Ac * pre.cos_theta * mot.t_ed66a
-        - mem.t_5a72e * w[5] * mem.t_e8407
-        - w[0] * p.Ac * mot.t_5d6f8 * pre.cos_theta * mot.t_a1fa9
-        - w[0] * mem.t_2f95b * mot.t_a5559
-        - w[0] * pre.cos_theta * mot.t_7622c * mot.A_port * mot.t_ed66a
-        - w[0] * pre.t_6614c * mot.t_b19b8
-        - w[2] * mem.t_5a72e * mem.t_d8fc6
-        - mot.t_0718c * w[0] * mem.t_2f95b
-        - t_2fbc0 * mot.t_7d9ee
-        - mem.t_377d0 * mem.t_a60a6 * w[5]
-        - mem.t_0dab2 * w[2] * mem.t_4810f
-        - w[2] * mem.t_7ff67 * mem.t_af2e9
-        - w[2] * mem.t_7ea6a * mem.t_83ca3
-        - w[2] * mem.t_377d0 * mem.t_a5c32
-        - w[0] * mot.t_52b73 * pre.cos_theta * pre.t_b681d * mot.t_b99f9;
-    let t_f63b7 = pre.t_08f12 * mem.t_4b1eb * mot.V * pre.sin_theta * p.rho * w[5] * p.r * mot.t_cfc17
-        + pre.t_08f12 * pre.sin_theta * mem.t_a60a6 * w[5]
-        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * mot.t_b99f9
-        + w[2] * mem.t_26776 * own.Mp * mot.t_f00c0
-        + w[0] * p.Ac * pre.sin_theta * mot.t_9bbab * mot.t_a1fa9
-        + pre.t_08f12 * mot.V * p.rho * mot.t_b0c6a * w[5] * p.r * mem.t_c2bdf
-        + pre.t_08f12 * w[2] * pre.sin_theta * mem.t_a5c32
-        + w[2] * own.MCR * mot.t_a59d1 * mem.t_ed6a1
-        + w[2] * mot.t_21a0e * own.MCR * mem.t_e787d
-        + w[2] * mem.t_32a04 * mot.t_45222 * own.Mp
-        - pre.t_08f12 * w[2] * pre.cos_theta * mem.t_d8fc6
-        - w[2] * mem.t_733cb * mem.t_83ca3
-        - pre.t_08f12 * pre.cos_theta * w[5] * mem.t_e8407
-        - mem.t_0dab2 * w[2] * mem.t_90ab3
-        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * mot.t_b99f9
-        - pre.t_08f12 * t_6948f * pre.cos_theta * p.r * mot.t_cfc17
-        - w[0] * p.Ac * mot.t_45222 * pre.cos_theta * mot.t_a1fa9
-        - w[2] * mem.t_7ff67 * mem.t_a6898
+        - t_2fbc0 * mot.t_7d9ee;
+    let t_f63b7 = pre.t_08f12
+            * (w[5]
+                    * (mot.V
+                            * p.rho
+                            * p.r
+                            * (mem.t_4b1eb * pre.sin_theta * mot.t_cfc17 + mot.t_b0c6a * mem.t_c2bdf)
+                        + pre.sin_theta * mem.t_a60a6
+                        - pre.cos_theta * mem.t_e8407)
+                - t_6948f * pre.cos_theta * p.r * mot.t_cfc17)
+        + w[2]
+            * (pre.t_08f12 * (pre.sin_theta * mem.t_a5c32 - pre.cos_theta * mem.t_d8fc6)
+                + own.Mp * (mem.t_26776 * mot.t_f00c0 + mem.t_32a04 * mot.t_45222)
+                + own.MCR * (mot.t_a59d1 * mem.t_ed6a1 + mot.t_21a0e * mem.t_e787d)
+                - mem.t_733cb * mem.t_83ca3
+                - mem.t_0dab2 * mem.t_90ab3
+                - mem.t_7ff67 * mem.t_a6898)
+        + w[0]
+            * (p.barrel_unbalance
+                    * mot.t_b99f9
+                    * (pre.t_4407a * pre.inv_Mos * pre.cos_theta - pre.inv_Mos * pre.sin_theta * pre.t_9fa20)
+                + p.Ac * mot.t_a1fa9 * (pre.sin_theta * mot.t_9bbab - mot.t_45222 * pre.cos_theta))
         - t_2fbc0 * mot.t_60c66
         - t_1ec33 * mot.t_9bbab;
     [t_f63b7, t_cec12]
@@ -96,7 +96,7 @@ pub fn generalized_i(
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `family i / dynamics generalized inertia over i`. Operations: 248.
+/// From `family i / dynamics generalized inertia over i`. Operations: 178.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
@@ -122,70 +122,68 @@ pub fn generalized_inertia_i(
     let t_c50a5 = w[2] * mot.t_45222 * mot.t_5d6f8 * own.Mp;
     let t_de3e4 = w[2] * mot.t_21a0e * own.MCR * mot.t_fc233;
     let t_f9db4 = w[2] * mot.t_60c66 * mot.t_7d9ee * own.MCR;
-    let t_3386e = w[2] * mem.t_a59d1_sq * own.MCR
-        + w[2] * own.Ip33 * pre.t_08f12_sq
-        + mem.t_cfc17_sq * mot.V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        + w[2] * own.MCR * mem.t_60c66_sq
-        + mem.t_b0c6a_sq * mot.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        + 0.5 * mot.V * p.rho * w[5] * pre.rp_sq * pre.t_08f12_sq
-        + w[2] * mem.t_21a0e_sq * own.MCR
-        + w[2] * mem.t_f00c0_sq * own.Mp
-        + w[2] * mem.t_45222_sq * own.Mp
-        + w[2] * own.Mp * mem.t_9bbab_sq
-        + pre.cos_theta_sq * mem.t_cfc17_sq * mot.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        - w[2] * mot.t_5a31f * mem.t_90ab3
-        - mot.t_0832a * w[2] * mem.t_a6898
-        - w[2] * mem.t_733cb * mot.t_b34cc;
+    let t_3386e = w[2]
+            * (own.MCR * (mem.t_a59d1_sq + mem.t_60c66_sq + mem.t_21a0e_sq)
+                + own.Ip33 * pre.t_08f12_sq
+                + own.Mp * (mem.t_f00c0_sq + mem.t_45222_sq + mem.t_9bbab_sq)
+                - mot.t_5a31f * mem.t_90ab3
+                - mot.t_0832a * mem.t_a6898
+                - mem.t_733cb * mot.t_b34cc)
+        + mot.V
+            * p.rho
+            * w[5]
+            * pre.t_08f12_sq
+            * (pre.r_sq * (mem.t_cfc17_sq * (pre.sin_theta_sq + pre.cos_theta_sq) + mem.t_b0c6a_sq)
+                + 0.5 * pre.rp_sq);
     let t_53676 = t_038d9
-        + pre.t_08f12 * w[2] * mot.t_7b345 * pre.sin_theta
+        + w[2]
+            * (pre.t_08f12 * (mot.t_7b345 * pre.sin_theta - mot.t_3e8ab * pre.cos_theta)
+                - mot.t_72bac * mem.t_a6898
+                - mem.t_90ab3 * mot.t_9a0d0
+                - mem.t_733cb * mot.t_f47d5)
+        + pre.t_08f12 * w[5] * (mot.t_8466d * pre.sin_theta - mot.t_5ee4c * pre.cos_theta)
         + t_194e6
         + t_4e46b
         + t_7b5d0
         + t_8c966
-        + pre.t_08f12 * mot.t_8466d * pre.sin_theta * w[5]
         + t_b6602
         + t_c50a5
         + t_de3e4
-        + t_f9db4
-        - pre.t_08f12 * mot.t_5ee4c * pre.cos_theta * w[5]
-        - w[2] * mot.t_72bac * mem.t_a6898
-        - w[2] * mem.t_90ab3 * mot.t_9a0d0
-        - w[2] * mem.t_733cb * mot.t_f47d5
-        - pre.t_08f12 * w[2] * mot.t_3e8ab * pre.cos_theta;
+        + t_f9db4;
     let t_e5b52 = t_038d9
+        + pre.t_08f12
+            * mot.V
+            * p.rho
+            * w[5]
+            * pre.rp_sq
+            * (0.5 * mem.t_5a72e * pre.cos_theta - 0.5 * mem.t_377d0 * pre.sin_theta)
         + t_194e6
         + t_4e46b
+        + w[2]
+            * (pre.t_08f12 * own.Ip33 * (mem.t_5a72e * pre.cos_theta - mem.t_377d0 * pre.sin_theta)
+                - mot.t_0832a * mem.t_af2e9
+                - mem.t_7ea6a * mot.t_b34cc
+                - mem.t_4810f * mot.t_5a31f)
         + t_7b5d0
         + t_8c966
-        + 0.5 * pre.t_08f12 * mem.t_5a72e * pre.cos_theta * mot.V * p.rho * w[5] * pre.rp_sq
         + t_b6602
         + t_c50a5
         + t_de3e4
-        + t_f9db4
-        + pre.t_08f12 * w[2] * mem.t_5a72e * pre.cos_theta * own.Ip33
-        - 0.5 * pre.t_08f12 * mem.t_377d0 * mot.V * pre.sin_theta * p.rho * w[5] * pre.rp_sq
-        - pre.t_08f12 * w[2] * mem.t_377d0 * pre.sin_theta * own.Ip33
-        - mot.t_0832a * w[2] * mem.t_af2e9
-        - w[2] * mem.t_7ea6a * mot.t_b34cc
-        - w[2] * mem.t_4810f * mot.t_5a31f;
-    let t_8e25a = w[2] * own.MCR * mem.t_f02bd_sq
-        + mot.V * p.rho * w[5] * mem.t_b28ef_sq
-        + w[2] * own.Mp * mem.t_2f17c_sq
-        + w[2] * mem.t_5d6f8_sq * own.Mp
-        + mem.t_4769d_sq * w[2] * own.Mp
-        + mem.t_b0c6a_sq * mot.V * p.rho * pre.t_16ab9_sq * w[5] * pre.r_sq
-        + w[2] * mem.t_7d9ee_sq * own.MCR
-        + mem.t_ed66a_sq * mot.V * p.rho * w[5]
-        + w[2] * mem.t_fc233_sq * own.MCR
-        - mem.t_377d0 * mot.t_8466d * w[5]
-        - w[2] * mot.t_72bac * mem.t_af2e9
-        - w[2] * mem.t_4810f * mot.t_9a0d0
-        - w[2] * mem.t_7ea6a * mot.t_f47d5
-        - w[2] * mot.t_3e8ab * mem.t_5a72e
-        - mot.t_044f8 * mem.t_2f95b * w[5]
-        - mem.t_5a72e * mot.t_5ee4c * w[5]
-        - w[2] * mem.t_377d0 * mot.t_7b345
-        - w[2] * mem.t_2f95b * mot.t_c72c6;
+        + t_f9db4;
+    let t_8e25a = w[2]
+            * (own.MCR * (mem.t_f02bd_sq + mem.t_7d9ee_sq + mem.t_fc233_sq)
+                + own.Mp * (mem.t_2f17c_sq + mem.t_5d6f8_sq + mem.t_4769d_sq)
+                - mot.t_72bac * mem.t_af2e9
+                - mem.t_4810f * mot.t_9a0d0
+                - mem.t_7ea6a * mot.t_f47d5
+                - mot.t_3e8ab * mem.t_5a72e
+                - mem.t_377d0 * mot.t_7b345
+                - mem.t_2f95b * mot.t_c72c6)
+        + w[5]
+            * (mot.V * p.rho * (mem.t_b28ef_sq + mem.t_b0c6a_sq * pre.t_16ab9_sq * pre.r_sq + mem.t_ed66a_sq)
+                - mem.t_377d0 * mot.t_8466d
+                - mot.t_044f8 * mem.t_2f95b
+                - mem.t_5a72e * mot.t_5ee4c);
     [t_3386e, t_53676, t_e5b52, t_8e25a]
 }
 /// Dynamics `generalized slots over i`, one of the family over `i`.
@@ -240,7 +238,7 @@ pub fn generalized_slots_i(
 /// constraints. At rest accelerations and with every reaction slot at zero: the whole force adds
 /// the inertia times the accelerations and each slot times its coefficients.
 ///
-/// From `dynamics generalized forces global`. Operations: 970.
+/// From `dynamics generalized forces global`. Operations: 818.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -287,54 +285,62 @@ pub fn generalized_global(
     } else {
         0.5 * theta
     };
-    let t_be062 = w[7] * p.g * p.Mos - w[4] * (gmo.t_f286e + gmo.t_f636d) * p.Mos;
-    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * t_b785a)
-        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq
-        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * t_b785a;
-    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * t_b785a
-        - gmo.t_488ea * gmo.t_67896 * t_9387e_sq * gmo.sin_phi * t_b785a;
-    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_9387e * gmo.t_e6321;
-    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * gmo.t_e6321
-        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_be062 = p.Mos * (w[7] * p.g - w[4] * (gmo.t_f286e + gmo.t_f636d));
+    let t_5662f = -(gmo.t_67896
+            * (gmo.t_16a23 * gmo.t_488ea * gmo.t_8b23c * t_b785a
+                + gmo.t_56769 * gmo.t_6c290 * t_b785a))
+        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
+    let t_bd5ba = gmo.t_488ea
+            * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+                - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
+    let t_c6c2f = gmo.t_488ea
+            * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
+    let t_cf7f9 = gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_9387e
+                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
     let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
     let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
         + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * (gmo.t_67896 * gmo.t_748d1 * gmo.t_e6321
-                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
-            * gmo.t_9387e
-        + (-(gmo.t_488ea * gmo.t_748d1 * gmo.t_e6321)
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
+            * ((gmo.t_e6321
+                            * (gmo.t_67896 * gmo.t_748d1
+                                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
+                    * gmo.t_9387e
+                - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+        + (-(gmo.t_488ea
+                    * gmo.t_e6321
+                    * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)))
             * gmo.t_67896
-            * gmo.t_9387e
-        - gmo.t_488ea * gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321;
+            * gmo.t_9387e;
     let t_b582f = gmo.t_69026 * t_cf7f9
-        + t_9387e_sq * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
+        + gmo.cos_phi
+            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
+                - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
     let t_c00f7 = gmo.t_16a23
-            * (gmo.t_67896 * gmo.t_6c290 * gmo.t_e6321
-                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321)
-        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                - gmo.t_488ea * gmo.t_6c290 * gmo.t_e6321)
+            * (gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_6c290
+                        + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + (gmo.t_488ea
+                    * gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290))
             * gmo.t_bd797
         + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * gmo.t_e6321)
-                - cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a * gmo.t_e6321)
-        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.t_e6321
-                + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+            * (-(gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
+                        + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a)))
+        + (gmo.t_e6321
+                    * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+                        + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a))
             * gmo.cos_phi;
     let t_371af = t_748d1_sq * gmo.t_e6321 + t_3c0af * gmo.t_9387e;
     let t_80fe4 = gmo.t_67896 * t_96d1d
-        + t_3c0af * gmo.t_488ea * gmo.t_748d1
-        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
-    let t_965d8 = t_3c0af * gmo.t_67896 * gmo.t_748d1
-        - gmo.t_488ea * t_96d1d
-        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
+        + gmo.t_488ea * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321);
+    let t_965d8 = gmo.t_67896 * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321)
+        - gmo.t_488ea * t_96d1d;
     let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
     let t_16ab9 = if cv_exact > 0.0 {
@@ -346,78 +352,50 @@ pub fn generalized_global(
     } else {
         0.0
     };
-    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * t_b785a
-        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a;
-    let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea
-            * gmo.t_6c290
-            * gmo.t_82e3f
-            * gmo.sin_phi
-            * gmo.sin_theta
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
-        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
+    let t_03c80 = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
+        + gmo.t_67896
+            * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+                - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
+    let t_24e5c = gmo.t_6c290
+            * (gmo.t_488ea
+                    * gmo.t_82e3f
+                    * (t_16ab9 + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
+        - gmo.t_8b23c
+            * (gmo.t_a1dec
+                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                        + t_16ab9 * gmo.sin_theta)
+                + gmo.cos_theta * gmo.t_82e3f);
     let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+    let t_a0bbf = t_16ab9 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
         + gmo.t_488ea
-            * gmo.t_67896
-            * gmo.t_8b23c
-            * gmo.sin_phi
-            * gmo.t_a1dec
-            * gmo.cos_phi
-            * t_b785a
             * gmo.t_e6321
-        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
-        - gmo.t_488ea
-            * gmo.t_6c290
-            * gmo.cos_theta
-            * gmo.t_82e3f
-            * gmo.sin_phi
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
+                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
-    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
-        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_b15f3 = t_08f12
+            * (gmo.t_82e3f * gmo.t_8b23c
+                + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * t_b785a * t_67896_sq
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_b785a
-        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e6321
-        + gmo.cos_theta
-            * gmo.t_82e3f
-            * t_488ea_sq
+    let t_d6ac3 = gmo.t_82e3f
+            * gmo.t_8b23c
+            * (gmo.sin_theta * t_b785a * t_67896_sq
+                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a)
+        + t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta);
+    let t_ff47e = gmo.t_6c290
+            * (t_16ab9 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
+                + gmo.t_82e3f
+                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
+                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0)))
+        + gmo.t_82e3f
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
-            * t_b785a
             * gmo.t_e6321
-        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e6321
-        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_488ea
-            * gmo.t_67896
-            * gmo.t_82e3f
-            * gmo.t_8b23c
-            * gmo.sin_phi
-            * gmo.sin_theta
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
-    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            * (gmo.cos_theta * t_488ea_sq * t_b785a
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a);
+    let t_83733 = (t_08f12 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
             + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
-            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
             - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
         * gmo.t_82e3f
         * gmo.sin_theta;
@@ -425,143 +403,112 @@ pub fn generalized_global(
         - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
     let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
     let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
-        + t_30bfb * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
-    let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
-        + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
+        + gmo.t_6c290 * (t_30bfb * gmo.t_67896 + gmo.t_488ea * t_d28ae);
+    let t_b8966 = gmo.t_82e3f * (t_24e5c * gmo.cos_theta + gmo.sin_theta * t_a0bbf)
         + gmo.t_a1dec * t_ff47e;
-    let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
-        + t_30bfb * gmo.cos_theta * gmo.t_a1dec
+    let t_e3b03 = gmo.t_a1dec * (gmo.sin_theta * t_d28ae + t_30bfb * gmo.cos_theta)
         + t_16ab9 * t_82e3f_sq;
     let t_6614c = t_82e3f_sq + t_08643 * gmo.t_a1dec;
-    let t_88450 = gmo.cos_theta * t_e3b03
-        + t_08643 * gmo.t_82e3f * gmo.sin_theta
-        - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec;
-    let t_b681d = t_08643 * gmo.cos_theta * gmo.t_82e3f
-        - gmo.sin_theta * t_e3b03
-        - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec;
-    let t_870b6 = gmo.t_488ea * gmo.t_b09c8 * w[3] * t_fd946
-        + t_08f12 * w[4] * t_1fa7e * gmo.sin_theta
-        + t_08f12 * w[1] * gmo.t_75c28 * gmo.sin_theta
-        + gmo.t_488ea * t_9f0d8 * gmo.t_b09c8 * w[3]
+    let t_88450 = gmo.cos_theta * t_e3b03 + gmo.t_82e3f * gmo.sin_theta * (t_08643 - gmo.t_a1dec);
+    let t_b681d = gmo.cos_theta * gmo.t_82e3f * (t_08643 - gmo.t_a1dec) - gmo.sin_theta * t_e3b03;
+    let t_870b6 = w[3]
+            * (gmo.t_b09c8 * (gmo.t_488ea * (t_fd946 + t_9f0d8) - gmo.t_67896 * (t_e843e + t_cc9d2))
+                + gmo.inv_MMS * gmo.t_c3c8c * p.shaft_unbalance.powi(2) * (gmo.t_322c0 + gmo.t_fe40a)
+                - (t_5662f * gmo.t_82e3f * gmo.sin_theta
+                        + gmo.t_16a23 * t_b15f3
+                        + t_086b4 * gmo.t_488ea * gmo.t_6c290)
+                    * t_4a513
+                - (t_5662f * gmo.cos_theta * gmo.t_82e3f
+                        + t_086b4 * gmo.t_67896 * gmo.t_6c290
+                        + t_b15f3 * gmo.t_bd797)
+                    * t_f4cf4
+                - t_40cea * (gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e)
+                - (gmo.cos_phi * t_bd5ba
+                        + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
+                        - t_3f00e * gmo.t_748d1)
+                    * t_e4786
+                - t_3879b
+                    * (gmo.sin_phi * t_bd5ba
+                        + gmo.t_9387e * (t_3f00e * gmo.t_67896 - gmo.t_488ea * gmo.t_69026 * gmo.cos_phi))
+                - (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c) * t_db62a)
+        + t_08f12
+            * (w[4] * (t_1fa7e * gmo.sin_theta - t_45bff * gmo.cos_theta)
+                + w[1] * (gmo.t_75c28 * gmo.sin_theta - gmo.t_0a6e2 * gmo.cos_theta))
+        + p.barrel_unbalance
+            * (w[1]
+                    * gmo.t_8333a
+                    * (gmo.inv_Mos * gmo.sin_theta * gmo.t_9fa20 - gmo.t_4407a * gmo.inv_Mos * gmo.cos_theta)
+                + w[4] * gmo.t_4407a * t_c5e79
+                - gmo.inv_Mos * gmo.t_9fa20 * t_be062)
         + w[4] * gmo.inv_Mos * gmo.t_49a87 * barrel_unbalance_sq * t_d0d77
-        + w[1] * gmo.inv_Mos * gmo.t_8333a * gmo.sin_theta * gmo.t_9fa20 * p.barrel_unbalance
-        + gmo.inv_MMS * gmo.t_c3c8c * w[3] * p.shaft_unbalance.powi(2) * (gmo.t_322c0 + gmo.t_fe40a)
-        + w[4] * gmo.t_4407a * p.barrel_unbalance * t_c5e79
-        - gmo.t_67896 * gmo.t_b09c8 * w[3] * t_e843e
-        - (t_5662f * gmo.t_82e3f * gmo.sin_theta
-                + gmo.t_16a23 * t_b15f3
-                + t_086b4 * gmo.t_488ea * gmo.t_6c290)
-            * t_4a513
-            * w[3]
-        - (t_5662f * gmo.cos_theta * gmo.t_82e3f
-                + t_086b4 * gmo.t_67896 * gmo.t_6c290
-                + t_b15f3 * gmo.t_bd797)
-            * w[3]
-            * t_f4cf4
-        - t_40cea * (gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[3]
-        - w[1] * gmo.t_4407a * gmo.inv_Mos * gmo.cos_theta * gmo.t_8333a * p.barrel_unbalance
-        - gmo.t_67896 * gmo.t_b09c8 * t_cc9d2 * w[3]
-        - (gmo.cos_phi * t_bd5ba
-                + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
-                - t_3f00e * gmo.t_748d1)
-            * w[3]
-            * t_e4786
-        - t_08f12 * w[4] * t_45bff * gmo.cos_theta
-        - gmo.inv_Mos * gmo.t_9fa20 * p.barrel_unbalance * t_be062
-        - t_3879b
-            * w[3]
-            * (gmo.sin_phi * t_bd5ba
-                + t_3f00e * gmo.t_67896 * gmo.t_9387e
-                - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi)
-        - (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c)
-            * w[3]
-            * t_db62a
         - p.shaft_unbalance
             * gmo.inv_MMS
             * gmo.t_b5017
-            * (w[7] * p.g * p.MMS - p.shaft_unbalance * (gmo.t_02ea5 + gmo.t_5068a) * w[3])
-        - t_08f12 * gmo.t_0a6e2 * w[1] * gmo.cos_theta;
-    let t_b60c2 = gmo.cos_theta
-            * gmo.L_KI
-            * (w[7] * p.Mc2 * p.g
-                - theta_d_sq * p.Mc2 * gmo.L_KI * gmo.sin_theta * w[3])
-        + p.MRAM
-            * (gmo.t_72955 + gmo.t_7a4e4 + gmo.t_96388 + gmo.t_c926b + gmo.t_ff658)
-            * gmo.t_950c9
-            * w[6]
-        + w[4] * gmo.inv_Mos * gmo.t_48fd9 * barrel_unbalance_sq * t_d0d77
-        + theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI.powi(2) * w[3]
-        + (w[7] * p.Mim1 * p.g - p.Mim1 * w[3] * (gmo.t_08e8a + gmo.t_b4182))
+            * (w[7] * p.g * p.MMS - p.shaft_unbalance * (gmo.t_02ea5 + gmo.t_5068a) * w[3]);
+    let t_b60c2 = w[4]
+            * (gmo.inv_Mos * gmo.t_48fd9 * barrel_unbalance_sq * t_d0d77
+                + p.Mos * gmo.t_c551c * t_c5e79
+                - t_45bff * t_88450
+                - t_1fa7e * t_b681d
+                - t_6614c * (gmo.t_310be + gmo.t_c8808))
+        + gmo.cos_theta
+            * (gmo.L_KI
+                    * (p.Mc2 * (w[7] * p.g - theta_d_sq * gmo.L_KI * gmo.sin_theta * w[3]))
+                + (p.Mvp * (w[7] * p.g - theta_d_sq * gmo.sin_theta * w[6] * p.rvpz)) * p.rvpz)
+        + w[3]
+            * (theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI.powi(2)
+                + (gmo.t_2fee4 + gmo.t_4d67e + gmo.t_c3abb + gmo.t_f66ea) * gmo.t_757fc * p.Mim2
+                - gmo.t_488ea
+                    * (t_40cea * gmo.t_9387e * t_f9f94
+                        + p.Mim1 * p.rim1z * (gmo.t_66501 + gmo.t_f4903) * gmo.t_e6321)
+                - t_371af * (gmo.t_2c505 + gmo.t_9085e + (gmo.t_241a4 + gmo.t_7b99e))
+                - t_965d8 * (t_fd946 + t_9f0d8)
+                - t_f4cf4
+                    * (t_274bc * gmo.t_bd797
+                        + gmo.cos_theta * gmo.t_82e3f * t_c00f7
+                        + gmo.t_67896 * gmo.t_6c290 * t_b8966)
+                - t_80fe4 * (t_cc9d2 + t_e843e)
+                - t_4a513
+                    * (gmo.t_488ea * gmo.t_6c290 * t_b8966
+                        + gmo.t_16a23 * t_274bc
+                        + gmo.t_82e3f * gmo.sin_theta * t_c00f7)
+                - (t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966) * t_db62a
+                - (gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * t_e4786
+                - t_3879b * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94))
+        + w[0]
+            * (p.A_hose
+                    * p.rvpz
+                    * (gmo.sin_theta * gmo.cos_theta_L * (gmo.PDg + gmo.PSg)
+                        - gmo.cos_theta * gmo.sin_theta_L * (gmo.PDg + gmo.PSg))
+                - gmo.t_9a137
+                - gmo.t_7ba66)
+        + w[6]
+            * (p.MRAM * (gmo.t_72955 + gmo.t_7a4e4 + gmo.t_96388 + gmo.t_c926b + gmo.t_ff658) * gmo.t_950c9
+                + p.IAC11 * gmo.t_48cda * gmo.t_ad507 * gmo.inv_Lac * (gmo.t_2390d + gmo.t_2bc8e) * p.L3
+                + theta_d_sq * p.Mvp * gmo.cos_theta * gmo.sin_theta * p.rvpz.powi(2)
+                + (gmo.t_086dc + gmo.t_31449 + gmo.t_6aad2 + gmo.t_96388 + gmo.t_ff658) * gmo.t_9d64f * p.MAC)
+        + (p.Mim1 * (w[7] * p.g - w[3] * (gmo.t_08e8a + gmo.t_b4182)))
             * p.rim1z
             * gmo.t_67896
             * gmo.t_e6321
-        + (gmo.t_2fee4 + gmo.t_4d67e + gmo.t_c3abb + gmo.t_f66ea) * gmo.t_757fc * p.Mim2 * w[3]
-        + p.IAC11
-            * gmo.t_48cda
-            * w[6]
-            * gmo.t_ad507
-            * gmo.inv_Lac
-            * (gmo.t_2390d + gmo.t_2bc8e)
-            * p.L3
-        + w[4] * p.Mos * gmo.t_c551c * t_c5e79
-        + w[0] * gmo.PDg * p.A_hose * gmo.sin_theta * gmo.cos_theta_L * p.rvpz
-        + theta_d_sq * p.Mvp * gmo.cos_theta * gmo.sin_theta * w[6] * p.rvpz.powi(2)
-        + w[0] * p.A_hose * gmo.sin_theta * gmo.cos_theta_L * gmo.PSg * p.rvpz
-        + gmo.cos_theta
-            * (w[7] * p.g * p.Mvp
-                - theta_d_sq * p.Mvp * gmo.sin_theta * w[6] * p.rvpz)
-            * p.rvpz
-        + w[1] * gmo.t_8333a * gmo.sin_theta * gmo.t_b94d3
-        + (gmo.t_086dc + gmo.t_31449 + gmo.t_6aad2 + gmo.t_96388 + gmo.t_ff658)
-            * w[6]
-            * gmo.t_9d64f
-            * p.MAC
-        - w[4] * t_45bff * t_88450
-        - t_40cea * gmo.t_488ea * gmo.t_9387e * w[3] * t_f9f94
-        - w[0] * gmo.t_9a137
-        - w[0] * gmo.cos_theta * gmo.PDg * p.A_hose * gmo.sin_theta_L * p.rvpz
+        + w[1]
+            * (gmo.t_8333a * (gmo.sin_theta * gmo.t_b94d3 - gmo.cos_theta * gmo.t_c551c)
+                - gmo.t_75c28 * t_b681d
+                - gmo.t_0a6e2 * t_88450
+                - gmo.t_a9cc2
+                - t_6614c * gmo.t_a1553)
         - gmo.t_b94d3 * t_be062
-        - (gmo.t_2c505 + gmo.t_9085e) * t_371af * w[3]
-        - w[4] * t_1fa7e * t_b681d
-        - w[0] * gmo.t_7ba66
-        - w[4] * t_6614c * (gmo.t_310be + gmo.t_c8808)
-        - w[1] * gmo.t_75c28 * t_b681d
-        - (w[7] * p.g * p.Mim2
-                - (gmo.t_08e3a + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6) * p.Mim2 * w[3])
+        - (p.Mim2
+                    * (w[7] * p.g - (gmo.t_08e3a + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6) * w[3]))
             * gmo.t_e8352
-        - gmo.t_0a6e2 * w[1] * t_88450
-        - t_965d8 * w[3] * t_fd946
-        - w[3]
-            * t_f4cf4
-            * (t_274bc * gmo.t_bd797
-                + gmo.cos_theta * gmo.t_82e3f * t_c00f7
-                + gmo.t_67896 * gmo.t_6c290 * t_b8966)
         - gmo.t_4f855
-            * (w[7] * p.g * p.MAC
-                - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6] * p.MAC)
-        - p.Mim1 * gmo.t_488ea * p.rim1z * (gmo.t_66501 + gmo.t_f4903) * w[3] * gmo.t_e6321
-        - t_80fe4 * t_cc9d2 * w[3]
-        - t_4a513
-            * (gmo.t_488ea * gmo.t_6c290 * t_b8966
-                + gmo.t_16a23 * t_274bc
-                + gmo.t_82e3f * gmo.sin_theta * t_c00f7)
-            * w[3]
-        - (t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966)
-            * w[3]
-            * t_db62a
-        - (w[7] * p.MRAM * p.g
-                - p.MRAM * (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6])
-            * gmo.t_db6a5
-        - (gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * w[3] * t_e4786
-        - t_3879b * w[3] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)
-        - t_965d8 * t_9f0d8 * w[3]
-        - w[1] * gmo.t_a9cc2
-        - w[1] * gmo.cos_theta * gmo.t_8333a * gmo.t_c551c
-        - w[1] * t_6614c * gmo.t_a1553
-        - w[0] * gmo.cos_theta * p.A_hose * gmo.sin_theta_L * gmo.PSg * p.rvpz
-        - t_80fe4 * w[3] * t_e843e
-        - t_371af * w[3] * (gmo.t_241a4 + gmo.t_7b99e);
+            * (p.MAC
+                    * (w[7] * p.g
+                        - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6]))
+        - (p.MRAM
+                    * (w[7] * p.g
+                        - (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6]))
+            * gmo.t_db6a5;
     [t_870b6, t_b60c2]
 }
 /// Dynamics `generalized inertia global`.
@@ -569,7 +516,7 @@ pub fn generalized_global(
 /// The generalized inertia of the global bodies, loads and joints, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `dynamics generalized inertia global`. Operations: 915.
+/// From `dynamics generalized inertia global`. Operations: 750.
 #[must_use]
 pub fn generalized_inertia_global(
     p: &crate::Params,
@@ -606,45 +553,55 @@ pub fn generalized_inertia_global(
     } else {
         0.5 * theta
     };
-    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * t_b785a)
-        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq
-        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * t_b785a;
-    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * t_b785a
-        - gmo.t_488ea * gmo.t_67896 * t_9387e_sq * gmo.sin_phi * t_b785a;
-    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_9387e * gmo.t_e6321;
-    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * gmo.t_e6321
-        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_5662f = -(gmo.t_67896
+            * (gmo.t_16a23 * gmo.t_488ea * gmo.t_8b23c * t_b785a
+                + gmo.t_56769 * gmo.t_6c290 * t_b785a))
+        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
+    let t_bd5ba = gmo.t_488ea
+            * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+                - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
+    let t_c6c2f = gmo.t_488ea
+            * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
+    let t_cf7f9 = gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_9387e
+                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
     let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
     let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
         + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * (gmo.t_67896 * gmo.t_748d1 * gmo.t_e6321
-                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
-            * gmo.t_9387e
-        + (-(gmo.t_488ea * gmo.t_748d1 * gmo.t_e6321)
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
+            * ((gmo.t_e6321
+                            * (gmo.t_67896 * gmo.t_748d1
+                                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
+                    * gmo.t_9387e
+                - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+        + (-(gmo.t_488ea
+                    * gmo.t_e6321
+                    * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)))
             * gmo.t_67896
-            * gmo.t_9387e
-        - gmo.t_488ea * gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321;
+            * gmo.t_9387e;
     let t_b582f = gmo.t_69026 * t_cf7f9
-        + t_9387e_sq * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
+        + gmo.cos_phi
+            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
+                - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
     let t_c00f7 = gmo.t_16a23
-            * (gmo.t_67896 * gmo.t_6c290 * gmo.t_e6321
-                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321)
-        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                - gmo.t_488ea * gmo.t_6c290 * gmo.t_e6321)
+            * (gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_6c290
+                        + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + (gmo.t_488ea
+                    * gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290))
             * gmo.t_bd797
         + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * gmo.t_e6321)
-                - cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a * gmo.t_e6321)
-        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.t_e6321
-                + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+            * (-(gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
+                        + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a)))
+        + (gmo.t_e6321
+                    * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+                        + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a))
             * gmo.cos_phi;
     let t_9a5cd = p.IAC11
         * p.L3.powi(2)
@@ -655,18 +612,15 @@ pub fn generalized_inertia_global(
     let t_371af = t_748d1_sq * gmo.t_e6321 + t_3c0af * gmo.t_9387e;
     let t_3b6cd = gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94;
     let t_80fe4 = gmo.t_67896 * t_96d1d
-        + t_3c0af * gmo.t_488ea * gmo.t_748d1
-        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
+        + gmo.t_488ea * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321);
     let t_821b2 = gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e;
-    let t_965d8 = t_3c0af * gmo.t_67896 * gmo.t_748d1
-        - gmo.t_488ea * t_96d1d
-        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321;
+    let t_965d8 = gmo.t_67896 * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321)
+        - gmo.t_488ea * t_96d1d;
     let t_ae1e6 = gmo.cos_phi * t_bd5ba
         + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
         - t_3f00e * gmo.t_748d1;
     let t_d1c18 = gmo.sin_phi * t_bd5ba
-        + t_3f00e * gmo.t_67896 * gmo.t_9387e
-        - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi;
+        + gmo.t_9387e * (t_3f00e * gmo.t_67896 - gmo.t_488ea * gmo.t_69026 * gmo.cos_phi);
     let t_ea6df = gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94;
     let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
@@ -679,78 +633,50 @@ pub fn generalized_inertia_global(
     } else {
         0.0
     };
-    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * t_b785a
-        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a;
-    let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea
-            * gmo.t_6c290
-            * gmo.t_82e3f
-            * gmo.sin_phi
-            * gmo.sin_theta
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
-        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
+    let t_03c80 = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
+        + gmo.t_67896
+            * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+                - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
+    let t_24e5c = gmo.t_6c290
+            * (gmo.t_488ea
+                    * gmo.t_82e3f
+                    * (t_16ab9 + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
+        - gmo.t_8b23c
+            * (gmo.t_a1dec
+                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                        + t_16ab9 * gmo.sin_theta)
+                + gmo.cos_theta * gmo.t_82e3f);
     let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+    let t_a0bbf = t_16ab9 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
         + gmo.t_488ea
-            * gmo.t_67896
-            * gmo.t_8b23c
-            * gmo.sin_phi
-            * gmo.t_a1dec
-            * gmo.cos_phi
-            * t_b785a
             * gmo.t_e6321
-        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
-        - gmo.t_488ea
-            * gmo.t_6c290
-            * gmo.cos_theta
-            * gmo.t_82e3f
-            * gmo.sin_phi
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
+                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
-    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
-        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_b15f3 = t_08f12
+            * (gmo.t_82e3f * gmo.t_8b23c
+                + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * t_b785a * t_67896_sq
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_b785a
-        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e6321
-        + gmo.cos_theta
-            * gmo.t_82e3f
-            * t_488ea_sq
+    let t_d6ac3 = gmo.t_82e3f
+            * gmo.t_8b23c
+            * (gmo.sin_theta * t_b785a * t_67896_sq
+                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a)
+        + t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta);
+    let t_ff47e = gmo.t_6c290
+            * (t_16ab9 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
+                + gmo.t_82e3f
+                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
+                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0)))
+        + gmo.t_82e3f
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
-            * t_b785a
             * gmo.t_e6321
-        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e6321
-        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_488ea
-            * gmo.t_67896
-            * gmo.t_82e3f
-            * gmo.t_8b23c
-            * gmo.sin_phi
-            * gmo.sin_theta
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
-    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            * (gmo.cos_theta * t_488ea_sq * t_b785a
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a);
+    let t_83733 = (t_08f12 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
             + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
-            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
             - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
         * gmo.t_82e3f
         * gmo.sin_theta;
@@ -758,13 +684,10 @@ pub fn generalized_inertia_global(
         - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
     let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
     let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
-        + t_30bfb * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
-    let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
-        + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
+        + gmo.t_6c290 * (t_30bfb * gmo.t_67896 + gmo.t_488ea * t_d28ae);
+    let t_b8966 = gmo.t_82e3f * (t_24e5c * gmo.cos_theta + gmo.sin_theta * t_a0bbf)
         + gmo.t_a1dec * t_ff47e;
-    let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
-        + t_30bfb * gmo.cos_theta * gmo.t_a1dec
+    let t_e3b03 = gmo.t_a1dec * (gmo.sin_theta * t_d28ae + t_30bfb * gmo.cos_theta)
         + t_16ab9 * t_82e3f_sq;
     let t_3c3a5 = t_5662f * gmo.cos_theta * gmo.t_82e3f
         + t_086b4 * gmo.t_67896 * gmo.t_6c290
@@ -777,96 +700,80 @@ pub fn generalized_inertia_global(
     let t_86a5d = gmo.t_488ea * gmo.t_6c290 * t_b8966
         + gmo.t_16a23 * t_274bc
         + gmo.t_82e3f * gmo.sin_theta * t_c00f7;
-    let t_88450 = gmo.cos_theta * t_e3b03
-        + t_08643 * gmo.t_82e3f * gmo.sin_theta
-        - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec;
+    let t_88450 = gmo.cos_theta * t_e3b03 + gmo.t_82e3f * gmo.sin_theta * (t_08643 - gmo.t_a1dec);
     let t_8a238 = gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c;
-    let t_b681d = t_08643 * gmo.cos_theta * gmo.t_82e3f
-        - gmo.sin_theta * t_e3b03
-        - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec;
+    let t_b681d = gmo.cos_theta * gmo.t_82e3f * (t_08643 - gmo.t_a1dec) - gmo.sin_theta * t_e3b03;
     let t_feaf0 = t_274bc * gmo.t_bd797
         + gmo.cos_theta * gmo.t_82e3f * t_c00f7
         + gmo.t_67896 * gmo.t_6c290 * t_b8966;
     let t_63d0c = t_0254e
-        + t_08f12 * w[4] * gmo.t_37ee7 * gmo.sin_theta
-        + gmo.t_488ea * gmo.t_a7c6d * gmo.t_b09c8 * w[3]
-        + gmo.t_3ddcd * gmo.t_488ea * gmo.t_b09c8 * w[3]
+        + w[3]
+            * (gmo.t_b09c8 * (gmo.t_488ea * (gmo.t_a7c6d + gmo.t_3ddcd) - gmo.t_67896 * (gmo.t_f4474 + gmo.t_5b58a))
+                - t_3c3a5 * gmo.t_ed6ce
+                - gmo.t_ca15d * t_d1c18
+                - t_475f5 * gmo.t_af45b
+                - gmo.t_54f07 * t_ae1e6
+                - gmo.t_3f092 * t_8a238
+                - t_821b2 * gmo.t_aa088)
+        + t_08f12 * w[4] * (gmo.t_37ee7 * gmo.sin_theta - gmo.cos_theta * gmo.t_bc4fd)
         + t_d1f4a
-        + t_f4004
-        - gmo.t_67896 * gmo.t_b09c8 * w[3] * gmo.t_f4474
-        - t_3c3a5 * w[3] * gmo.t_ed6ce
-        - gmo.t_ca15d * w[3] * t_d1c18
-        - gmo.t_5b58a * gmo.t_67896 * gmo.t_b09c8 * w[3]
-        - t_475f5 * gmo.t_af45b * w[3]
-        - gmo.t_54f07 * t_ae1e6 * w[3]
-        - t_08f12 * w[4] * gmo.cos_theta * gmo.t_bc4fd
-        - gmo.t_3f092 * t_8a238 * w[3]
-        - t_821b2 * gmo.t_aa088 * w[3];
+        + t_f4004;
     let t_7a577 = t_0254e
-        + t_371af * gmo.t_9387e * gmo.t_b09c8 * p.Iim113 * w[3]
-        + t_371af * p.Iim213 * gmo.t_9387e * gmo.t_b09c8 * w[3]
+        + w[3]
+            * (gmo.t_9387e
+                    * (t_371af * gmo.t_b09c8 * (p.Iim113 + p.Iim213)
+                        - gmo.t_488ea * gmo.t_c468b * t_f9f94)
+                - t_965d8 * (gmo.t_8de79 + gmo.t_3cfb7)
+                - gmo.t_348e5 * t_ea6df
+                - t_80fe4 * (gmo.t_e28f2 + gmo.t_55695)
+                - gmo.t_3274b * t_642c9
+                - gmo.t_18599 * t_86a5d
+                - gmo.t_13065 * t_3b6cd
+                - gmo.t_2da35 * t_feaf0)
         + t_d1f4a
         + t_f4004
-        - w[4] * t_88450 * gmo.t_a18b2
-        - w[4] * t_6614c * gmo.t_d9f4d
-        - gmo.t_8de79 * t_965d8 * w[3]
-        - gmo.t_348e5 * w[3] * t_ea6df
-        - gmo.t_488ea * gmo.t_9387e * gmo.t_c468b * w[3] * t_f9f94
-        - t_80fe4 * w[3] * gmo.t_e28f2
-        - gmo.t_3274b * t_642c9 * w[3]
-        - gmo.t_18599 * t_86a5d * w[3]
-        - gmo.t_3cfb7 * t_965d8 * w[3]
-        - gmo.t_13065 * t_3b6cd * w[3]
-        - gmo.t_55695 * t_80fe4 * w[3]
-        - w[4] * gmo.t_a7e0e * t_b681d
-        - gmo.t_2da35 * w[3] * t_feaf0;
-    let t_bc753 = w[4] * gmo.inv_Mos * gmo.t_4407a.powi(2) * barrel_unbalance_sq
-        + gmo.t_3cfb7 * gmo.t_488ea * gmo.t_b09c8 * w[3]
-        + gmo.t_b5017.powi(2) * gmo.inv_MMS * w[3] * shaft_unbalance_sq
-        + w[3] * p.Ims33
-        + gmo.t_488ea * gmo.t_8de79 * gmo.t_b09c8 * w[3]
-        + w[4] * gmo.inv_Mos * gmo.t_9fa20.powi(2) * barrel_unbalance_sq
-        + gmo.inv_MMS * w[3] * shaft_unbalance_sq * gmo.t_c3c8c.powi(2)
-        + w[4] * gmo.inv_Mos * barrel_unbalance_sq * gmo.t_49a87.powi(2)
-        + t_08f12 * w[4] * gmo.sin_theta * gmo.t_a7e0e
-        - gmo.t_348e5 * w[3] * t_d1c18
-        - gmo.t_2da35 * t_3c3a5 * w[3]
-        - gmo.t_55695 * gmo.t_67896 * gmo.t_b09c8 * w[3]
-        - gmo.t_67896 * gmo.t_b09c8 * w[3] * gmo.t_e28f2
-        - t_08f12 * w[4] * gmo.cos_theta * gmo.t_a18b2
-        - t_821b2 * gmo.t_c468b * w[3]
-        - gmo.t_3274b * t_8a238 * w[3]
-        - gmo.t_18599 * t_475f5 * w[3]
-        - gmo.t_13065 * t_ae1e6 * w[3];
-    let t_d8044 = gmo.t_e8352.powi(2) * p.Mim2 * w[3]
-        + gmo.t_757fc.powi(2) * p.Mim2 * w[3]
-        + w[6] * p.MAC * gmo.t_4f855.powi(2)
-        + p.MRAM * gmo.t_950c9.powi(2) * w[6]
-        + p.Mvp * w[6] * p.rvpz.powi(2)
-        + w[4] * p.Mos * gmo.t_c551c.powi(2)
-        + w[4] * gmo.inv_Mos * gmo.t_48fd9.powi(2) * barrel_unbalance_sq
-        + p.Ivp11 * w[6]
-        + gmo.t_9d64f.powi(2) * w[6] * p.MAC
-        + p.Mim1 * gmo.t_e6321.powi(2) * p.rim1z.powi(2) * w[3]
-        + p.MRAM * w[6] * gmo.t_db6a5.powi(2)
-        + t_9a5cd
-        + w[4] * gmo.t_b94d3.powi(2) * p.Mos
-        + p.Mc2 * gmo.L_KI.powi(2) * w[3]
-        - gmo.t_19d07 * t_371af * w[3]
-        - w[4] * t_6614c * gmo.t_abf16
-        - gmo.t_5b58a * t_80fe4 * w[3]
-        - w[4] * t_88450 * gmo.t_bc4fd
-        - gmo.t_3ddcd * t_965d8 * w[3]
-        - t_371af * w[3] * gmo.t_dbca2
-        - t_965d8 * gmo.t_a7c6d * w[3]
-        - gmo.t_488ea * gmo.t_9387e * gmo.t_aa088 * w[3] * t_f9f94
-        - gmo.t_3f092 * t_642c9 * w[3]
-        - w[3] * gmo.t_ed6ce * t_feaf0
-        - t_86a5d * gmo.t_af45b * w[3]
-        - t_80fe4 * w[3] * gmo.t_f4474
-        - w[4] * gmo.t_37ee7 * t_b681d
-        - gmo.t_ca15d * w[3] * t_ea6df
-        - t_3b6cd * gmo.t_54f07 * w[3];
+        - w[4] * (t_88450 * gmo.t_a18b2 + t_6614c * gmo.t_d9f4d + gmo.t_a7e0e * t_b681d);
+    let t_bc753 = w[4]
+            * (barrel_unbalance_sq
+                    * (gmo.inv_Mos * gmo.t_4407a.powi(2)
+                        + gmo.inv_Mos * gmo.t_9fa20.powi(2)
+                        + gmo.inv_Mos * gmo.t_49a87.powi(2))
+                + t_08f12 * (gmo.sin_theta * gmo.t_a7e0e - gmo.cos_theta * gmo.t_a18b2))
+        + w[3]
+            * (gmo.t_b09c8 * (gmo.t_488ea * (gmo.t_3cfb7 + gmo.t_8de79) - gmo.t_67896 * (gmo.t_55695 + gmo.t_e28f2))
+                + shaft_unbalance_sq * (gmo.t_b5017.powi(2) * gmo.inv_MMS + gmo.inv_MMS * gmo.t_c3c8c.powi(2))
+                + p.Ims33
+                - gmo.t_348e5 * t_d1c18
+                - gmo.t_2da35 * t_3c3a5
+                - t_821b2 * gmo.t_c468b
+                - gmo.t_3274b * t_8a238
+                - gmo.t_18599 * t_475f5
+                - gmo.t_13065 * t_ae1e6);
+    let t_d8044 = w[3]
+            * (p.Mim2 * (gmo.t_e8352.powi(2) + gmo.t_757fc.powi(2))
+                + p.Mim1 * gmo.t_e6321.powi(2) * p.rim1z.powi(2)
+                + p.Mc2 * gmo.L_KI.powi(2)
+                - t_371af * (gmo.t_19d07 + gmo.t_dbca2)
+                - t_80fe4 * (gmo.t_5b58a + gmo.t_f4474)
+                - t_965d8 * (gmo.t_3ddcd + gmo.t_a7c6d)
+                - gmo.t_488ea * gmo.t_9387e * gmo.t_aa088 * t_f9f94
+                - gmo.t_3f092 * t_642c9
+                - gmo.t_ed6ce * t_feaf0
+                - t_86a5d * gmo.t_af45b
+                - gmo.t_ca15d * t_ea6df
+                - t_3b6cd * gmo.t_54f07)
+        + w[4]
+            * (p.Mos * (gmo.t_c551c.powi(2) + gmo.t_b94d3.powi(2))
+                + gmo.inv_Mos * gmo.t_48fd9.powi(2) * barrel_unbalance_sq
+                - t_6614c * gmo.t_abf16
+                - t_88450 * gmo.t_bc4fd
+                - gmo.t_37ee7 * t_b681d)
+        + w[6]
+            * (p.MAC * (gmo.t_4f855.powi(2) + gmo.t_9d64f.powi(2))
+                + p.MRAM * (gmo.t_950c9.powi(2) + gmo.t_db6a5.powi(2))
+                + p.Mvp * p.rvpz.powi(2)
+                + p.Ivp11)
+        + t_9a5cd;
     [t_bc753, t_63d0c, t_7a577, t_d8044]
 }
 /// Dynamics `generalized slots global`.
@@ -875,7 +782,7 @@ pub fn generalized_inertia_global(
 /// the non-ideal components of its reaction slice, a row per slot and a column per coordinate: the
 /// forces' derivatives with respect to the slots.
 ///
-/// From `dynamics generalized slots global`. Operations: 1095.
+/// From `dynamics generalized slots global`. Operations: 1003.
 #[must_use]
 pub fn generalized_slots_global(
     p: &crate::Params,
@@ -917,55 +824,65 @@ pub fn generalized_slots_global(
     let t_f943a = -(gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_131bc = p.Ry.powi(2) + gmo.L_KI.powi(2) + 2.0 * p.Ry * gmo.cos_theta * gmo.L_KI;
-    let t_9a889 = -(w[8] * (p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b + p.shaft_unbalance * gmo.inv_MMS * gmo.t_c3c8c));
+    let t_9a889 = -(w[8] * (p.shaft_unbalance * (gmo.inv_MMS * gmo.t_a8c0b + gmo.inv_MMS * gmo.t_c3c8c)));
     let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + cos_phi_sq);
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(p.Ry + t_60f7c) } else { half_theta };
     let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
     let t_17c41 = Lim - p.IP;
-    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * t_b785a)
-        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq
-        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * t_b785a;
+    let t_5662f = -(gmo.t_67896
+            * (gmo.t_16a23 * gmo.t_488ea * gmo.t_8b23c * t_b785a
+                + gmo.t_56769 * gmo.t_6c290 * t_b785a))
+        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
     let t_8ed64 = if abs_cv_offset > 0.0 {
         -(p.Ry * gmo.L_KI * gmo.sin_theta / t_131bc.sqrt())
     } else {
         -(p.Ry * half_theta.sin())
     };
-    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * t_b785a
-        - gmo.t_488ea * gmo.t_67896 * t_9387e_sq * gmo.sin_phi * t_b785a;
-    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_9387e * gmo.t_e6321;
-    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * gmo.t_e6321
-        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_bd5ba = gmo.t_488ea
+            * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+                - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
+    let t_c6c2f = gmo.t_488ea
+            * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
+    let t_cf7f9 = gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_9387e
+                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
     let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
     let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
         + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * (gmo.t_67896 * gmo.t_748d1 * gmo.t_e6321
-                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
-            * gmo.t_9387e
-        + (-(gmo.t_488ea * gmo.t_748d1 * gmo.t_e6321)
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a * gmo.t_e6321)
+            * ((gmo.t_e6321
+                            * (gmo.t_67896 * gmo.t_748d1
+                                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
+                    * gmo.t_9387e
+                - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+        + (-(gmo.t_488ea
+                    * gmo.t_e6321
+                    * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)))
             * gmo.t_67896
-            * gmo.t_9387e
-        - gmo.t_488ea * gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321;
+            * gmo.t_9387e;
     let t_b582f = gmo.t_69026 * t_cf7f9
-        + t_9387e_sq * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
+        + gmo.cos_phi
+            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
+                - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
     let t_c00f7 = gmo.t_16a23
-            * (gmo.t_67896 * gmo.t_6c290 * gmo.t_e6321
-                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321)
-        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                - gmo.t_488ea * gmo.t_6c290 * gmo.t_e6321)
+            * (gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_6c290
+                        + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + (gmo.t_488ea
+                    * gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290))
             * gmo.t_bd797
         + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * gmo.t_e6321)
-                - cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a * gmo.t_e6321)
-        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.t_e6321
-                + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+            * (-(gmo.t_e6321
+                    * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
+                        + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a)))
+        + (gmo.t_e6321
+                    * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+                        + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a))
             * gmo.cos_phi;
     let t_0509e = gmo.t_67896 * t_96d1d;
     let t_31a56 = t_3c0af * gmo.t_9387e;
@@ -988,110 +905,73 @@ pub fn generalized_slots_global(
     };
     let t_0c6b5 = t_08f12 * w[8] * gmo.sin_theta;
     let t_b2ec3 = -(t_08f12 * w[8] * gmo.cos_theta);
-    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * t_b785a
-        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a;
-    let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
-        + gmo.t_488ea
-            * gmo.t_6c290
-            * gmo.t_82e3f
-            * gmo.sin_phi
-            * gmo.sin_theta
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
-        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a * gmo.t_e6321
-        - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
-        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
+    let t_03c80 = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
+        + gmo.t_67896
+            * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+                - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
+    let t_24e5c = gmo.t_6c290
+            * (gmo.t_488ea
+                    * gmo.t_82e3f
+                    * (t_16ab9 + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
+        - gmo.t_8b23c
+            * (gmo.t_a1dec
+                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                        + t_16ab9 * gmo.sin_theta)
+                + gmo.cos_theta * gmo.t_82e3f);
     let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+    let t_a0bbf = t_16ab9 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
         + gmo.t_488ea
-            * gmo.t_67896
-            * gmo.t_8b23c
-            * gmo.sin_phi
-            * gmo.t_a1dec
-            * gmo.cos_phi
-            * t_b785a
             * gmo.t_e6321
-        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
-        - gmo.t_488ea
-            * gmo.t_6c290
-            * gmo.cos_theta
-            * gmo.t_82e3f
-            * gmo.sin_phi
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
+                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
-    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
-        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_b15f3 = t_08f12
+            * (gmo.t_82e3f * gmo.t_8b23c
+                + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * t_b785a * t_67896_sq
-        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_b785a
-        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
-    let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
-        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e6321
-        + gmo.cos_theta
-            * gmo.t_82e3f
-            * t_488ea_sq
+    let t_d6ac3 = gmo.t_82e3f
+            * gmo.t_8b23c
+            * (gmo.sin_theta * t_b785a * t_67896_sq
+                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a)
+        + t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta);
+    let t_ff47e = gmo.t_6c290
+            * (t_16ab9 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
+                + gmo.t_82e3f
+                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
+                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0)))
+        + gmo.t_82e3f
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
-            * t_b785a
             * gmo.t_e6321
-        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e6321
-        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
-        - gmo.t_488ea
-            * gmo.t_67896
-            * gmo.t_82e3f
-            * gmo.t_8b23c
-            * gmo.sin_phi
-            * gmo.sin_theta
-            * gmo.cos_phi
-            * t_b785a
-            * gmo.t_e6321
-        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
-        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
+            * (gmo.cos_theta * t_488ea_sq * t_b785a
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a);
     let t_3369f = -(w[8]
-        * (gmo.t_4407a * gmo.inv_Mos * p.barrel_unbalance
-            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.sin_theta * p.barrel_unbalance));
-    let t_50ad7 = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * t_c3f30
-            + gmo.cos_theta * gmo.t_82e3f * t_c3f30
-            + gmo.cos_theta * gmo.t_a1dec * t_e2edd
-            - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * t_e2edd)
+        * (p.barrel_unbalance * (gmo.t_4407a * gmo.inv_Mos - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.sin_theta)));
+    let t_50ad7 = (t_16ab9 * gmo.sin_theta * (gmo.t_a1dec * t_c3f30 - gmo.t_82e3f * t_e2edd)
+            + gmo.cos_theta * (gmo.t_82e3f * t_c3f30 + gmo.t_a1dec * t_e2edd))
         * gmo.inv_Mos
         * p.barrel_unbalance;
     let t_7470f = gmo.inv_Mos
-        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * t_c3f30
-            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * t_e2edd
-            - gmo.sin_theta * gmo.t_a1dec * t_e2edd
-            - gmo.t_82e3f * gmo.sin_theta * t_c3f30)
+        * (t_16ab9 * gmo.cos_theta * (gmo.t_a1dec * t_c3f30 - gmo.t_82e3f * t_e2edd)
+            - gmo.sin_theta * (gmo.t_a1dec * t_e2edd + gmo.t_82e3f * t_c3f30))
         * p.barrel_unbalance;
-    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+    let t_83733 = (t_08f12 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
             + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
-            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
             - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
         * gmo.t_82e3f
         * gmo.sin_theta;
     let t_c97a8 = -(w[8]
-        * (gmo.inv_Mos * gmo.t_9fa20 * p.barrel_unbalance
-            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.cos_theta * p.barrel_unbalance));
+        * (p.barrel_unbalance * (gmo.inv_Mos * gmo.t_9fa20 - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.cos_theta)));
     let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
         - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
     let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
     let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
-        + t_30bfb * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
-    let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
-        + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
+        + gmo.t_6c290 * (t_30bfb * gmo.t_67896 + gmo.t_488ea * t_d28ae);
+    let t_b8966 = gmo.t_82e3f * (t_24e5c * gmo.cos_theta + gmo.sin_theta * t_a0bbf)
         + gmo.t_a1dec * t_ff47e;
-    let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
-        + t_30bfb * gmo.cos_theta * gmo.t_a1dec
+    let t_e3b03 = gmo.t_a1dec * (gmo.sin_theta * t_d28ae + t_30bfb * gmo.cos_theta)
         + t_16ab9 * t_82e3f_sq;
     let t_008cf = gmo.cos_theta * t_e3b03;
     let t_7501a = -(gmo.sin_theta * t_e3b03);
@@ -1104,19 +984,15 @@ pub fn generalized_slots_global(
     let t_c35ba = t_274bc * gmo.t_bd797
         + gmo.t_488ea * t_96d1d
         + gmo.cos_theta * gmo.t_82e3f * t_c00f7
-        + gmo.t_67896 * gmo.t_6c290 * t_b8966
-        + gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321
-        - t_3c0af * gmo.t_67896 * gmo.t_748d1;
-    let t_dd099 = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321
-        + gmo.t_488ea * gmo.t_6c290 * t_b8966
+        + gmo.t_67896 * (gmo.t_6c290 * t_b8966 + gmo.t_748d1 * (gmo.t_9387e * gmo.t_e6321 - t_3c0af));
+    let t_dd099 = gmo.t_488ea * (gmo.t_748d1 * (gmo.t_9387e * gmo.t_e6321 - t_3c0af) + gmo.t_6c290 * t_b8966)
         + gmo.t_16a23 * t_274bc
         + gmo.t_82e3f * gmo.sin_theta * t_c00f7
-        - t_3c0af * gmo.t_488ea * gmo.t_748d1
         - gmo.t_67896 * t_96d1d;
     let t_223ff = -(w[8] * t_b681d);
     let t_278bb = gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_b681d;
     let t_787d0 = -(w[8] * t_88450);
-    let t_8956b = -(w[8] * (-1.0 + t_82e3f_sq + t_ebd81));
+    let t_8956b = -(w[8] * (t_82e3f_sq + t_ebd81 - 1.0));
     let t_fd433 = -(gmo.t_3ef71 * gmo.inv_Mos * t_88450 * p.barrel_unbalance);
     [
         [t_9a889, 0.0],
@@ -1124,7 +1000,7 @@ pub fn generalized_slots_global(
         [t_9a889, 0.0],
         [t_ebaa1, 0.0],
         [
-            -(w[8] * (-(p.shaft_unbalance * gmo.inv_MMS * gmo.t_c3c8c) - p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b)),
+            -(w[8] * (-(p.shaft_unbalance * (gmo.inv_MMS * gmo.t_c3c8c + gmo.inv_MMS * gmo.t_a8c0b)))),
             0.0,
         ],
         [
@@ -1137,26 +1013,19 @@ pub fn generalized_slots_global(
         [
             -(w[8]
                 * (gmo.sin_phi * t_bd5ba
-                    + t_3f00e * gmo.t_67896 * gmo.t_9387e
-                    - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi)),
+                    + gmo.t_9387e * (t_3f00e * gmo.t_67896 - gmo.t_488ea * gmo.t_69026 * gmo.cos_phi))),
             -(w[8] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)),
         ],
         [
-            -(w[8] * (-1.0 + t_69026_sq + t_3f00e * gmo.t_488ea * gmo.t_9387e)),
+            -(w[8] * (t_69026_sq + t_3f00e * gmo.t_488ea * gmo.t_9387e - 1.0)),
             -(w[8] * gmo.t_488ea * gmo.t_9387e * t_f9f94),
         ],
         [
             0.0,
-            -((-(p.rim1z * gmo.t_67896 * t_965d8) - gmo.t_488ea * p.rim1z * t_80fe4) * w[8]),
+            -((-(p.rim1z * (gmo.t_67896 * t_965d8 + gmo.t_488ea * t_80fe4))) * w[8]),
         ],
-        [
-            0.0,
-            -(w[8] * (t_371af * p.rim1z * gmo.t_67896 - p.rim1z * gmo.t_67896 * gmo.t_e6321)),
-        ],
-        [
-            0.0,
-            -(w[8] * (t_371af * gmo.t_488ea * p.rim1z - gmo.t_488ea * p.rim1z * gmo.t_e6321)),
-        ],
+        [0.0, -(w[8] * (p.rim1z * gmo.t_67896 * (t_371af - gmo.t_e6321)))],
+        [0.0, -(w[8] * (gmo.t_488ea * p.rim1z * (t_371af - gmo.t_e6321)))],
         [
             -((t_3f00e * gmo.t_748d1
                     - gmo.cos_phi * t_bd5ba
@@ -1166,10 +1035,9 @@ pub fn generalized_slots_global(
         ],
         [
             -(w[8]
-                * (gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi
+                * (gmo.t_488ea * (gmo.t_69026 * gmo.t_9387e * gmo.cos_phi - gmo.t_b09c8)
                     - t_3f00e * gmo.t_67896 * gmo.t_9387e
-                    - gmo.sin_phi * t_bd5ba
-                    - gmo.t_488ea * gmo.t_b09c8)),
+                    - gmo.sin_phi * t_bd5ba)),
             -(w[8]
                 * (t_4b348
                     + t_66693
@@ -1182,7 +1050,7 @@ pub fn generalized_slots_global(
             -((t_0509e + t_84368 + t_f943a - gmo.t_488ea * gmo.t_9387e * t_f9f94) * w[8]),
         ],
         [
-            -(w[8] * (gmo.t_488ea * gmo.t_b09c8 * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896 * gmo.t_b09c8)),
+            -(w[8] * (gmo.t_b09c8 * (gmo.t_488ea * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896))),
             -(w[8] * (gmo.t_1e2d9 * t_80fe4 - t_965d8 * gmo.t_de4c4)),
         ],
         [
@@ -1227,10 +1095,7 @@ pub fn generalized_slots_global(
             -(w[8] * t_dd099),
         ],
         [
-            -(w[8]
-                * (t_42da9
-                    - t_08f12 * gmo.t_7e429 * gmo.sin_theta
-                    - t_08f12 * gmo.t_15efb * gmo.cos_theta)),
+            -(w[8] * (t_42da9 - t_08f12 * (gmo.t_7e429 * gmo.sin_theta + gmo.t_15efb * gmo.cos_theta))),
             -((gmo.t_7e429 * t_b681d + t_a2974 - gmo.t_15efb * t_88450) * w[8]),
         ],
         [
@@ -1279,10 +1144,7 @@ pub fn generalized_slots_global(
                     - gmo.t_488ea * gmo.t_6c290 * t_b8966)),
         ],
         [
-            -((t_42da9
-                    - t_08f12 * gmo.t_4cf00 * gmo.sin_theta
-                    - t_08f12 * gmo.cos_theta * gmo.t_e0cea)
-                * w[8]),
+            -((t_42da9 - t_08f12 * (gmo.t_4cf00 * gmo.sin_theta + gmo.cos_theta * gmo.t_e0cea)) * w[8]),
             -((t_a2974 + gmo.t_4cf00 * t_b681d - t_88450 * gmo.t_e0cea) * w[8]),
         ],
         [
@@ -1307,10 +1169,7 @@ pub fn generalized_slots_global(
         [t_0c6b5, t_223ff],
         [t_b2ec3, t_787d0],
         [
-            -(w[8]
-                * (t_42da9
-                    - t_08f12 * gmo.t_29ea4 * gmo.sin_theta
-                    - t_08f12 * gmo.cos_theta * gmo.t_ddce7)),
+            -(w[8] * (t_42da9 - t_08f12 * (gmo.t_29ea4 * gmo.sin_theta + gmo.cos_theta * gmo.t_ddce7))),
             -(w[8] * (gmo.t_29ea4 * t_b681d + t_a2974 - t_88450 * gmo.t_ddce7)),
         ],
         [
@@ -1335,10 +1194,7 @@ pub fn generalized_slots_global(
         [t_0c6b5, t_223ff],
         [t_b2ec3, t_787d0],
         [
-            -(w[8]
-                * (t_42da9
-                    - t_08f12 * gmo.cos_theta * gmo.t_833e6
-                    - t_08f12 * gmo.t_37bf3 * gmo.sin_theta)),
+            -(w[8] * (t_42da9 - t_08f12 * (gmo.cos_theta * gmo.t_833e6 + gmo.t_37bf3 * gmo.sin_theta))),
             -(w[8] * (t_a2974 + gmo.t_37bf3 * t_b681d - gmo.t_833e6 * t_88450)),
         ],
         [
@@ -1371,7 +1227,7 @@ pub fn generalized_slots_global(
 /// The partial velocity of `input_torque`, `ram_force` along its component, per coordinate, row by
 /// row: its generalized force is its reaction times these.
 ///
-/// From `dynamics drive factors`. Operations: 53.
+/// From `dynamics drive factors`. Operations: 49.
 #[must_use]
 pub fn drive_factors(p: &crate::Params, q: &crate::Coords) -> [[f64; 2]; 2] {
     let theta = q.theta[0];
@@ -1385,13 +1241,15 @@ pub fn drive_factors(p: &crate::Params, q: &crate::Coords) -> [[f64; 2]; 2] {
     let gamma8 = -(t_f360f / p.Lac).asin();
     let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
     let t_9ec79 = gamma8 - p.eps;
-    let t_99e60 = -((t_48cda * cos_alpha_y * t_9ec79.sin() * p.L3
-                - sin_theta * p.L3 * cos_gamma5
-                - cos_theta * p.L3 * sin_gamma5)
+    let t_99e60 = -((p.L3
+                    * (t_48cda * cos_alpha_y * t_9ec79.sin()
+                        - sin_theta * cos_gamma5
+                        - cos_theta * sin_gamma5))
             * p.eps.cos())
         - p.eps.sin()
-            * (t_48cda * cos_alpha_y * p.L3 * t_9ec79.cos()
-                + sin_theta * p.L3 * sin_gamma5
-                - cos_theta * p.L3 * cos_gamma5);
+            * (p.L3
+                    * (t_48cda * cos_alpha_y * t_9ec79.cos()
+                        + sin_theta * sin_gamma5
+                        - cos_theta * cos_gamma5));
     [[1.0, 0.0], [0.0, t_99e60]]
 }

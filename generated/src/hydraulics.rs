@@ -7,7 +7,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 289.
+/// From `family i / hydraulics rates over i`. Operations: 287.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -59,8 +59,9 @@ pub fn family_i_rates(
     };
     let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
     let Q_D = uf[1] * pre.t_45daf * t_679bd * p.Cd;
-    let P_throttling = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
-        + t_1f790 * uf[1] * pre.t_45daf * t_679bd * p.Cd;
+    let P_throttling = pre.t_45daf
+            * p.Cd
+            * (t_3c2f9 * uf[0] * t_c94f0 + t_1f790 * uf[1] * t_679bd);
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -254,7 +255,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 1160.
+/// From `family i / hydraulics jacobian over i`. Operations: 1112.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -279,7 +280,7 @@ pub fn family_i_jacobian(
     let inv_A_port = 1.0 / A_port;
     let t_c754e = pre.minus_p_vap + xf[0];
     let t_a6fb9 = pre.inv_dp_vap * t_c754e;
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
     let phi_bi = t_bf276 + pre.phi_b;
     let t_29aa2 = (-(pre.inv_dp_vap * t_c754e)).exp();
     let phi_i = phi + t_bf276;
@@ -310,7 +311,7 @@ pub fn family_i_jacobian(
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let t_4983b = t_f021f.powi(2)
@@ -363,21 +364,18 @@ pub fn family_i_jacobian(
     let sign_t_1f790_sq = sign_t_1f790.powi(2);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
     let t_3f4f3 = if pre.t_906eb > 0.0 {
-        let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
+        let t_32537 = p.r * (pre.t_34a92 * pre.sin_theta * sin_phi_bi - theta_d * pre.cos_theta * cos_phi_bi)
             + pre.t_aba6c
-            + pre.t_f670a
-            - theta_d * pre.cos_theta * cos_phi_bi * p.r;
+            + pre.t_f670a;
         let t_e8005 = pre.t_269b7
             + pre.t_3c8eb
-            + theta_d * pre.sin_theta * cos_phi_bi * p.r
-            + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
+            + p.r * (theta_d * pre.sin_theta * cos_phi_bi + pre.t_34a92 * pre.cos_theta * sin_phi_bi)
             + pre.t_a7a95
             - sin_phi_i * phi_d * p.R;
         let t_b6cce = 2.0
                 * (t_32537 * pre.cos_theta
                     - pre.sin_theta * t_e8005
-                    - theta_d * w_E_3 * pre.sin_theta
-                    - theta_d * pre.cos_theta * w_E_2)
+                    - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2))
                 * t_f021f
             - 2.0 * t_32537 * w_E_3
             - 2.0
@@ -387,10 +385,9 @@ pub fn family_i_jacobian(
                     - cos_phi_i * phi_d * p.R)
                 * w_E_1
             - 2.0 * w_E_2 * t_e8005;
-        theta_d * w_E_3 * pre.sin_theta
+        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
             + 0.5 * t_b6cce / t_4983b.sqrt()
             + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
             - t_32537 * pre.cos_theta
     } else {
         let t_81a0f = 2.0
@@ -398,17 +395,16 @@ pub fn family_i_jacobian(
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                     - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-            + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            + pre.t_3ae81
+                * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
+                    - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
                 * pre.R_sq
-            + pre.t_e69ad
-            - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+            + pre.t_e69ad;
         pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
     let inv_t_c87ed = 1.0 / t_c87ed;
     let inv_sqrt_abs_t_c94f0 = 1.0 / abs_t_c94f0.sqrt();
@@ -442,42 +438,40 @@ pub fn family_i_jacobian(
     let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
     let sign_t_7cd43 = crate::sign(t_7cd43);
     let sign_t_3a736 = crate::sign(t_3a736);
-    let Q_bore = std::f64::consts::PI * p.rp * own.h_bore * t_c3293
-        + 0.5235987755982988
-            * (t_6cf15 + p.p_vap + pre.minus_p_case)
-            * p.rp
-            * pre.inv_L_bore
-            * pre.inv_nu_oil
-            * pre.t_b9144
-            * pre.inv_rho
-            * h_bore_cube;
+    let Q_bore = p.rp
+            * (std::f64::consts::PI * own.h_bore * t_c3293
+                + 0.5235987755982988
+                    * (t_6cf15 + p.p_vap + pre.minus_p_case)
+                    * pre.inv_L_bore
+                    * pre.inv_nu_oil
+                    * pre.t_b9144
+                    * pre.inv_rho
+                    * h_bore_cube);
     let t_67b75 = (-(p.eta_b0 * t_b290a.abs())).exp();
     let inv_V = 1.0 / V;
     let t_f7b5c = (-t_80ad2.abs()).exp();
     let t_0449a = (-t_7cd43.abs()).exp();
     let t_13f6d = pre.t_2fef1 * t_67b75;
     let t_340b9 = if p.p_lam > 0.0 {
-        0.5 * t_2b16f * p.dp_vap * t_c94f0_sq * t_a8cdf
-            - t_2b16f * p.dp_vap * t_c42de
+        t_2b16f * p.dp_vap * (0.5 * t_c94f0_sq * t_a8cdf - t_c42de)
     } else {
         -(0.5 * t_2b16f * inv_sqrt_abs_t_c94f0 * p.dp_vap * sign_t_c94f0_sq)
     };
     let t_4b71e = if p.p_lam > 0.0 {
-        pre.t_733f7 * t_92486 - 0.5 * pre.t_733f7 * t_1f790_sq * t_e7641
+        pre.t_733f7 * (t_92486 - 0.5 * t_1f790_sq * t_e7641)
     } else {
         0.5 * sign_t_1f790_sq * pre.t_733f7 * inv_sqrt_abs_t_1f790
     };
     let t_82966 = 1.0 + t_f7b5c;
     let t_8e46f = (-t_3a736.abs()).exp();
     let t_90f61 = if p.p_lam > 0.0 {
-        pre.t_a96a6 * t_c42de - 0.5 * t_c94f0_sq * t_a8cdf * pre.t_a96a6
+        pre.t_a96a6 * (t_c42de - 0.5 * t_c94f0_sq * t_a8cdf)
     } else {
         0.5 * inv_sqrt_abs_t_c94f0 * pre.t_a96a6 * sign_t_c94f0_sq
     };
     let t_97efe = (-t_bd965.abs()).exp();
     let t_bea0f = if p.p_lam > 0.0 {
-        0.5 * t_2b16f * p.dp_vap * t_1f790_sq * t_e7641
-            - t_2b16f * t_92486 * p.dp_vap
+        t_2b16f * p.dp_vap * (0.5 * t_1f790_sq * t_e7641 - t_92486)
     } else {
         -(0.5 * sign_t_1f790_sq * t_2b16f * inv_sqrt_abs_t_1f790 * p.dp_vap)
     };
@@ -492,10 +486,11 @@ pub fn family_i_jacobian(
     let t_ff41f = 1.0 + t_97efe;
     let inv_t_c2b9b = 1.0 / t_c2b9b;
     let inv_t_e7c45 = 1.0 / t_e7c45;
-    let t_7e6a0 = t_1f790 * uf[1] * pre.t_45daf * p.Cd * t_bea0f
-        + t_340b9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
-        - t_2b16f * uf[1] * pre.t_45daf * t_679bd * p.Cd * p.dp_vap
-        - t_2b16f * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.dp_vap;
+    let t_7e6a0 = pre.t_45daf
+            * p.Cd
+            * (t_1f790 * uf[1] * t_bea0f
+                + t_340b9 * uf[0] * t_c94f0
+                - t_2b16f * p.dp_vap * (uf[1] * t_679bd + t_3c2f9 * uf[0]));
     let t_5d596 = 1.0 - eta_v;
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
@@ -567,8 +562,7 @@ pub fn family_i_jacobian(
     let t_10e2f = 1.0 + (if t_dd1e8 > 0.0 { t_dd1e8 * t_f5146 } else { 0.0 });
     let inv_t_c1258_sq = 1.0 / t_c1258.powi(2);
     let t_5eecd = if t_43dd2 > 0.0 {
-        t_7a918 * t_b641f
-            - t_2b16f * t_43dd2 * pre.inv_n_air * inv_p_ * p.dp_vap * t_b641f
+        t_b641f * (t_7a918 - t_2b16f * t_43dd2 * pre.inv_n_air * inv_p_ * p.dp_vap)
     } else {
         0.0
     };
@@ -601,8 +595,7 @@ pub fn family_i_jacobian(
             } else {
                 0.0
             };
-            t_1e3dc * t_f5146
-                - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8 * t_f5146
+            t_f5146 * (t_1e3dc - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8)
         } else {
             0.0
         })
@@ -635,8 +628,7 @@ pub fn family_i_jacobian(
             } else {
                 0.0
             };
-            t_0a9e5 * t_56bf5
-                - t_0a9e5 * t_3bf6b * pre.inv_n_air * inv_t_9af89 * t_dd758
+            t_0a9e5 * (t_56bf5 - t_3bf6b * pre.inv_n_air * inv_t_9af89 * t_dd758)
         } else {
             0.0
         })
@@ -664,8 +656,7 @@ pub fn family_i_jacobian(
             } else {
                 0.0
             };
-            t_5305e * t_f5146
-                - pre.inv_n_air * t_6cc44 * inv_t_f3716 * t_dd1e8 * t_f5146
+            t_f5146 * (t_5305e - pre.inv_n_air * t_6cc44 * inv_t_f3716 * t_dd1e8)
         } else {
             0.0
         })
@@ -694,8 +685,7 @@ pub fn family_i_jacobian(
             } else {
                 0.0
             };
-            t_0a9e5 * t_1e518
-                - t_0a9e5 * t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758
+            t_0a9e5 * (t_1e518 - t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758)
         } else {
             0.0
         })
@@ -717,28 +707,28 @@ pub fn family_i_jacobian(
     let inv_compressibility = 1.0 / compressibility;
     let sign_m_port = crate::sign(m_port);
     let abs_m_port = m_port.abs();
-    let t_fb71f = t_3c0d9 * inv_t_c1258_sq * t_5eecd * t_c0985
-        - t_3c0d9
-            * inv_t_c1258
-            * (if t_43dd2 > 0.0 {
-                let t_49b14 = t_2b16f * pre.inv_n_air * p.dp_vap / p_.powi(2)
-                    + t_7a918 * t_86ea0 * p.air_solubility * pre.inv_p_atm / t_43dd2.powi(2)
-                    - (if t_80ad2 > 40.0 {
-                            0.0
-                        } else {
-                            if t_80ad2 < -40.0 {
-                                0.0
-                            } else {
-                                -(t_2b16f * t_4fb37 * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm / t_7ccfd.powi(2))
-                            }
-                        })
-                        * inv_t_43dd2
-                        * p.air_solubility
-                        * pre.inv_p_atm;
-                gas_c * t_49b14 + t_5d56f * t_5eecd
-            } else {
-                0.0
-            })
+    let t_fb71f = t_3c0d9
+            * (inv_t_c1258_sq * t_5eecd * t_c0985
+                - inv_t_c1258
+                    * (if t_43dd2 > 0.0 {
+                        let t_49b14 = t_2b16f * pre.inv_n_air * p.dp_vap / p_.powi(2)
+                            + p.air_solubility
+                                * (t_7a918 * t_86ea0 * pre.inv_p_atm / t_43dd2.powi(2)
+                                    - (if t_80ad2 > 40.0 {
+                                            0.0
+                                        } else {
+                                            if t_80ad2 < -40.0 {
+                                                0.0
+                                            } else {
+                                                -(t_2b16f * t_4fb37 * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm / t_7ccfd.powi(2))
+                                            }
+                                        })
+                                        * inv_t_43dd2
+                                        * pre.inv_p_atm);
+                        gas_c * t_49b14 + t_5d56f * t_5eecd
+                    } else {
+                        0.0
+                    }))
         - (if t_a6fb9 > 40.0 {
                 0.0
             } else {
@@ -758,45 +748,45 @@ pub fn family_i_jacobian(
             * (if t_f948e > 0.0 {
                 let t_32da9 = if p_ >= p.p_case { t_d014e } else { 0.0 };
                 t_3e76a
-                        * (if p.air_content > 0.0 {
-                            let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-                            let t_652cf = if t_bd965 > 40.0 {
-                                t_12e49
-                            } else {
-                                if t_bd965 < -40.0 {
-                                    0.0
+                        * ((if p.air_content > 0.0 {
+                                let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                                let t_652cf = if t_bd965 > 40.0 {
+                                    t_12e49
                                 } else {
-                                    (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
-                                        + t_32da9
-                                            * crate::sign(t_bd965)
-                                            * t_97efe
-                                            * p.air_solubility
-                                            * pre.inv_dX_air
-                                            * pre.inv_p_atm
-                                            / t_ff41f
-                                }
-                            };
-                            t_652cf * p.dX_air
-                        } else {
-                            0.0
-                        })
-                    - t_32da9 * t_3e76a * inv_t_c87ed * pre.inv_n_air * t_f948e
+                                    if t_bd965 < -40.0 {
+                                        0.0
+                                    } else {
+                                        (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
+                                            + t_32da9
+                                                * crate::sign(t_bd965)
+                                                * t_97efe
+                                                * p.air_solubility
+                                                * pre.inv_dX_air
+                                                * pre.inv_p_atm
+                                                / t_ff41f
+                                    }
+                                };
+                                t_652cf * p.dX_air
+                            } else {
+                                0.0
+                            })
+                            - t_32da9 * inv_t_c87ed * pre.inv_n_air * t_f948e)
             } else {
                 0.0
             })
             / t_a5bce.powi(2));
         t_4fff6
-            + Q_bore * inv_t_a5bce * p.rho * t_afc0b * pre.inv_B
-            + 0.5235987755982988
-                * p.rp
-                * t_2b16f
-                * pre.inv_L_bore
-                * inv_t_a5bce
-                * p.dp_vap
-                * pre.inv_nu_oil
-                * t_afc0b
-                * pre.t_b9144
-                * h_bore_cube
+            + t_afc0b
+                * (Q_bore * inv_t_a5bce * p.rho * pre.inv_B
+                    + 0.5235987755982988
+                        * p.rp
+                        * t_2b16f
+                        * pre.inv_L_bore
+                        * inv_t_a5bce
+                        * p.dp_vap
+                        * pre.inv_nu_oil
+                        * pre.t_b9144
+                        * h_bore_cube)
     } else {
         (t_01d3f + t_0db24 + t_52f67 + t_b3861 + t_e3fa3 + t_f7111)
                 * t_5d596
@@ -845,10 +835,12 @@ pub fn family_i_jacobian(
     let t_8bbe4 = m_D + m_S - m_leak;
     let t_07dce = t_5eecd * t_8bbe4 * pre.inv_rho * inv_t_afc0b;
     let t_6f1a0 = -(t_8bbe4 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
-    let t_950d0 = t_00c2b * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b
-        + t_1abd9 * t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b
-        + t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b
-        - t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b;
+    let t_950d0 = t_1abd9
+            * (t_c1258
+                    * (t_00c2b * pre.inv_rho * inv_t_afc0b
+                        - pre.inv_B * pre.inv_rho * m_leak * inv_t_afc0b)
+                + t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b)
+        + t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b;
     let Q = t_8bbe4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
     let t_dfcd3 = t_37d8a + t_39157 - t_8c602;
     let t_e89d3 = t_7c316 + t_c6021 - t_e1239;
@@ -862,15 +854,15 @@ pub fn family_i_jacobian(
     let t_0b1fc = pre.inv_rho * t_c1258 * inv_t_afc0b * t_efc87;
     let t_d6965 = t_07dce
         + t_0b1fc
-        + t_5eecd * pre.inv_tau_mass * t_6e3fd * pre.inv_rho * inv_t_afc0b
+        + t_6e3fd
+            * (t_5eecd * pre.inv_tau_mass * pre.inv_rho * inv_t_afc0b
+                - pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b)
         + t_6f1a0
         + pre.inv_tau_mass
             * pre.inv_rho
             * t_c1258
             * inv_t_afc0b
-            * (inv_t_c1258_sq * t_5eecd * V * p.rho * t_afc0b
-                - V * p.rho * t_afc0b * pre.inv_B * inv_t_c1258)
-        - pre.inv_tau_mass * t_6e3fd * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
+            * (V * p.rho * t_afc0b * (inv_t_c1258_sq * t_5eecd - pre.inv_B * inv_t_c1258));
     (
         [
             [
@@ -897,9 +889,10 @@ pub fn family_i_jacobian(
             [uf[1] * pre.t_45daf * p.Cd * t_bea0f, 0.0],
             [t_340b9 * pre.t_45daf * uf[0] * p.Cd, 0.0],
             [
-                t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b
-                    + t_00c2b * pre.inv_rho * t_c1258 * inv_t_afc0b
-                    - pre.inv_B * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b,
+                t_c1258
+                        * (t_00c2b * pre.inv_rho * inv_t_afc0b
+                            - pre.inv_B * pre.inv_rho * m_leak * inv_t_afc0b)
+                    + t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b,
                 0.0,
             ],
             [-(t_2b16f * (pre.t_15f82 + p.Ac * t_c3293) * p.dp_vap), 0.0],
@@ -927,15 +920,14 @@ pub fn family_i_jacobian(
                 p_ * pre.inv_rho * t_c1258 * inv_t_afc0b * t_e89d3,
             ],
             [
-                t_1f790 * uf[1] * pre.t_45daf * t_4b71e * p.Cd
-                    + uf[1] * pre.t_45daf * t_679bd * pre.t_733f7 * p.Cd,
-                pre.t_45daf * uf[0] * t_90f61 * p.Cd * t_c94f0
-                    + t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * pre.t_a96a6,
+                uf[1] * pre.t_45daf * p.Cd * (t_1f790 * t_4b71e + t_679bd * pre.t_733f7),
+                pre.t_45daf * uf[0] * p.Cd * (t_90f61 * t_c94f0 + t_3c2f9 * pre.t_a96a6),
             ],
             [
                 t_1abd9 * t_8c602 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_e1239
-                    - pre.t_a96a6 * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b,
+                t_c1258
+                        * (t_1abd9 * pre.inv_rho * inv_t_afc0b * t_e1239
+                            - pre.t_a96a6 * pre.inv_rho * m_leak * inv_t_afc0b),
             ],
             [t_87af0, 0.0],
             [0.0, t_b7dc2],
@@ -947,7 +939,7 @@ pub fn family_i_jacobian(
 ///
 /// A member's states at t = 0.
 ///
-/// From `family i / hydraulics initial values over i`. Operations: 244.
+/// From `family i / hydraulics initial values over i`. Operations: 241.
 #[must_use]
 pub fn family_i_init(
     p: &crate::Params,
@@ -980,7 +972,7 @@ pub fn family_i_init(
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
@@ -990,7 +982,7 @@ pub fn family_i_init(
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+        + (sin_theta_sq - 1.0) * R_sq).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -1039,9 +1031,9 @@ pub fn family_i_init(
         let cos_phi_b = phi_b.cos();
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
@@ -1063,13 +1055,13 @@ pub fn family_i_init(
         let t_b2ff6 = t_365b2
             + cos_phi_i * t_3ae81 * sin_theta * t_a8240
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
             + t_c40a0
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead;
+    let V = p.Ac * (z + LC1) + p.Vfixed + own.V_dead;
     let t_7ceb8 = V
         * p.rho
         * ((t_e34f1 - p.p_atm) / p.B).exp()
@@ -1096,7 +1088,7 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
     let abs_cv_offset = p.cv_offset.abs();
     let t_5b95a = std::f64::consts::TAU * inv_N;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
     let phi_b = if cv_exact > 0.0 {
         let beta1 = if abs_cv_offset > 0.0 {
             let L_KI = p.Ry + p.cv_offset;
@@ -1244,7 +1236,7 @@ pub fn global_rates(
 ///
 /// The derivatives of the global rates with respect to the global states and to the family sums.
 ///
-/// From `hydraulics global jacobian`. Operations: 385.
+/// From `hydraulics global jacobian`. Operations: 368.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn global_jacobian(
@@ -1319,7 +1311,7 @@ pub fn global_jacobian(
         * (if p.p_lam > 0.0 { t_7f3af * t_94fe6 } else { sign_t_94fe6 * abs_t_94fe6.sqrt() });
     let t_27b9d = 1.0 + t_d7181;
     let t_85299 = if p.p_lam > 0.0 {
-        0.5 * t_94fe6_sq * t_1f600 * t_a96a6 - t_7f3af * t_a96a6
+        t_a96a6 * (0.5 * t_94fe6_sq * t_1f600 - t_7f3af)
     } else {
         -(0.5 * inv_sqrt_abs_t_94fe6 * t_a96a6 * sign_t_94fe6_sq)
     };
@@ -1336,7 +1328,7 @@ pub fn global_jacobian(
             * t_45daf
             * p.Cd
             * (if p.p_lam > 0.0 {
-                t_733f7 * t_7f3af - 0.5 * t_94fe6_sq * t_1f600 * t_733f7
+                t_733f7 * (t_7f3af - 0.5 * t_94fe6_sq * t_1f600)
             } else {
                 0.5 * inv_sqrt_abs_t_94fe6 * t_733f7 * sign_t_94fe6_sq
             });
@@ -1376,28 +1368,28 @@ pub fn global_jacobian(
     let inv_t_568fa = 1.0 / t_568fa;
     let t_75e3c = if t_aa596 > 0.0 {
         t_3882d
-                * (if p.air_content > 0.0 {
-                    let t_cc258 = if t_23636 > 40.0 {
-                        t_e987c
-                    } else {
-                        if t_23636 < -40.0 {
-                            0.0
+                * ((if p.air_content > 0.0 {
+                        let t_cc258 = if t_23636 > 40.0 {
+                            t_e987c
                         } else {
-                            (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
-                                + t_733f7
-                                    * crate::sign(t_23636)
-                                    * t_d7181
-                                    * p.air_solubility
-                                    * inv_dX_air
-                                    * inv_p_atm
-                                    / t_27b9d
-                        }
-                    };
-                    p.dX_air * t_cc258
-                } else {
-                    0.0
-                })
-            - t_3882d * inv_n_air * t_733f7 * t_aa596 * inv_PD
+                            if t_23636 < -40.0 {
+                                0.0
+                            } else {
+                                (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
+                                    + t_733f7
+                                        * crate::sign(t_23636)
+                                        * t_d7181
+                                        * p.air_solubility
+                                        * inv_dX_air
+                                        * inv_p_atm
+                                        / t_27b9d
+                            }
+                        };
+                        p.dX_air * t_cc258
+                    } else {
+                        0.0
+                    })
+                    - inv_n_air * t_733f7 * t_aa596 * inv_PD)
     } else {
         0.0
     };
@@ -1407,29 +1399,29 @@ pub fn global_jacobian(
     let t_1295b = t_6d12c
         * (if t_76515 > 0.0 {
             t_1334f
-                    * (if p.air_content > 0.0 {
-                        let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
-                        let t_d02c6 = if t_cb904 > 40.0 {
-                            t_b3602
-                        } else {
-                            if t_cb904 < -40.0 {
-                                0.0
+                    * ((if p.air_content > 0.0 {
+                            let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
+                            let t_d02c6 = if t_cb904 > 40.0 {
+                                t_b3602
                             } else {
-                                crate::sign(t_cb904)
-                                        * t_a96a6
-                                        * t_c3e86
-                                        * p.air_solubility
-                                        * inv_dX_air
-                                        * inv_p_atm
-                                        / t_26531
-                                    + (if t_cb904 >= 0.0 { t_b3602 } else { 0.0 })
-                            }
-                        };
-                        p.dX_air * t_d02c6
-                    } else {
-                        0.0
-                    })
-                - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
+                                if t_cb904 < -40.0 {
+                                    0.0
+                                } else {
+                                    crate::sign(t_cb904)
+                                            * t_a96a6
+                                            * t_c3e86
+                                            * p.air_solubility
+                                            * inv_dX_air
+                                            * inv_p_atm
+                                            / t_26531
+                                        + (if t_cb904 >= 0.0 { t_b3602 } else { 0.0 })
+                                }
+                            };
+                            p.dX_air * t_d02c6
+                        } else {
+                            0.0
+                        })
+                        - inv_n_air * t_76515 * inv_P_L * t_a96a6)
         } else {
             0.0
         })
@@ -1440,45 +1432,47 @@ pub fn global_jacobian(
         * inv_rho
         * (if t_2b7b8 > 0.0 {
             t_169a8
-                    * (if p.air_content > 0.0 {
-                        let t_bbc02 = if t_a093d > 40.0 {
-                            t_e987c
-                        } else {
-                            if t_a093d < -40.0 {
-                                0.0
+                    * ((if p.air_content > 0.0 {
+                            let t_bbc02 = if t_a093d > 40.0 {
+                                t_e987c
                             } else {
-                                crate::sign(t_a093d)
-                                        * t_733f7
-                                        * t_9d258
-                                        * p.air_solubility
-                                        * inv_dX_air
-                                        * inv_p_atm
-                                        / t_13e9c
-                                    + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
-                            }
-                        };
-                        t_bbc02 * p.dX_air
-                    } else {
-                        0.0
-                    })
-                - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
+                                if t_a093d < -40.0 {
+                                    0.0
+                                } else {
+                                    crate::sign(t_a093d)
+                                            * t_733f7
+                                            * t_9d258
+                                            * p.air_solubility
+                                            * inv_dX_air
+                                            * inv_p_atm
+                                            / t_13e9c
+                                        + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
+                                }
+                            };
+                            t_bbc02 * p.dX_air
+                        } else {
+                            0.0
+                        })
+                        - t_2b7b8 * inv_P_H * inv_n_air * t_733f7)
         } else {
             0.0
         });
-    let t_42035 = (t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33
-            - inv_t_568fa * t_65d4f * t_8fa75 * p.rho
-            - inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33)
+    let t_42035 = (t_65d4f
+                * p.rho
+                * (t_f7d33 * (t_75e3c * inv_t_568fa_sq - inv_t_568fa * t_733f7 * inv_B)
+                    - inv_t_568fa * t_8fa75))
         * t_6d12c
         * t_b4036
         * inv_rho;
     let t_c2f2b = t_37378
-        + t_224b6
-            * (inv_t_568fa * t_65d4f * t_8fa75 * p.rho
-                + inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33
-                - t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33)
-            * t_846bc
-            * inv_rho
-        - t_224b6 * t_3e519 * t_733f7 * t_846bc * inv_B * inv_rho;
+        + t_846bc
+            * (t_224b6
+                    * (t_65d4f
+                            * p.rho
+                            * (t_f7d33 * (inv_t_568fa * t_733f7 * inv_B - t_75e3c * inv_t_568fa_sq)
+                                + inv_t_568fa * t_8fa75))
+                    * inv_rho
+                - t_224b6 * t_3e519 * t_733f7 * inv_B * inv_rho);
     (
         [
             [
@@ -1495,15 +1489,9 @@ pub fn global_jacobian(
             [
                 t_42035,
                 t_1295b
-                    - p.A_load
-                        * inv_t_568fa
-                        * t_45daf
-                        * t_65d4f
-                        * t_6d12c
-                        * t_85299
-                        * p.Cd
-                        * t_b4036
-                    - t_6d12c * t_a96a6 * t_b4036 * inv_B * t_be767 * inv_rho,
+                    - t_b4036
+                        * (p.A_load * inv_t_568fa * t_45daf * t_65d4f * t_6d12c * t_85299 * p.Cd
+                            + t_6d12c * t_a96a6 * inv_B * t_be767 * inv_rho),
             ],
         ],
         [

@@ -4,7 +4,7 @@
 //! Kinematics: the motion of every body and the model's outputs.
 /// Body `main_shaft`.
 ///
-/// From `body main_shaft`. Operations: 114.
+/// From `body main_shaft`. Operations: 102.
 #[must_use]
 pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -17,18 +17,14 @@ pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotio
     let inv_MMS = 1.0 / p.MMS;
     let cos_phi = phi.cos();
     let t_a2bfe = p.rwmsz - p.r5z;
-    let t_87946 = phi_d * t_78ff9 * cos_phi - phi_d * sin_phi * t_97fa5;
-    let t_a2171 = phi_dd * t_78ff9 * cos_phi
-        - phi_d_sq * t_78ff9 * sin_phi
-        - phi_d_sq * t_97fa5 * cos_phi
-        - phi_dd * sin_phi * t_97fa5;
+    let t_87946 = phi_d * (t_78ff9 * cos_phi - sin_phi * t_97fa5);
+    let t_a2171 = phi_dd * (t_78ff9 * cos_phi - sin_phi * t_97fa5)
+        - phi_d_sq * (t_78ff9 * sin_phi + t_97fa5 * cos_phi);
     let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
     let t_b5017 = t_78ff9 * cos_phi - sin_phi * t_97fa5;
-    let t_b7a19 = -(phi_d * t_97fa5 * cos_phi) - phi_d * t_78ff9 * sin_phi;
-    let t_d5304 = phi_d_sq * sin_phi * t_97fa5
-        - phi_d_sq * t_78ff9 * cos_phi
-        - phi_dd * t_78ff9 * sin_phi
-        - phi_dd * t_97fa5 * cos_phi;
+    let t_b7a19 = -(phi_d * (t_97fa5 * cos_phi + t_78ff9 * sin_phi));
+    let t_d5304 = phi_d_sq * (sin_phi * t_97fa5 - t_78ff9 * cos_phi)
+        - phi_dd * (t_78ff9 * sin_phi + t_97fa5 * cos_phi);
     crate::BodyMotion {
         rotation: [
             [cos_phi, sin_phi, 0.0],
@@ -47,31 +43,25 @@ pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotio
         v_cg: [p.shaft_unbalance * inv_MMS * t_b7a19, p.shaft_unbalance * t_87946 * inv_MMS, 0.0],
         a_cg: [p.shaft_unbalance * inv_MMS * t_d5304, p.shaft_unbalance * inv_MMS * t_a2171, 0.0],
         r_cg_body: [
-            p.shaft_unbalance * sin_phi * inv_MMS * t_a8c0b
-                + p.shaft_unbalance * inv_MMS * cos_phi * t_b5017,
-            p.shaft_unbalance * inv_MMS * t_a8c0b * cos_phi
-                - p.shaft_unbalance * sin_phi * inv_MMS * t_b5017,
+            p.shaft_unbalance * (sin_phi * inv_MMS * t_a8c0b + inv_MMS * cos_phi * t_b5017),
+            p.shaft_unbalance * (inv_MMS * t_a8c0b * cos_phi - sin_phi * inv_MMS * t_b5017),
             t_a2bfe,
         ],
         v_cg_body: [
-            p.shaft_unbalance * t_87946 * sin_phi * inv_MMS
-                + p.shaft_unbalance * inv_MMS * cos_phi * t_b7a19,
-            p.shaft_unbalance * t_87946 * inv_MMS * cos_phi
-                - p.shaft_unbalance * sin_phi * inv_MMS * t_b7a19,
+            p.shaft_unbalance * (t_87946 * sin_phi * inv_MMS + inv_MMS * cos_phi * t_b7a19),
+            p.shaft_unbalance * (t_87946 * inv_MMS * cos_phi - sin_phi * inv_MMS * t_b7a19),
             0.0,
         ],
         a_cg_body: [
-            p.shaft_unbalance * inv_MMS * cos_phi * t_d5304
-                + p.shaft_unbalance * sin_phi * inv_MMS * t_a2171,
-            p.shaft_unbalance * inv_MMS * t_a2171 * cos_phi
-                - p.shaft_unbalance * sin_phi * inv_MMS * t_d5304,
+            p.shaft_unbalance * (inv_MMS * cos_phi * t_d5304 + sin_phi * inv_MMS * t_a2171),
+            p.shaft_unbalance * (inv_MMS * t_a2171 * cos_phi - sin_phi * inv_MMS * t_d5304),
             0.0,
         ],
     }
 }
 /// Body `cross_1`.
 ///
-/// From `body cross_1`. Operations: 634.
+/// From `body cross_1`. Operations: 520.
 #[must_use]
 pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -91,7 +81,7 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let sin_theta_sq = sin_theta.powi(2);
     let L_KI_sq = L_KI.powi(2);
     let t_05160 = p.Ry + cos_theta * L_KI;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -107,12 +97,9 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_58484 = if abs_cv_offset > 0.0 {
         let theta_d_sq = theta_d.powi(2);
         inv_t_a5265
-                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    + t_05160 * cos_theta * L_KI * theta_dd
-                    + sin_theta_sq * L_KI_sq * theta_dd
-                    - t_05160 * theta_d_sq * L_KI * sin_theta)
-            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
+                    + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
+            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -123,120 +110,111 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
     let t_93f5c_sq = t_93f5c.powi(2);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
+    let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let cos_delta_sq = cos_delta.powi(2);
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
-    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_726e8 = phi_d * (cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi);
+    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
+        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
         + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-    let t_07d6f = t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        + phi_d * sin_delta * cos_phi
-        - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * cos_delta * t_93f5c * cos_phi;
+        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
+    let t_07d6f = cos_delta
+            * (sin_phi * (t_63466 * inv_t_b8a82 - phi_d * cos_beta1)
+                - sin_beta1 * t_93f5c * cos_phi)
+        + sin_delta * cos_phi * (phi_d - t_63466 * cos_beta1 * inv_t_b8a82);
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
         - sin_beta1 * cos_delta * t_93f5c;
-    let t_49f42 = phi_dd * cos_beta1 * cos_delta * cos_phi
-        + phi_d_sq * sin_delta * cos_phi
-        + phi_dd * sin_delta * sin_phi
-        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
+    let t_49f42 = sin_delta
+            * (cos_phi * (phi_d_sq - phi_d * t_63466 * cos_beta1 * inv_t_b8a82)
+                + phi_dd * sin_phi)
+        + cos_delta
+            * (cos_beta1 * (phi_dd * cos_phi - phi_d_sq * sin_phi)
+                + phi_d * (t_63466 * sin_phi * inv_t_b8a82 - sin_beta1 * t_93f5c * cos_phi));
     let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1 * phi_d * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_5e13f = sin_beta1 * phi_d * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        + sin_beta1
+            * (phi_d * cos_delta * cos_phi
+                - t_63466 * sin_delta * sin_phi * inv_t_b8a82);
+    let t_5e13f = sin_beta1
+            * (phi_d * sin_phi * cos_delta
+                + t_63466 * sin_delta * cos_phi * inv_t_b8a82)
         - cos_beta1 * cos_delta * t_93f5c * cos_phi;
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_07925 = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
-        + t_58484 * cos_beta1 * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
-        + sin_beta1 * phi_dd * cos_delta * cos_phi
-        - sin_beta1 * sin_delta * sin_phi * t_91ed8 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
-        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
-        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
-    let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1 * phi_dd * sin_phi * cos_delta
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
-        + sin_beta1 * sin_delta * t_91ed8 * cos_phi * inv_t_b8a82
-        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
-        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
-        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
-        - t_58484 * cos_beta1 * cos_delta * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
-        + t_58484 * cos_beta1 * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
-        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * t_93f5c_sq
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
-    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
-        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * cos_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
-        - sin_beta1 * t_58484 * cos_delta
-        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
+    let t_07925 = cos_beta1
+            * (2.0 * phi_d * cos_delta * t_93f5c * cos_phi
+                + sin_phi * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82))
+        + sin_beta1
+            * (sin_phi
+                    * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                        - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq))
+                + cos_phi * (phi_dd * cos_delta - 2.0 * phi_d * t_63466 * sin_delta * inv_t_b8a82));
+    let t_2d5ea = cos_beta1
+            * (cos_delta * (2.0 * phi_d * sin_phi * t_93f5c - t_58484 * cos_phi)
+                + 2.0 * t_63466 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82)
+        + sin_beta1
+            * (sin_phi * (phi_dd * cos_delta - 2.0 * phi_d * t_63466 * sin_delta * inv_t_b8a82)
+                + cos_phi
+                    * (cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq)
+                        + sin_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)));
+    let t_3547f = sin_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
+    let t_f8096 = cos_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_58484 * cos_delta);
     let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
     let t_e38a7 = t_69026 * t_b1141
-        - t_2d953 * sin_beta1 * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
+        - sin_beta1
+            * (t_2d953 * cos_delta * cos_phi
+                + t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82);
     let t_7047e = t_07925 * cos_phi
-        + phi_d * t_5e13f * cos_phi
-        + t_2d5ea * sin_phi
-        - phi_d * t_5ab77 * sin_phi;
+        + phi_d * (t_5e13f * cos_phi - t_5ab77 * sin_phi)
+        + t_2d5ea * sin_phi;
     let t_d7ef2 = t_07d6f * t_b1141
         + t_3547f * t_69026
-        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
-        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
-        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
-        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
-        - sin_beta1 * cos_delta_sq * sin_phi * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * cos_phi * t_f8096
-        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
-        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
-    let t_542f1 = sin_phi * t_d7ef2
-        + sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
-        + phi_d * cos_phi * t_e38a7
-        + cos_beta1 * t_7047e * cos_delta
-        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
-        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
-        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
-        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
-        - sin_beta1 * t_49f42 * cos_delta * cos_phi;
-    let t_a3e77 = sin_beta1 * t_7047e * cos_delta
+        + sin_beta1
+            * (sin_phi
+                    * (cos_delta * (t_2d953 * phi_d + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
+                        + cos_delta_sq * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82))
+                + cos_phi
+                    * (t_63466 * (t_2d953 * sin_delta * inv_t_b8a82 - phi_d * cos_delta_sq * inv_t_b8a82)
+                        - cos_delta * t_f8096))
+        - cos_beta1
+            * t_93f5c
+            * (t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82
+                + t_2d953 * cos_delta * cos_phi);
+    let t_542f1 = t_63466
+            * sin_delta
+            * (sin_beta1 * t_726e8 * cos_phi * inv_t_b8a82
+                - cos_beta1 * inv_t_b8a82 * t_ceee7)
+        + cos_delta
+            * (cos_beta1 * (t_7047e - t_726e8 * t_93f5c * cos_phi)
+                + sin_beta1
+                    * (phi_d * t_726e8 * sin_phi
+                        - t_93f5c * t_ceee7
+                        - t_49f42 * cos_phi))
+        + sin_phi * t_d7ef2
+        + phi_d * cos_phi * t_e38a7;
+    let t_a3e77 = sin_beta1 * (t_7047e * cos_delta - t_63466 * sin_delta * inv_t_b8a82 * t_ceee7)
         + t_49f42 * t_69026
         + cos_beta1 * cos_delta * t_93f5c * t_ceee7
-        + t_07d6f * t_726e8
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
-    let t_b4bf1 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
-        + sin_beta1 * t_49f42 * sin_phi * cos_delta
+        + t_07d6f * t_726e8;
+    let t_b4bf1 = cos_delta
+            * (sin_beta1 * phi_d * t_726e8 * cos_phi
+                - t_63466 * inv_t_b8a82 * t_ceee7)
+        + sin_phi
+            * (sin_beta1 * (t_49f42 * cos_delta - t_63466 * t_726e8 * sin_delta * inv_t_b8a82)
+                + cos_beta1 * t_726e8 * cos_delta * t_93f5c
+                - phi_d * t_e38a7)
         + cos_phi * t_d7ef2
-        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
-        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
-        - phi_d * sin_phi * t_e38a7
-        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7
         - t_7047e * sin_delta;
     crate::BodyMotion {
         rotation: [
@@ -252,21 +230,18 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             sin_beta1 * t_726e8 * sin_phi * cos_delta
                 + cos_phi * t_e38a7
                 - sin_delta * t_ceee7,
-            cos_beta1 * cos_delta * t_ceee7
-                + sin_phi * t_e38a7
-                - sin_beta1 * t_726e8 * cos_delta * cos_phi,
+            cos_delta * (cos_beta1 * t_ceee7 - sin_beta1 * t_726e8 * cos_phi)
+                + sin_phi * t_e38a7,
             sin_beta1 * cos_delta * t_ceee7 + t_69026 * t_726e8,
         ],
         omega_body: [t_e38a7, t_ceee7, t_726e8],
         alpha: [t_b4bf1, t_542f1, t_a3e77],
         alpha_body: [
             cos_phi * t_b4bf1 + t_542f1 * sin_phi,
-            t_542f1 * cos_beta1 * cos_delta
-                + sin_beta1 * cos_delta * t_a3e77
+            cos_delta * (t_542f1 * cos_beta1 + sin_beta1 * t_a3e77)
                 - sin_delta * t_b4bf1,
-            sin_beta1 * sin_phi * cos_delta * t_b4bf1
-                + t_69026 * t_a3e77
-                - sin_beta1 * t_542f1 * cos_delta * cos_phi,
+            sin_beta1 * cos_delta * (sin_phi * t_b4bf1 - t_542f1 * cos_phi)
+                + t_69026 * t_a3e77,
         ],
         r_cg: [0.0, 0.0, p.Lis],
         v_cg: [0.0, 0.0, 0.0],
@@ -278,7 +253,7 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 }
 /// Body `cross_2`.
 ///
-/// From `body cross_2`. Operations: 1232.
+/// From `body cross_2`. Operations: 938.
 #[must_use]
 pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -303,9 +278,9 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let rI_3 = p.Ry + t_60f7c + p.Lis;
-    let t_d0f95 = theta_d_sq * L_KI * sin_theta - cos_theta * L_KI * theta_dd;
-    let t_f7ffc = -(L_KI * sin_theta * theta_dd) - theta_d_sq * cos_theta * L_KI;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_d0f95 = L_KI * (theta_d_sq * sin_theta - cos_theta * theta_dd);
+    let t_f7ffc = -(L_KI * (sin_theta * theta_dd + theta_d_sq * cos_theta));
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -324,12 +299,9 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_24c23 = delta + p.cv_phase_error;
     let t_58484 = if abs_cv_offset > 0.0 {
         inv_t_a5265
-                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    + t_05160 * cos_theta * L_KI * theta_dd
-                    + sin_theta_sq * L_KI_sq * theta_dd
-                    - t_05160 * theta_d_sq * L_KI * sin_theta)
-            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
+                    + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
+            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -340,26 +312,20 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_93f5c_sq = t_93f5c.powi(2);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
+    let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
+        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
         + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
@@ -371,21 +337,16 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
-        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
-    let t_87983 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
-        - cos_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * t_58484 * cos_t_24c23;
+    let t_6dfe9 = cos_beta1 * (t_58484 * cos_t_24c23 - 2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82)
+        + sin_beta1
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_t_24c23 * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq));
+    let t_87983 = cos_beta1
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82 - t_58484 * cos_t_24c23);
     let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_56769 = cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
     let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
@@ -393,176 +354,171 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         + t_01351 * t_16a23
         - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
     let t_34a92_sq = t_34a92.powi(2);
-    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
-        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
+    let t_005c6 = sin_t_24c23
+            * (cos_phi_b * (t_34a92 * cos_theta - t_63466 * cos_beta1 * inv_t_b8a82)
+                - theta_d * sin_phi_b * sin_theta)
+        + cos_t_24c23
+            * (sin_phi_b * (t_63466 * cos_theta * inv_t_b8a82 - t_34a92 * cos_beta1)
+                - sin_beta1 * t_93f5c * cos_phi_b);
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
     let t_1ee57 = if cv_exact > 0.0 {
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        let t_1d716 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1
+                * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+                    - (theta_dd - t_58484) * cos_t_24c23);
+        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        let t_950b4 = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
             - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
         t_0a063 + t_950b4 * inv_t_a6fc5
     } else {
         phi_dd
     };
-    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
-        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
-        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
-    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_76ad6 = sin_t_24c23
+            * (cos_phi_b * (sin_beta1 * t_63466 * inv_t_b8a82 - t_34a92 * sin_theta)
+                - theta_d * cos_theta * sin_phi_b)
+        + cos_t_24c23
+            * (sin_phi_b * (t_34a92 * sin_beta1 - t_63466 * sin_theta * inv_t_b8a82)
+                - cos_beta1 * t_93f5c * cos_phi_b);
+    let t_97769 = cos_t_24c23
+            * (sin_phi_b
+                    * (t_93f5c * (cos_beta1 * cos_theta + sin_beta1 * sin_theta)
+                        - theta_d * (sin_beta1 * sin_theta + cos_beta1 * cos_theta))
+                + t_34a92 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta))
+        + t_63466
+            * sin_phi_b
+            * sin_t_24c23
+            * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82);
     let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_0856f = t_87983 * t_bd797
+    let t_0856f = t_56769
+            * (cos_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                + t_63466_sq * inv_t_b8a82_sq * sin_t_24c23)
+        + t_87983 * t_bd797
         + t_005c6 * t_01351
-        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
         + t_687c4 * t_76ad6
-        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
         + t_16a23 * t_6dfe9
-        - t_56769 * cos_t_24c23 * t_91ed8 * inv_t_b8a82
         - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
-    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta
-        - t_34a92_sq * sin_phi_b * sin_theta;
-    let t_0ef8c = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + t_1ee57 * cos_theta * sin_t_24c23 * cos_phi_b
-        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
-        + cos_t_24c23 * cos_theta * sin_phi_b * t_91ed8 * inv_t_b8a82
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
-        - sin_phi_b * sin_t_24c23 * sin_theta * theta_dd
-        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
-        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - sin_beta1 * t_58484 * cos_t_24c23 * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - cos_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82;
-    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b
-        - sin_phi_b * sin_theta * theta_dd;
+    let t_0c0a4 = cos_phi_b * (2.0 * theta_d * t_34a92 * cos_theta + t_1ee57 * sin_theta)
+        + sin_phi_b * (cos_theta * theta_dd - sin_theta * (theta_d_sq + t_34a92_sq));
+    let t_0ef8c = sin_t_24c23
+            * (cos_phi_b
+                    * (t_63466 * (2.0 * sin_beta1 * t_93f5c * inv_t_b8a82 + inv_t_b8a82_sq * cos_beta1 * t_6f898)
+                        + t_1ee57 * cos_theta
+                        - 2.0 * theta_d * t_34a92 * sin_theta
+                        - cos_beta1 * t_91ed8 * inv_t_b8a82)
+                + sin_phi_b
+                    * (2.0 * t_34a92 * t_63466 * cos_beta1 * inv_t_b8a82
+                        - sin_theta * theta_dd
+                        - cos_theta * (t_63466_sq * inv_t_b8a82_sq + theta_d_sq + t_34a92_sq)))
+        + cos_t_24c23
+            * (sin_phi_b
+                    * (2.0 * t_34a92 * sin_beta1 * t_93f5c
+                        + cos_theta * t_91ed8 * inv_t_b8a82
+                        - t_63466 * (2.0 * theta_d * sin_theta * inv_t_b8a82 + inv_t_b8a82_sq * t_6f898 * cos_theta)
+                        - t_1ee57 * cos_beta1)
+                + cos_phi_b
+                    * (2.0 * t_34a92 * t_63466 * cos_theta * inv_t_b8a82
+                        - cos_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
+                        - sin_beta1 * t_58484));
+    let t_18fa1 = cos_theta * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
+        - sin_theta * (2.0 * theta_d * t_34a92 * cos_phi_b + sin_phi_b * theta_dd);
     let t_639d0 = t_97769 * cos_phi_b
-        + cos_theta * t_76ad6 * sin_phi_b
-        + t_005c6 * sin_phi_b * sin_theta;
-    let t_6b19f = t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
-        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
-        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + t_1ee57 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
-        + sin_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82
-        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - cos_theta * sin_phi_b * sin_t_24c23 * theta_dd
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
-        - t_58484 * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - cos_t_24c23 * sin_phi_b * t_91ed8 * sin_theta * inv_t_b8a82
-        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        - t_1ee57 * sin_t_24c23 * sin_theta * cos_phi_b;
+        + sin_phi_b * (cos_theta * t_76ad6 + t_005c6 * sin_theta);
+    let t_6b19f = cos_t_24c23
+            * (sin_phi_b
+                    * (t_63466 * (inv_t_b8a82_sq * t_6f898 * sin_theta - 2.0 * theta_d * cos_theta * inv_t_b8a82)
+                        + t_1ee57 * sin_beta1
+                        + 2.0 * t_34a92 * cos_beta1 * t_93f5c
+                        - t_91ed8 * sin_theta * inv_t_b8a82)
+                + cos_phi_b
+                    * (sin_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
+                        - t_58484 * cos_beta1
+                        - 2.0 * t_34a92 * t_63466 * sin_theta * inv_t_b8a82))
+        + sin_t_24c23
+            * (sin_phi_b
+                    * (sin_theta * (t_34a92_sq + t_63466_sq * inv_t_b8a82_sq + theta_d_sq)
+                        - cos_theta * theta_dd
+                        - 2.0 * t_34a92 * sin_beta1 * t_63466 * inv_t_b8a82)
+                + cos_phi_b
+                    * (sin_beta1 * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                        + 2.0 * t_63466 * cos_beta1 * t_93f5c * inv_t_b8a82
+                        - 2.0 * theta_d * t_34a92 * cos_theta
+                        - t_1ee57 * sin_theta));
     let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
-        + cos_beta1 * cos_t_24c23 * t_dce6b
-        + t_04e05 * sin_beta1 * cos_t_24c23;
-    let t_daf23 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
-        + cos_beta1 * sin_phi_b * sin_t_24c23 * t_91ed8 * sin_theta * inv_t_b8a82
-        + t_1ee57 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
-        + sin_beta1 * t_58484 * cos_t_24c23 * sin_phi_b * sin_theta
-        + t_58484 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
-        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * theta_dd
-        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * theta_dd
-        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-    let t_1ee0e = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_18fa1 * cos_beta1 * cos_t_24c23
-        + t_34a92_sq * sin_t_24c23 * cos_phi_b
-        + t_0c0a4 * sin_beta1 * cos_t_24c23
-        + t_1ee57 * sin_phi_b * sin_t_24c23
-        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
-        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
-        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_faca7 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
-        + cos_phi_b * t_daf23
-        + t_005c6 * theta_d * cos_theta * sin_phi_b
-        + t_0ef8c * sin_phi_b * sin_theta
-        + t_6b19f * cos_theta * sin_phi_b
-        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
-        - theta_d * t_76ad6 * sin_phi_b * sin_theta
-        - t_34a92 * sin_phi_b * t_97769;
-    let t_0452f = t_34a92 * sin_theta * cos_phi_b * t_ef642
-        + theta_d * cos_theta * sin_phi_b * t_ef642
+        + cos_t_24c23 * (cos_beta1 * t_dce6b + t_04e05 * sin_beta1);
+    let t_daf23 = sin_phi_b
+            * (cos_t_24c23
+                    * (sin_beta1
+                            * (cos_theta
+                                    * (2.0 * theta_d * t_93f5c
+                                        - t_93f5c_sq
+                                        - theta_d_sq
+                                        - t_34a92_sq
+                                        - t_63466_sq * inv_t_b8a82_sq)
+                                + sin_theta * (t_58484 - theta_dd))
+                        + cos_beta1
+                            * (sin_theta
+                                    * (t_63466_sq * inv_t_b8a82_sq
+                                        + theta_d_sq
+                                        + t_34a92_sq
+                                        + t_93f5c_sq
+                                        - 2.0 * theta_d * t_93f5c)
+                                + cos_theta * (t_58484 - theta_dd)))
+                + sin_t_24c23
+                    * (t_63466
+                            * (cos_beta1
+                                    * (cos_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)
+                                        - inv_t_b8a82_sq * t_6f898 * sin_theta)
+                                + sin_beta1
+                                    * (inv_t_b8a82_sq * t_6f898 * cos_theta
+                                        + sin_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)))
+                        + t_91ed8 * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82)))
+        + cos_phi_b
+            * (t_34a92
+                    * (t_63466
+                            * sin_t_24c23
+                            * (2.0 * cos_beta1 * sin_theta * inv_t_b8a82
+                                - 2.0 * sin_beta1 * cos_theta * inv_t_b8a82)
+                        + cos_t_24c23
+                            * (t_93f5c * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)
+                                - theta_d * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)))
+                + t_1ee57 * cos_t_24c23 * (sin_beta1 * cos_theta - cos_beta1 * sin_theta));
+    let t_1ee0e = sin_t_24c23
+            * (t_34a92_sq * cos_phi_b
+                + t_1ee57 * sin_phi_b
+                - t_63466 * (cos_beta1 * inv_t_b8a82 * t_dce6b + t_04e05 * sin_beta1 * inv_t_b8a82))
+        + cos_t_24c23
+            * (sin_beta1 * (t_0c0a4 - t_93f5c * t_dce6b)
+                + cos_beta1 * (t_04e05 * t_93f5c + t_18fa1)
+                + t_34a92 * t_63466 * sin_phi_b * inv_t_b8a82);
+    let t_faca7 = cos_phi_b * (t_34a92 * (t_005c6 * sin_theta + cos_theta * t_76ad6) + t_daf23)
+        + sin_phi_b
+            * (theta_d * (t_005c6 * cos_theta - t_76ad6 * sin_theta)
+                + t_0ef8c * sin_theta
+                + t_6b19f * cos_theta
+                - t_34a92 * t_97769);
+    let t_0452f = sin_beta1 * (cos_t_24c23 * t_faca7 - t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82)
+        + t_34a92 * sin_theta * cos_phi_b * t_ef642
+        + sin_phi_b * (theta_d * cos_theta * t_ef642 + t_0856f * sin_theta)
         + t_16a23 * t_1ee0e
         + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_0856f * sin_phi_b * sin_theta
-        + t_005c6 * t_af908
-        + sin_beta1 * cos_t_24c23 * t_faca7
-        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
+        + t_005c6 * t_af908;
     let t_f3d8f = t_76ad6 * t_af908
-        + t_34a92 * cos_theta * cos_phi_b * t_ef642
+        + cos_theta * (t_34a92 * cos_phi_b * t_ef642 + t_0856f * sin_phi_b)
         + cos_beta1 * cos_t_24c23 * t_faca7
         + t_1ee0e * t_bd797
-        + t_0856f * cos_theta * sin_phi_b
-        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
+        - t_639d0
+            * (t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
+                + sin_beta1 * cos_t_24c23 * t_93f5c)
         - theta_d * sin_phi_b * sin_theta * t_ef642;
     let t_f69dc = t_0856f * cos_phi_b
         + t_1ee0e * t_56769
@@ -589,10 +545,8 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         alpha: [t_f69dc, t_f3d8f, t_0452f],
         alpha_body: [
             cos_phi_b * t_f69dc
-                + cos_theta * sin_phi_b * t_f3d8f
-                + t_0452f * sin_phi_b * sin_theta,
-            t_0452f * sin_beta1 * cos_t_24c23
-                + cos_beta1 * cos_t_24c23 * t_f3d8f
+                + sin_phi_b * (cos_theta * t_f3d8f + t_0452f * sin_theta),
+            cos_t_24c23 * (t_0452f * sin_beta1 + cos_beta1 * t_f3d8f)
                 - sin_t_24c23 * t_f69dc,
             t_56769 * t_f69dc + t_0452f * t_16a23 + t_bd797 * t_f3d8f,
         ],
@@ -604,29 +558,25 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         ],
         a_cg: [0.0, t_d0f95, t_f7ffc],
         r_cg_body: [
-            sin_phi_b * sin_theta * rI_3
-                - cos_theta * sin_phi_b * L_KI * sin_theta,
-            sin_beta1 * cos_t_24c23 * rI_3
-                - cos_beta1 * cos_t_24c23 * L_KI * sin_theta,
+            sin_phi_b * sin_theta * (rI_3 - cos_theta * L_KI),
+            cos_t_24c23 * (sin_beta1 * rI_3 - cos_beta1 * L_KI * sin_theta),
             t_16a23 * rI_3 - L_KI * sin_theta * t_bd797,
         ],
         v_cg_body: [
             -(theta_d * sin_phi_b * L_KI),
-            -(theta_d * sin_beta1 * cos_t_24c23 * L_KI * sin_theta)
-                - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * L_KI,
-            -(theta_d * t_16a23 * L_KI * sin_theta)
-                - theta_d * cos_theta * L_KI * t_bd797,
+            -(theta_d * cos_t_24c23 * L_KI * (sin_beta1 * sin_theta + cos_beta1 * cos_theta)),
+            -(theta_d * L_KI * (t_16a23 * sin_theta + cos_theta * t_bd797)),
         ],
         a_cg_body: [
-            cos_theta * sin_phi_b * t_d0f95 + sin_phi_b * sin_theta * t_f7ffc,
-            cos_beta1 * cos_t_24c23 * t_d0f95 + sin_beta1 * cos_t_24c23 * t_f7ffc,
+            sin_phi_b * (cos_theta * t_d0f95 + sin_theta * t_f7ffc),
+            cos_t_24c23 * (cos_beta1 * t_d0f95 + sin_beta1 * t_f7ffc),
             t_bd797 * t_d0f95 + t_16a23 * t_f7ffc,
         ],
     }
 }
 /// Body `intermediate_shaft_1`.
 ///
-/// From `body intermediate_shaft_1`. Operations: 543.
+/// From `body intermediate_shaft_1`. Operations: 452.
 #[must_use]
 pub fn body_intermediate_shaft_1(
     p: &crate::Params,
@@ -649,7 +599,7 @@ pub fn body_intermediate_shaft_1(
     let sin_theta_sq = sin_theta.powi(2);
     let L_KI_sq = L_KI.powi(2);
     let t_05160 = p.Ry + cos_theta * L_KI;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -666,12 +616,9 @@ pub fn body_intermediate_shaft_1(
     let t_58484 = if abs_cv_offset > 0.0 {
         let theta_d_sq = theta_d.powi(2);
         inv_t_a5265
-                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    + t_05160 * cos_theta * L_KI * theta_dd
-                    + sin_theta_sq * L_KI_sq * theta_dd
-                    - t_05160 * theta_d_sq * L_KI * sin_theta)
-            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
+                    + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
+            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -682,27 +629,21 @@ pub fn body_intermediate_shaft_1(
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
     let t_93f5c_sq = t_93f5c.powi(2);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
+    let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let cos_delta_sq = cos_delta.powi(2);
     let sin_delta_sq = sin_delta.powi(2);
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_6c7f4 = sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_58484 * cos_beta1;
-    let t_aff57 = -(sin_beta1 * p.rim1z * t_58484) - p.rim1z * cos_beta1 * t_93f5c_sq;
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_6c7f4 = p.rim1z * (sin_beta1 * t_93f5c_sq - t_58484 * cos_beta1);
+    let t_aff57 = -(p.rim1z * (sin_beta1 * t_58484 + cos_beta1 * t_93f5c_sq));
+    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
+        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
         + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
     let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
         + cos_beta1 * sin_delta * t_93f5c;
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
@@ -711,69 +652,52 @@ pub fn body_intermediate_shaft_1(
         - sin_beta1 * sin_delta * t_93f5c;
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
-        + t_58484 * cos_beta1 * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
-        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * t_93f5c_sq
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
-    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
-        - sin_beta1 * t_58484 * sin_delta
-        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * sin_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
-    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        + t_58484 * cos_beta1 * sin_delta
-        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
-        - sin_beta1 * sin_delta * t_93f5c_sq
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
-    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
-        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * cos_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
-        - sin_beta1 * t_58484 * cos_delta
-        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
-    let t_47912 = t_434cb * cos_beta1 * cos_delta
-        + t_63466 * sin_delta_sq * inv_t_b8a82
-        + t_21661 * sin_beta1 * cos_delta;
+    let t_3547f = sin_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
+    let t_3d19b = cos_beta1
+            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        - sin_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
+    let t_5bf20 = sin_beta1
+            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
+    let t_f8096 = cos_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_58484 * cos_delta);
+    let t_47912 = cos_delta * (t_434cb * cos_beta1 + t_21661 * sin_beta1)
+        + t_63466 * sin_delta_sq * inv_t_b8a82;
     let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
-    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
+    let t_3861d = cos_delta
+            * (cos_beta1 * (t_21661 * t_93f5c + t_3d19b)
+                + sin_beta1 * (t_5bf20 - t_434cb * t_93f5c)
+                + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
         + t_91ed8 * sin_delta_sq * inv_t_b8a82
-        + sin_beta1 * t_5bf20 * cos_delta
-        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
-        + t_3d19b * cos_beta1 * cos_delta
-        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
-        - t_434cb * sin_beta1 * cos_delta * t_93f5c
-        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_70880 = t_3547f * cos_beta1
-        - t_2d953 * cos_beta1 * t_93f5c
-        - sin_beta1 * t_f8096
-        - sin_beta1 * t_93f5c * t_b1141;
-    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        - t_63466
+            * (sin_delta * (t_434cb * cos_beta1 * inv_t_b8a82 + t_21661 * sin_beta1 * inv_t_b8a82)
+                + inv_t_b8a82_sq * t_6f898 * sin_delta_sq);
+    let t_70880 = cos_beta1 * (t_3547f - t_2d953 * t_93f5c)
+        - sin_beta1 * (t_f8096 + t_93f5c * t_b1141);
+    let t_0289f = t_63466 * sin_delta * (2.0 * cos_delta * t_93f5c * inv_t_b8a82 - inv_t_b8a82 * t_c0f6a)
         + t_58484 * sin_delta_sq
-        + t_70880 * cos_delta
-        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
-    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * t_70880 * sin_delta
-        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
-        - t_3861d * sin_beta1
-        - t_58484 * cos_beta1 * sin_delta * cos_delta
-        - t_47912 * cos_beta1 * t_93f5c
-        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
-        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
-    let t_e4543 = t_3861d * cos_beta1
-        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
-        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
-        + sin_beta1 * t_70880 * sin_delta
-        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_delta * cos_delta
-        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
-        - t_47912 * sin_beta1 * t_93f5c;
+        + t_70880 * cos_delta;
+    let t_6cf59 = sin_beta1 * (sin_delta * (cos_delta * t_93f5c_sq - t_93f5c * t_c0f6a) - t_3861d)
+        + cos_beta1
+            * (sin_delta * (t_70880 - t_58484 * cos_delta)
+                + t_63466
+                    * (t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82)
+                        + cos_delta * inv_t_b8a82 * t_c0f6a)
+                - t_47912 * t_93f5c);
+    let t_e4543 = cos_beta1 * (sin_delta * (t_93f5c * t_c0f6a - cos_delta * t_93f5c_sq) + t_3861d)
+        + sin_beta1
+            * (t_63466
+                    * (cos_delta * inv_t_b8a82 * t_c0f6a
+                        + t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
+                + sin_delta * (t_70880 - t_58484 * cos_delta)
+                - t_47912 * t_93f5c);
     crate::BodyMotion {
         rotation: [
             [cos_delta, cos_beta1 * sin_delta, sin_beta1 * sin_delta],
@@ -782,21 +706,17 @@ pub fn body_intermediate_shaft_1(
         ],
         omega: [
             t_93f5c * sin_delta_sq + cos_delta * t_c0f6a,
-            cos_beta1 * sin_delta * t_c0f6a
-                - cos_beta1 * sin_delta * cos_delta * t_93f5c
+            cos_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c)
                 - t_47912 * sin_beta1,
             t_47912 * cos_beta1
-                + sin_beta1 * sin_delta * t_c0f6a
-                - sin_beta1 * sin_delta * cos_delta * t_93f5c,
+                + sin_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c),
         ],
         omega_body: [t_c0f6a, -(sin_delta * t_93f5c), t_47912],
         alpha: [t_0289f, t_6cf59, t_e4543],
         alpha_body: [
             t_0289f * cos_delta
-                + cos_beta1 * t_6cf59 * sin_delta
-                + sin_beta1 * sin_delta * t_e4543,
-            cos_beta1 * t_6cf59 * cos_delta
-                + sin_beta1 * cos_delta * t_e4543
+                + sin_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543),
+            cos_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543)
                 - t_0289f * sin_delta,
             cos_beta1 * t_e4543 - sin_beta1 * t_6cf59,
         ],
@@ -808,10 +728,8 @@ pub fn body_intermediate_shaft_1(
         ],
         a_cg: [0.0, t_6c7f4, t_aff57],
         r_cg_body: [
-            sin_beta1 * sin_delta * t_fceb2
-                - sin_beta1 * p.rim1z * cos_beta1 * sin_delta,
-            sin_beta1 * cos_delta * t_fceb2
-                - sin_beta1 * p.rim1z * cos_beta1 * cos_delta,
+            sin_beta1 * sin_delta * (t_fceb2 - p.rim1z * cos_beta1),
+            sin_beta1 * cos_delta * (t_fceb2 - p.rim1z * cos_beta1),
             cos_beta1 * t_fceb2 + p.rim1z * sin_beta1.powi(2),
         ],
         v_cg_body: [
@@ -820,15 +738,15 @@ pub fn body_intermediate_shaft_1(
             0.0,
         ],
         a_cg_body: [
-            cos_beta1 * t_6c7f4 * sin_delta + sin_beta1 * sin_delta * t_aff57,
-            sin_beta1 * cos_delta * t_aff57 + cos_beta1 * t_6c7f4 * cos_delta,
+            sin_delta * (cos_beta1 * t_6c7f4 + sin_beta1 * t_aff57),
+            cos_delta * (sin_beta1 * t_aff57 + cos_beta1 * t_6c7f4),
             cos_beta1 * t_aff57 - sin_beta1 * t_6c7f4,
         ],
     }
 }
 /// Body `intermediate_shaft_2`.
 ///
-/// From `body intermediate_shaft_2`. Operations: 622.
+/// From `body intermediate_shaft_2`. Operations: 527.
 #[must_use]
 pub fn body_intermediate_shaft_2(
     p: &crate::Params,
@@ -858,7 +776,7 @@ pub fn body_intermediate_shaft_2(
     let t_05160 = p.Ry + cos_theta * L_KI;
     let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
     let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -877,23 +795,21 @@ pub fn body_intermediate_shaft_2(
     };
     let cos_beta1_sq = cos_beta1.powi(2);
     let t_813cf = if abs_cv_offset > 0.0 {
-        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
-            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
+        -(theta_d_sq
+                * (sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())
+                    + p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc))
             - p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc * theta_dd
     } else {
-        -(p.Ry * sin_half_theta * theta_dd) - 0.5 * theta_d_sq * p.Ry * cos_half_theta
+        -(p.Ry * (sin_half_theta * theta_dd + 0.5 * theta_d_sq * cos_half_theta))
     };
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_983f9 = t_17c41 * cos_beta1 + p.Lis;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_58484 = if abs_cv_offset > 0.0 {
         inv_t_a5265
-                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    + t_05160 * cos_theta * L_KI * theta_dd
-                    + sin_theta_sq * L_KI_sq * theta_dd
-                    - t_05160 * theta_d_sq * L_KI * sin_theta)
-            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
+                    + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
+            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -906,33 +822,25 @@ pub fn body_intermediate_shaft_2(
     let t_64289 = cos_beta1 * t_6c905 - t_17c41 * sin_beta1 * t_93f5c;
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let t_6a0dd = -(sin_beta1 * t_6c905) - t_17c41 * cos_beta1 * t_93f5c;
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
+    let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let cos_delta_sq = cos_delta.powi(2);
     let sin_delta_sq = sin_delta.powi(2);
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_27f26 = cos_beta1 * t_813cf
-        - t_17c41 * sin_beta1 * t_58484
-        - 2.0 * sin_beta1 * t_6c905 * t_93f5c
-        - t_17c41 * cos_beta1 * t_93f5c_sq;
-    let t_df672 = t_17c41 * sin_beta1 * t_93f5c_sq
-        - t_17c41 * t_58484 * cos_beta1
+        - t_17c41 * (sin_beta1 * t_58484 + cos_beta1 * t_93f5c_sq)
+        - 2.0 * sin_beta1 * t_6c905 * t_93f5c;
+    let t_df672 = t_17c41 * (sin_beta1 * t_93f5c_sq - t_58484 * cos_beta1)
         - sin_beta1 * t_813cf
         - 2.0 * cos_beta1 * t_6c905 * t_93f5c;
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
+        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
         + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
     let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
         + cos_beta1 * sin_delta * t_93f5c;
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
@@ -941,69 +849,52 @@ pub fn body_intermediate_shaft_2(
         - sin_beta1 * sin_delta * t_93f5c;
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
-        + t_58484 * cos_beta1 * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
-        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * t_93f5c_sq
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
-    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
-        - sin_beta1 * t_58484 * sin_delta
-        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * sin_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
-    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        + t_58484 * cos_beta1 * sin_delta
-        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
-        - sin_beta1 * sin_delta * t_93f5c_sq
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
-    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
-        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * cos_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
-        - sin_beta1 * t_58484 * cos_delta
-        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
-    let t_47912 = t_434cb * cos_beta1 * cos_delta
-        + t_63466 * sin_delta_sq * inv_t_b8a82
-        + t_21661 * sin_beta1 * cos_delta;
+    let t_3547f = sin_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
+    let t_3d19b = cos_beta1
+            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        - sin_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
+    let t_5bf20 = sin_beta1
+            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
+    let t_f8096 = cos_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_58484 * cos_delta);
+    let t_47912 = cos_delta * (t_434cb * cos_beta1 + t_21661 * sin_beta1)
+        + t_63466 * sin_delta_sq * inv_t_b8a82;
     let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
-    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
+    let t_3861d = cos_delta
+            * (cos_beta1 * (t_21661 * t_93f5c + t_3d19b)
+                + sin_beta1 * (t_5bf20 - t_434cb * t_93f5c)
+                + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
         + t_91ed8 * sin_delta_sq * inv_t_b8a82
-        + sin_beta1 * t_5bf20 * cos_delta
-        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
-        + t_3d19b * cos_beta1 * cos_delta
-        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
-        - t_434cb * sin_beta1 * cos_delta * t_93f5c
-        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_70880 = t_3547f * cos_beta1
-        - t_2d953 * cos_beta1 * t_93f5c
-        - sin_beta1 * t_f8096
-        - sin_beta1 * t_93f5c * t_b1141;
-    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        - t_63466
+            * (sin_delta * (t_434cb * cos_beta1 * inv_t_b8a82 + t_21661 * sin_beta1 * inv_t_b8a82)
+                + inv_t_b8a82_sq * t_6f898 * sin_delta_sq);
+    let t_70880 = cos_beta1 * (t_3547f - t_2d953 * t_93f5c)
+        - sin_beta1 * (t_f8096 + t_93f5c * t_b1141);
+    let t_0289f = t_63466 * sin_delta * (2.0 * cos_delta * t_93f5c * inv_t_b8a82 - inv_t_b8a82 * t_c0f6a)
         + t_58484 * sin_delta_sq
-        + t_70880 * cos_delta
-        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
-    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * t_70880 * sin_delta
-        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
-        - t_3861d * sin_beta1
-        - t_58484 * cos_beta1 * sin_delta * cos_delta
-        - t_47912 * cos_beta1 * t_93f5c
-        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
-        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
-    let t_e4543 = t_3861d * cos_beta1
-        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
-        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
-        + sin_beta1 * t_70880 * sin_delta
-        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_delta * cos_delta
-        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
-        - t_47912 * sin_beta1 * t_93f5c;
+        + t_70880 * cos_delta;
+    let t_6cf59 = sin_beta1 * (sin_delta * (cos_delta * t_93f5c_sq - t_93f5c * t_c0f6a) - t_3861d)
+        + cos_beta1
+            * (sin_delta * (t_70880 - t_58484 * cos_delta)
+                + t_63466
+                    * (t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82)
+                        + cos_delta * inv_t_b8a82 * t_c0f6a)
+                - t_47912 * t_93f5c);
+    let t_e4543 = cos_beta1 * (sin_delta * (t_93f5c * t_c0f6a - cos_delta * t_93f5c_sq) + t_3861d)
+        + sin_beta1
+            * (t_63466
+                    * (cos_delta * inv_t_b8a82 * t_c0f6a
+                        + t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
+                + sin_delta * (t_70880 - t_58484 * cos_delta)
+                - t_47912 * t_93f5c);
     crate::BodyMotion {
         rotation: [
             [cos_delta, cos_beta1 * sin_delta, sin_beta1 * sin_delta],
@@ -1012,21 +903,17 @@ pub fn body_intermediate_shaft_2(
         ],
         omega: [
             t_93f5c * sin_delta_sq + cos_delta * t_c0f6a,
-            cos_beta1 * sin_delta * t_c0f6a
-                - cos_beta1 * sin_delta * cos_delta * t_93f5c
+            cos_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c)
                 - t_47912 * sin_beta1,
             t_47912 * cos_beta1
-                + sin_beta1 * sin_delta * t_c0f6a
-                - sin_beta1 * sin_delta * cos_delta * t_93f5c,
+                + sin_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c),
         ],
         omega_body: [t_c0f6a, -(sin_delta * t_93f5c), t_47912],
         alpha: [t_0289f, t_6cf59, t_e4543],
         alpha_body: [
             t_0289f * cos_delta
-                + cos_beta1 * t_6cf59 * sin_delta
-                + sin_beta1 * sin_delta * t_e4543,
-            cos_beta1 * t_6cf59 * cos_delta
-                + sin_beta1 * cos_delta * t_e4543
+                + sin_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543),
+            cos_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543)
                 - t_0289f * sin_delta,
             cos_beta1 * t_e4543 - sin_beta1 * t_6cf59,
         ],
@@ -1034,27 +921,25 @@ pub fn body_intermediate_shaft_2(
         v_cg: [0.0, t_6a0dd, t_64289],
         a_cg: [0.0, t_df672, t_27f26],
         r_cg_body: [
-            sin_beta1 * sin_delta * t_983f9
-                - t_17c41 * sin_beta1 * cos_beta1 * sin_delta,
-            sin_beta1 * cos_delta * t_983f9
-                - t_17c41 * sin_beta1 * cos_beta1 * cos_delta,
+            sin_beta1 * sin_delta * (t_983f9 - t_17c41 * cos_beta1),
+            sin_beta1 * cos_delta * (t_983f9 - t_17c41 * cos_beta1),
             t_17c41 * sin_beta1.powi(2) + cos_beta1 * t_983f9,
         ],
         v_cg_body: [
-            sin_beta1 * t_64289 * sin_delta + cos_beta1 * t_6a0dd * sin_delta,
-            sin_beta1 * t_64289 * cos_delta + cos_beta1 * t_6a0dd * cos_delta,
+            sin_delta * (sin_beta1 * t_64289 + cos_beta1 * t_6a0dd),
+            cos_delta * (sin_beta1 * t_64289 + cos_beta1 * t_6a0dd),
             t_64289 * cos_beta1 - sin_beta1 * t_6a0dd,
         ],
         a_cg_body: [
-            t_27f26 * sin_beta1 * sin_delta + cos_beta1 * sin_delta * t_df672,
-            cos_beta1 * cos_delta * t_df672 + t_27f26 * sin_beta1 * cos_delta,
+            sin_delta * (t_27f26 * sin_beta1 + cos_beta1 * t_df672),
+            cos_delta * (cos_beta1 * t_df672 + t_27f26 * sin_beta1),
             t_27f26 * cos_beta1 - sin_beta1 * t_df672,
         ],
     }
 }
 /// Body `barrel`.
 ///
-/// From `body barrel`. Operations: 837.
+/// From `body barrel`. Operations: 697.
 #[must_use]
 pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -1078,7 +963,7 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let L_KI_sq = L_KI.powi(2);
     let t_05160 = p.Ry + cos_theta * L_KI;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -1116,175 +1001,122 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_6af55 = inv_Mos
-            * p.barrel_unbalance
-            * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd)
+    let t_6af55 = inv_Mos * p.barrel_unbalance * (cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))
         - p.rOSz * sin_theta;
     let t_89f48 = p.Ry
         + p.Lis
         + p.rOSz * cos_theta
-        + inv_Mos
-            * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
-            * p.barrel_unbalance;
+        + inv_Mos * (sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30)) * p.barrel_unbalance;
     let t_34a92_sq = t_34a92.powi(2);
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
     let t_1ee57 = if cv_exact > 0.0 {
         let phi_d_sq = phi_d.powi(2);
         let t_58484 = if abs_cv_offset > 0.0 {
             inv_t_a5265
-                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        + t_05160 * cos_theta * L_KI * theta_dd
-                        + sin_theta_sq * L_KI_sq * theta_dd
-                        - t_05160 * theta_d_sq * L_KI * sin_theta)
-                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
+                        + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
+                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
             0.5 * theta_dd
         };
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-            - 2.0 * phi_d * sin_phi * cos_phi
+        let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-            - cos_beta1 * sin_phi * t_93f5c.powi(2)
-            - sin_beta1 * t_58484 * sin_phi
-            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c.powi(2) + phi_d_sq))
+            - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
         let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
             + cos_phi * t_e54b6
-            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * sin_phi * t_dd4df
-            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
+        let t_1d716 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1
+                * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+                    - (theta_dd - t_58484) * cos_t_24c23);
+        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        let t_950b4 = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
             - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
         t_0a063 + t_950b4 * inv_t_a6fc5
     } else {
         phi_dd
     };
     let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
     let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
-    let t_d817b = -(t_34a92 * sin_phi_b * t_c3f30) - t_34a92 * cos_phi_b * t_e2edd;
+    let t_d817b = -(t_34a92 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd));
     let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_01116 = (t_34a92 * cos_theta * cos_phi_b * t_c3f30
-            - theta_d * sin_theta * cos_phi_b * t_e2edd
-            - theta_d * sin_phi_b * sin_theta * t_c3f30
-            - t_34a92 * cos_theta * sin_phi_b * t_e2edd)
+    let t_01116 = (t_34a92 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+            - theta_d * sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30))
         * inv_Mos
         * p.barrel_unbalance;
-    let t_ecc96 = (t_34a92 * sin_theta * cos_phi_b * t_c3f30
-            + theta_d * cos_theta * sin_phi_b * t_c3f30
-            + theta_d * cos_theta * cos_phi_b * t_e2edd
-            - t_34a92 * sin_phi_b * sin_theta * t_e2edd)
+    let t_ecc96 = (t_34a92 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+            + theta_d * cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))
         * inv_Mos
         * p.barrel_unbalance;
-    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta
-        - t_34a92_sq * sin_phi_b * sin_theta;
-    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b
-        - sin_phi_b * sin_theta * theta_dd;
+    let t_0c0a4 = cos_phi_b * (2.0 * theta_d * t_34a92 * cos_theta + t_1ee57 * sin_theta)
+        + sin_phi_b * (cos_theta * theta_dd - sin_theta * (theta_d_sq + t_34a92_sq));
+    let t_18fa1 = cos_theta * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
+        - sin_theta * (2.0 * theta_d * t_34a92 * cos_phi_b + sin_phi_b * theta_dd);
     let t_24a3c = t_ecc96 - theta_d * p.rOSz * sin_theta;
-    let t_26ad9 = cos_theta * cos_phi_b * theta_dd
-        - t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_theta * cos_phi_b
-        - t_1ee57 * sin_phi_b * sin_theta;
-    let t_50e53 = cos_theta * sin_phi_b * t_c3f30 * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * t_c3f30
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
-        + cos_theta * cos_phi_b * t_e2edd * theta_dd
-        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
-        - t_1ee57 * sin_phi_b * sin_theta * t_e2edd
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
-        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
-        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
+    let t_26ad9 = cos_theta * (cos_phi_b * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_b)
+        - sin_theta * (cos_phi_b * (t_34a92_sq + theta_d_sq) + t_1ee57 * sin_phi_b);
+    let t_50e53 = sin_theta
+            * (cos_phi_b * (t_1ee57 * t_c3f30 - t_e2edd * (theta_d_sq + t_34a92_sq))
+                - sin_phi_b * (t_c3f30 * (theta_d_sq + t_34a92_sq) + t_1ee57 * t_e2edd))
+        + cos_theta
+            * (theta_dd * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)
+                + theta_d * t_34a92 * (2.0 * cos_phi_b * t_c3f30 - 2.0 * sin_phi_b * t_e2edd));
     let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
-    let t_60c1a = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
-        - sin_theta * cos_phi_b * theta_dd
-        - t_34a92_sq * cos_theta * cos_phi_b
-        - t_1ee57 * cos_theta * sin_phi_b
-        - theta_d_sq * cos_theta * cos_phi_b;
-    let t_65364 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
-        + t_1ee57 * cos_theta * cos_phi_b * t_c3f30
-        - sin_theta * cos_phi_b * t_e2edd * theta_dd
-        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
-        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
-        - t_1ee57 * cos_theta * sin_phi_b * t_e2edd
-        - sin_phi_b * sin_theta * t_c3f30 * theta_dd
-        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
-        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
+    let t_60c1a = sin_theta * (2.0 * theta_d * t_34a92 * sin_phi_b - cos_phi_b * theta_dd)
+        - cos_theta * (cos_phi_b * (t_34a92_sq + theta_d_sq) + t_1ee57 * sin_phi_b);
+    let t_65364 = sin_theta
+            * (theta_d * t_34a92 * (2.0 * sin_phi_b * t_e2edd - 2.0 * cos_phi_b * t_c3f30)
+                - theta_dd * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30))
+        + cos_theta
+            * (cos_phi_b * (t_1ee57 * t_c3f30 - t_e2edd * (t_34a92_sq + theta_d_sq))
+                - sin_phi_b * (t_c3f30 * (theta_d_sq + t_34a92_sq) + t_1ee57 * t_e2edd));
     let t_72307 = t_01116 - theta_d * p.rOSz * cos_theta;
     let t_7dcce = t_34a92 * sin_phi_b_sq
-        + t_04e05 * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_dce6b;
-    let t_96263 = t_34a92_sq * sin_phi_b * t_e2edd
-        - t_34a92_sq * cos_phi_b * t_c3f30
-        - t_1ee57 * cos_phi_b * t_e2edd
-        - t_1ee57 * sin_phi_b * t_c3f30;
-    let t_5990b = t_18fa1 * cos_theta * cos_phi_b
+        + cos_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
+    let t_96263 = t_34a92_sq * (sin_phi_b * t_e2edd - cos_phi_b * t_c3f30)
+        - t_1ee57 * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30);
+    let t_5990b = cos_phi_b
+            * (t_18fa1 * cos_theta
+                + 2.0 * t_34a92_sq * sin_phi_b
+                + theta_d * (t_04e05 * cos_theta - sin_theta * t_dce6b)
+                + t_0c0a4 * sin_theta)
         + t_1ee57 * sin_phi_b_sq
-        + 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
-        + t_04e05 * theta_d * cos_theta * cos_phi_b
-        + t_0c0a4 * sin_theta * cos_phi_b
-        - theta_d * sin_theta * cos_phi_b * t_dce6b
-        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
-        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
+        - t_34a92 * sin_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
     let t_8f0bc = t_26ad9 * cos_theta
-        - theta_d * t_40159 * sin_theta
-        - t_60c1a * sin_theta
-        - theta_d * t_61e55 * cos_theta;
+        - theta_d * (t_40159 * sin_theta + t_61e55 * cos_theta)
+        - t_60c1a * sin_theta;
     let t_f2d74 = inv_Mos * t_50e53 * p.barrel_unbalance
-        - p.rOSz * sin_theta * theta_dd
-        - theta_d_sq * p.rOSz * cos_theta;
-    let t_f877a = inv_Mos * t_65364 * p.barrel_unbalance
-        + theta_d_sq * p.rOSz * sin_theta
-        - p.rOSz * cos_theta * theta_dd;
+        - p.rOSz * (sin_theta * theta_dd + theta_d_sq * cos_theta);
+    let t_f877a = p.rOSz * (theta_d_sq * sin_theta - cos_theta * theta_dd)
+        + inv_Mos * t_65364 * p.barrel_unbalance;
     let t_0dca1 = t_8f0bc * cos_phi_b
-        + 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
-        + sin_phi_b_sq * theta_dd
-        - t_34a92 * t_5d015 * sin_phi_b;
-    let t_40710 = sin_phi_b * t_8f0bc * sin_theta
-        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
-        + theta_d * t_5d015 * cos_theta * sin_phi_b
-        + t_5990b * cos_theta
-        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
-        - sin_phi_b * sin_theta * cos_phi_b * theta_dd
-        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
-        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
-        - theta_d * t_7dcce * sin_theta;
-    let t_cf9e4 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
-        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
-        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * t_8f0bc
-        - t_5990b * sin_theta
-        - theta_d * t_5d015 * sin_phi_b * sin_theta
-        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
-        - theta_d * cos_theta * t_7dcce
-        - cos_theta * sin_phi_b * cos_phi_b * theta_dd;
+        + t_34a92 * sin_phi_b * (2.0 * theta_d * cos_phi_b - t_5d015)
+        + sin_phi_b_sq * theta_dd;
+    let t_40710 = sin_theta
+            * (sin_phi_b * (t_8f0bc - cos_phi_b * theta_dd)
+                + theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
+                + t_34a92 * t_5d015 * cos_phi_b)
+        + cos_theta * (sin_phi_b * (theta_d * t_5d015 - theta_d_sq * cos_phi_b) + t_5990b);
+    let t_cf9e4 = sin_theta * (sin_phi_b * (theta_d_sq * cos_phi_b - theta_d * t_5d015) - t_5990b)
+        + cos_theta
+            * (theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
+                + sin_phi_b * (t_8f0bc - cos_phi_b * theta_dd)
+                + t_34a92 * t_5d015 * cos_phi_b);
     crate::BodyMotion {
         rotation: [
             [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
@@ -1293,21 +1125,17 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         ],
         omega: [
             t_5d015 * cos_phi_b + theta_d * sin_phi_b_sq,
-            t_5d015 * cos_theta * sin_phi_b
-                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+            cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
                 - t_7dcce * sin_theta,
-            cos_theta * t_7dcce
-                + t_5d015 * sin_phi_b * sin_theta
-                - theta_d * sin_phi_b * sin_theta * cos_phi_b,
+            sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
+                + cos_theta * t_7dcce,
         ],
         omega_body: [t_5d015, -(theta_d * sin_phi_b), t_7dcce],
         alpha: [t_0dca1, t_cf9e4, t_40710],
         alpha_body: [
-            cos_theta * sin_phi_b * t_cf9e4
-                + t_40710 * sin_phi_b * sin_theta
+            sin_phi_b * (cos_theta * t_cf9e4 + t_40710 * sin_theta)
                 + t_0dca1 * cos_phi_b,
-            cos_theta * cos_phi_b * t_cf9e4
-                + t_40710 * sin_theta * cos_phi_b
+            cos_phi_b * (cos_theta * t_cf9e4 + t_40710 * sin_theta)
                 - t_0dca1 * sin_phi_b,
             t_40710 * cos_theta - sin_theta * t_cf9e4,
         ],
@@ -1315,29 +1143,23 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         v_cg: [inv_Mos * p.barrel_unbalance * t_d817b, t_72307, t_24a3c],
         a_cg: [inv_Mos * t_96263 * p.barrel_unbalance, t_f877a, t_f2d74],
         r_cg_body: [
-            t_6af55 * cos_theta * sin_phi_b
-                + t_3ef71 * inv_Mos * cos_phi_b * p.barrel_unbalance
-                + sin_phi_b * t_89f48 * sin_theta,
-            t_6af55 * cos_theta * cos_phi_b
-                + t_89f48 * sin_theta * cos_phi_b
+            sin_phi_b * (t_6af55 * cos_theta + t_89f48 * sin_theta)
+                + t_3ef71 * inv_Mos * cos_phi_b * p.barrel_unbalance,
+            cos_phi_b * (t_6af55 * cos_theta + t_89f48 * sin_theta)
                 - t_3ef71 * inv_Mos * sin_phi_b * p.barrel_unbalance,
             cos_theta * t_89f48 - t_6af55 * sin_theta,
         ],
         v_cg_body: [
-            t_24a3c * sin_phi_b * sin_theta
-                + t_72307 * cos_theta * sin_phi_b
+            sin_phi_b * (t_24a3c * sin_theta + t_72307 * cos_theta)
                 + inv_Mos * cos_phi_b * p.barrel_unbalance * t_d817b,
-            t_24a3c * sin_theta * cos_phi_b
-                + t_72307 * cos_theta * cos_phi_b
+            cos_phi_b * (t_24a3c * sin_theta + t_72307 * cos_theta)
                 - inv_Mos * sin_phi_b * p.barrel_unbalance * t_d817b,
             t_24a3c * cos_theta - t_72307 * sin_theta,
         ],
         a_cg_body: [
-            sin_phi_b * sin_theta * t_f2d74
-                + cos_theta * sin_phi_b * t_f877a
+            sin_phi_b * (sin_theta * t_f2d74 + cos_theta * t_f877a)
                 + inv_Mos * t_96263 * cos_phi_b * p.barrel_unbalance,
-            sin_theta * cos_phi_b * t_f2d74
-                + cos_theta * cos_phi_b * t_f877a
+            cos_phi_b * (sin_theta * t_f2d74 + cos_theta * t_f877a)
                 - inv_Mos * sin_phi_b * t_96263 * p.barrel_unbalance,
             cos_theta * t_f2d74 - sin_theta * t_f877a,
         ],
@@ -1347,7 +1169,7 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 ///
 /// turns with the barrel (3.266).
 ///
-/// From `family i / body piston`. Operations: 110.
+/// From `family i / body piston`. Operations: 104.
 #[must_use]
 pub fn body_piston(
     p: &crate::Params,
@@ -1418,29 +1240,23 @@ pub fn body_piston(
         v_cg: [t_768e2, t_cbb62, t_5ad08],
         a_cg: [t_50f1b, t_6537c, t_ddc4b],
         r_cg_body: [
-            pre.sin_theta * mot.t_cfc17 * mem.t_fe5ae
-                + pre.cos_theta * mot.t_cfc17 * mem.t_df2fa
+            mot.t_cfc17 * (pre.sin_theta * mem.t_fe5ae + pre.cos_theta * mem.t_df2fa)
                 + mot.t_b0c6a * mem.rE_1,
-            pre.cos_theta * mot.t_b0c6a * mem.t_df2fa
-                + pre.sin_theta * mot.t_b0c6a * mem.t_fe5ae
+            mot.t_b0c6a * (pre.cos_theta * mem.t_df2fa + pre.sin_theta * mem.t_fe5ae)
                 - mem.rE_1 * mot.t_cfc17,
             pre.cos_theta * mem.t_fe5ae - pre.sin_theta * mem.t_df2fa,
         ],
         v_cg_body: [
-            pre.cos_theta * t_cbb62 * mot.t_cfc17
-                + t_5ad08 * pre.sin_theta * mot.t_cfc17
+            mot.t_cfc17 * (pre.cos_theta * t_cbb62 + t_5ad08 * pre.sin_theta)
                 + t_768e2 * mot.t_b0c6a,
-            pre.cos_theta * mot.t_b0c6a * t_cbb62
-                + t_5ad08 * pre.sin_theta * mot.t_b0c6a
+            mot.t_b0c6a * (pre.cos_theta * t_cbb62 + t_5ad08 * pre.sin_theta)
                 - t_768e2 * mot.t_cfc17,
             t_5ad08 * pre.cos_theta - pre.sin_theta * t_cbb62,
         ],
         a_cg_body: [
             t_50f1b * mot.t_b0c6a
-                + t_6537c * pre.cos_theta * mot.t_cfc17
-                + pre.sin_theta * mot.t_cfc17 * t_ddc4b,
-            t_6537c * pre.cos_theta * mot.t_b0c6a
-                + pre.sin_theta * mot.t_b0c6a * t_ddc4b
+                + mot.t_cfc17 * (t_6537c * pre.cos_theta + pre.sin_theta * t_ddc4b),
+            mot.t_b0c6a * (t_6537c * pre.cos_theta + pre.sin_theta * t_ddc4b)
                 - t_50f1b * mot.t_cfc17,
             pre.cos_theta * t_ddc4b - t_6537c * pre.sin_theta,
         ],
@@ -1448,7 +1264,7 @@ pub fn body_piston(
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// From `family i / body conrod`. Operations: 1653.
+/// From `family i / body conrod`. Operations: 1342.
 #[must_use]
 pub fn body_conrod(
     p: &crate::Params,
@@ -1518,58 +1334,56 @@ pub fn body_conrod(
     let t_6e171_sq = t_6e171.powi(2);
     let t_18298 = mot.t_3bcce * mem.t_796d0 - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1;
     let t_3e9ba = mem.t_177df * phi_d * p.R
-        + mot.t_3bcce * own.rCR * mem.t_796d0
-        + pre.t_ff93c
-        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mot.w_E_1;
+        + own.rCR * (mot.t_3bcce * mem.t_796d0 - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1)
+        + pre.t_ff93c;
     let t_499a6 = mot.t_3bcce * t_4b05f - 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd;
     let t_61f90 = mot.t_3bcce * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * mot.rE_3;
     let t_63522 = t_497b2.powi(2) + mem.rE_3_sq * inv_t_92daf;
-    let t_651ee = mem.t_177df * mot.t_3bcce * phi_d * mot.w_E_1
-        + mem.t_3678c * mot.t_3bcce * phi_d * mot.t_90b05
-        + 0.5 * mem.t_177df * t_6e171 * mot.t_90b05 * t_9f9fd
-        + mem.t_3678c * mot.t_3bcce * mem.t_796d0
-        - mem.t_177df * mot.t_3bcce * t_4b05f
-        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mot.w_E_1;
-    let t_80af9 = mot.t_3bcce * own.rCR * t_cf1d0
-        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mot.rE_3;
-    let t_b9892 = mot.t_3bcce * t_4b05f * own.rCR
+    let t_651ee = mem.t_177df
+            * (mot.t_3bcce * phi_d * mot.w_E_1
+                + 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd
+                - mot.t_3bcce * t_4b05f)
+        + mem.t_3678c
+            * (mot.t_3bcce * phi_d * mot.t_90b05
+                + mot.t_3bcce * mem.t_796d0
+                - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1);
+    let t_80af9 = own.rCR * (mot.t_3bcce * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * mot.rE_3);
+    let t_b9892 = own.rCR * (mot.t_3bcce * t_4b05f - 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd)
         + mem.t_3678c * phi_d * p.R
-        + pre.t_f97c4
-        - 0.5 * t_6e171 * own.rCR * mot.t_90b05 * t_9f9fd;
+        + pre.t_f97c4;
     let t_0492d = mot.t_0ebc1
-        + mot.t_3bcce * own.rCR * t_f07e9
-        + mot.t_724af
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * mot.rE_3;
+        + own.rCR * (mot.t_3bcce * t_f07e9 - 0.5 * t_01443 * t_9f9fd * mot.rE_3)
+        + mot.t_724af;
     let t_09441 = mot.t_2ce32
-        + mot.t_3bcce * own.rCR * mem.t_e72ad
+        + own.rCR * (mot.t_3bcce * mem.t_e72ad - 0.5 * t_01443 * t_9f9fd * mot.w_E_1)
         + mot.t_3f3f1
         + mem.t_177df * p.R * phi_dd
         + pre.t_8e7bc
-        + mot.t_f50dc
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * mot.w_E_1;
-    let t_42cc1 = mem.t_177df * pre.phi_d_sq * mot.t_3bcce * mot.t_90b05
-        + 2.0 * mem.t_3678c * mot.t_3bcce * t_4b05f * phi_d
-        + 2.0 * mem.t_177df * mot.t_3bcce * phi_d * mem.t_796d0
-        + mem.t_177df * t_4b05f * t_6e171 * t_9f9fd
-        + mem.t_3678c * mot.t_3bcce * mem.t_e72ad
-        + 0.5 * t_01443 * mem.t_177df * mot.t_90b05 * t_9f9fd
-        + mem.t_177df * mot.t_3bcce * phi_dd * mot.w_E_1
-        + 0.75 * t_23572 * mem.t_3678c * t_6e171_sq * mot.w_E_1
-        + mem.t_3678c * mot.t_3bcce * phi_dd * mot.t_90b05
-        - mem.t_3678c * t_6e171 * mem.t_796d0 * t_9f9fd
-        - mem.t_3678c * phi_d * t_6e171 * mot.t_90b05 * t_9f9fd
-        - pre.phi_d_sq * mem.t_3678c * mot.t_3bcce * mot.w_E_1
-        - mem.t_177df * mot.t_3bcce * t_793e0
-        - mem.t_177df * phi_d * t_6e171 * t_9f9fd * mot.w_E_1
-        - 0.5 * t_01443 * mem.t_3678c * t_9f9fd * mot.w_E_1
-        - 0.75 * mem.t_177df * t_23572 * t_6e171_sq * mot.t_90b05;
-    let t_5515e = mot.t_3bcce * own.rCR * t_793e0
+        + mot.t_f50dc;
+    let t_42cc1 = mem.t_177df
+            * (mot.t_90b05
+                    * (pre.phi_d_sq * mot.t_3bcce
+                        + 0.5 * t_01443 * t_9f9fd
+                        - 0.75 * t_23572 * t_6e171_sq)
+                + phi_d * (2.0 * mot.t_3bcce * mem.t_796d0 - t_6e171 * t_9f9fd * mot.w_E_1)
+                + t_4b05f * t_6e171 * t_9f9fd
+                + mot.t_3bcce * phi_dd * mot.w_E_1
+                - mot.t_3bcce * t_793e0)
+        + mem.t_3678c
+            * (phi_d * (2.0 * mot.t_3bcce * t_4b05f - t_6e171 * mot.t_90b05 * t_9f9fd)
+                + mot.t_3bcce * mem.t_e72ad
+                + mot.w_E_1
+                    * (0.75 * t_23572 * t_6e171_sq
+                        - pre.phi_d_sq * mot.t_3bcce
+                        - 0.5 * t_01443 * t_9f9fd)
+                + mot.t_3bcce * phi_dd * mot.t_90b05
+                - t_6e171 * mem.t_796d0 * t_9f9fd);
+    let t_5515e = own.rCR * (mot.t_3bcce * t_793e0 - 0.5 * t_01443 * mot.t_90b05 * t_9f9fd)
         + pre.t_35f1c
         + mot.t_3730e
         + mem.t_3678c * p.R * phi_dd
         + mot.t_92dff
-        + mot.t_9cb66
-        - 0.5 * t_01443 * own.rCR * mot.t_90b05 * t_9f9fd;
+        + mot.t_9cb66;
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
     let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
     let n_rod_3 = t_497b2 * inv_sqrt_t_63522;
@@ -1579,207 +1393,240 @@ pub fn body_conrod(
         - mem.rE_3_sq * inv_t_92daf_sq * t_6e171;
     let n_rod_1 = -(mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1)
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3;
+    let t_0270f = -(mot.rE_3
+            * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+                + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05));
     let t_d4ea7_sq = t_d4ea7.powi(2);
     let t_b144c = mem.rE_3_sq * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522
         - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05;
     let t_e9057 = mem.rE_3_sq * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522
         + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.w_E_1;
-    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + 2.0 * inv_t_92daf * mot.rE_3 * t_f07e9
+    let t_fa38f = mem.rE_3_sq * (2.0 * t_45bdf * t_6e171_sq - t_01443 * inv_t_92daf_sq)
+        + 2.0 * inv_t_92daf * t_cf1d0_sq
+        + mot.rE_3 * (2.0 * inv_t_92daf * t_f07e9 - 4.0 * inv_t_92daf_sq * t_6e171 * t_cf1d0)
         + 2.0 * t_42cc1 * t_497b2
-        + 2.0 * mem.rE_3_sq * t_45bdf * t_6e171_sq
-        + 2.0 * t_651ee.powi(2)
-        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq
-        - 4.0 * inv_t_92daf_sq * t_6e171 * mot.rE_3 * t_cf1d0;
-    let t_0587a = mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * mem.t_177df * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
-        - 0.5 * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3;
-    let t_2beed = 0.5 * inv_t_92daf * mem.t_3678c * mot.t_90b05 * mot.rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * mot.w_E_1
-        + inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * mot.rE_3
-        + 0.5 * mem.t_177df * inv_t_92daf * mot.rE_3 * t_d4ea7 * t_d7532 * mot.w_E_1
-        + inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
-        - mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * mot.rE_3
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * mot.w_E_1
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * t_cf1d0
-        - inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * mot.rE_3;
-    let t_41ad2 = mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + 2.0 * t_651ee.powi(2);
+    let t_0587a = mem.t_177df
+            * (mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
+                - mot.rE_3
+                    * (0.5 * mot.t_3bcce * t_d4ea7 * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
+        - mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3;
+    let t_2beed = mot.rE_3
+            * (mem.t_3678c
+                    * (mot.t_90b05 * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                        + inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.w_E_1
+                        - inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
+                + mem.t_177df
+                    * (mot.w_E_1 * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
+                        - inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05
+                        - inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0))
+        - t_cf1d0
+            * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+                + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05);
+    let t_41ad2 = mem.rE_3_sq
+            * (mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522
+                - mem.t_3678c * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
+        + t_497b2
+            * (mot.t_3bcce * inv_sqrt_t_63522 * mem.t_796d0
+                - mot.w_E_1
+                    * (0.5 * mot.t_3bcce * t_d4ea7 * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
         + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
-        + mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.w_E_1
-        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mem.t_796d0
-        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d4ea7 * t_d7532
-        - 0.5 * mot.t_3bcce * t_497b2 * t_d4ea7 * t_d7532 * mot.w_E_1
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.w_E_1
-        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171;
-    let t_41f7a = 0.5 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
-        + 0.5 * mem.t_3678c * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
-        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0;
+        + mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.w_E_1;
+    let t_41f7a = mem.t_3678c
+            * (mot.rE_3
+                    * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                        + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
+                - mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
+        - mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3;
     let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_6373e = 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_d4ea7 * t_d7532
+    let t_6373e = t_497b2
+            * (mot.t_90b05
+                    * (0.5 * mot.t_3bcce * t_d4ea7 * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - mot.t_3bcce * t_4b05f * inv_sqrt_t_63522)
         + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * t_9f9fd
-        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171
-        - mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.t_90b05
-        - mot.t_3bcce * t_497b2 * t_4b05f * inv_sqrt_t_63522
-        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522
-        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d4ea7 * t_d7532;
-    let t_22ddc = 2.0 * mem.rE_3_sq * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * mot.w_E_1
-        + 0.75 * mot.t_3bcce * t_497b2 * t_72554 * t_d4ea7_sq * mot.w_E_1
-        + 2.0 * mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mem.t_796d0
-        + 4.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
-        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mot.w_E_1
-        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.rE_3 * t_f07e9
-        + mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522
-        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * t_6e171 * t_d4ea7 * t_d7532
-        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mem.t_e72ad
-        + 0.75 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq
-        + mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.w_E_1
-        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_cf1d0_sq
-        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * mot.w_E_1
-        - mot.t_3bcce * t_497b2 * mem.t_796d0 * t_d4ea7 * t_d7532
-        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
-        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522
-        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * t_9f9fd
-        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.w_E_1
-        - 0.5 * mot.t_3bcce * t_497b2 * t_d7532 * t_fa38f * mot.w_E_1
-        - 4.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * t_cf1d0
-        - 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171
-        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d7532 * t_fa38f
-        - 2.0 * inv_t_92daf * mem.t_3678c * mot.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - mem.rE_3_sq * inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522
-        - mot.t_3bcce * t_651ee * t_d4ea7 * t_d7532 * mot.w_E_1;
+        - mem.rE_3_sq
+            * (mem.t_177df * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
+                + inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522)
+        - mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.t_90b05;
+    let t_22ddc = t_497b2
+            * (mot.w_E_1
+                    * (0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        + 0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq
+                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
+                        - 0.5 * mot.t_3bcce * t_d7532 * t_fa38f)
+                + mot.t_3bcce * inv_sqrt_t_63522 * mem.t_e72ad
+                - mem.t_796d0 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
+        + mem.t_3678c
+            * (mem.rE_3_sq
+                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
+                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                        - t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
+                        - 0.5 * inv_t_92daf * t_d7532 * t_fa38f
+                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522)
+                + mot.rE_3
+                    * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9
+                        - t_cf1d0
+                            * (4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171
+                                + 2.0 * inv_t_92daf * t_d4ea7 * t_d7532))
+                + 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq)
+        + mem.t_177df
+            * (mem.rE_3_sq
+                    * (inv_t_92daf * phi_dd * inv_sqrt_t_63522
+                        - phi_d * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
+                + 4.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0)
+        + t_651ee
+            * (2.0 * mot.t_3bcce * inv_sqrt_t_63522 * mem.t_796d0
+                - mot.w_E_1 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + mot.t_3bcce * t_d4ea7 * t_d7532))
+        + mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.w_E_1;
     let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_3a9a9 = 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * mot.rE_3
-        + mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
-        + 2.0 * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * mot.rE_3
-        + mem.t_177df * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * mot.w_E_1
-        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_cf1d0 * mot.w_E_1
-        + inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
-        + inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
-        + t_01443 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
-        + mem.t_177df * inv_t_92daf * mem.t_796d0 * mot.rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * inv_t_92daf * mem.t_3678c * mot.t_90b05 * mot.rE_3 * t_d7532 * t_fa38f
-        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.t_796d0 * mot.rE_3
-        + 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * mot.w_E_1
-        + inv_t_92daf * mem.t_3678c * mot.t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
-        + 2.0 * inv_t_92daf_sq * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_6e171 * mot.rE_3
-        + t_01443 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
-        + 2.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * t_cf1d0
-        + 0.5 * mem.t_177df * inv_t_92daf * mot.rE_3 * t_d7532 * t_fa38f * mot.w_E_1
-        + mem.t_177df * inv_t_92daf * phi_d * mot.t_90b05 * mot.rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf * mem.t_3678c * t_4b05f * mot.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * mem.t_e72ad
-        - 2.0 * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mot.rE_3 * mot.w_E_1
-        - 2.0 * inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq * mot.rE_3 * mot.w_E_1
-        - 2.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05 * t_cf1d0
-        - 0.75 * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq * mot.t_90b05 * mot.rE_3
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * mot.w_E_1
-        - 2.0 * mem.t_177df * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * mot.rE_3
-        - 2.0 * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * mot.w_E_1
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_793e0 * mot.rE_3
-        - 2.0 * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mot.t_90b05 * mot.rE_3
-        - 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * t_cf1d0
-        - inv_t_92daf_sq * mem.t_3678c * t_6e171 * mot.t_90b05 * mot.rE_3 * t_d4ea7 * t_d7532
-        - inv_t_92daf_sq * mem.t_177df * t_6e171 * mot.rE_3 * t_d4ea7 * t_d7532 * mot.w_E_1
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05 * t_f07e9
-        - mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
-        - inv_t_92daf * mem.t_3678c * phi_d * mot.rE_3 * t_d4ea7 * t_d7532 * mot.w_E_1;
-    let t_5e543 = 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-        + 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_d7532 * t_fa38f
-        + t_651ee * inv_sqrt_t_63522 * t_6e171 * mot.t_90b05 * t_9f9fd
-        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05 * t_9f9fd
-        + mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * t_d4ea7 * t_d7532
-        + mot.t_3bcce * t_651ee * mot.t_90b05 * t_d4ea7 * t_d7532
-        + mot.t_3bcce * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
-        + 2.0 * mem.rE_3_sq * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq
-        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * t_f07e9
-        + 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171
-        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522
-        - 2.0 * mem.t_177df * inv_t_92daf * mot.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - 4.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
-        - mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.t_90b05
-        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mot.t_90b05
-        - 0.5 * t_497b2 * t_6e171 * mot.t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
-        - 2.0 * mot.t_3bcce * t_4b05f * t_651ee * inv_sqrt_t_63522
-        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d7532 * t_fa38f
-        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * t_793e0
-        - 4.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mot.rE_3 * t_cf1d0
-        - 0.75 * mot.t_3bcce * t_497b2 * t_72554 * t_d4ea7_sq * mot.t_90b05
-        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522
-        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
-    let t_89bc8 = mem.t_3678c * mot.t_3bcce * phi_d * mot.rE_3 * t_d4ea7 * t_d7532
-        + 0.75 * mem.t_177df * mot.t_3bcce * t_72554 * t_d4ea7_sq * mot.rE_3
-        + mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9
-        + 0.5 * mem.t_177df * t_6e171 * t_9f9fd * mot.rE_3 * t_d4ea7 * t_d7532
-        + mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
-        + 0.75 * mem.t_177df * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * mot.rE_3
-        - mem.t_177df * mot.t_3bcce * t_cf1d0 * t_d4ea7 * t_d7532
-        - 2.0 * mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_01443 * mem.t_177df * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
-        - 0.5 * mem.t_177df * mot.t_3bcce * mot.rE_3 * t_d7532 * t_fa38f
-        - mem.t_3678c * mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3
-        - mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - mem.t_177df * pre.phi_d_sq * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3;
-    let t_8b482 = pre.phi_d_sq * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
-        + mem.t_177df * mot.t_3bcce * phi_d * mot.rE_3 * t_d4ea7 * t_d7532
-        + mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
-        + 0.5 * mem.t_3678c * mot.t_3bcce * mot.rE_3 * t_d7532 * t_fa38f
-        + mem.t_3678c * mot.t_3bcce * t_cf1d0 * t_d4ea7 * t_d7532
-        + mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        + 0.5 * t_01443 * mem.t_3678c * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
-        - 2.0 * mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9
-        - 0.75 * t_23572 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171_sq * mot.rE_3
-        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mot.rE_3 * t_d4ea7 * t_d7532
-        - 0.75 * mem.t_3678c * mot.t_3bcce * t_72554 * t_d4ea7_sq * mot.rE_3
-        - mem.t_177df * mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3;
-    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * mot.w_E_1
+    let t_3a9a9 = mot.rE_3
+            * (mem.t_177df
+                    * (mem.t_796d0 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
+                        + mot.w_E_1
+                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
+                                + t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
+                                + 0.5 * inv_t_92daf * t_d7532 * t_fa38f
+                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
+                        + phi_d
+                            * (mot.t_90b05 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
+                                - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
+                        - inv_t_92daf * inv_sqrt_t_63522 * mem.t_e72ad
+                        - inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mot.t_90b05)
+                + mem.t_3678c
+                    * (mot.t_90b05
+                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
+                                + 0.5 * inv_t_92daf * t_d7532 * t_fa38f
+                                + t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
+                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
+                        + inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mot.w_E_1
+                        + phi_d
+                            * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0
+                                - mot.w_E_1 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532))
+                        + t_4b05f * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_793e0))
+        + t_cf1d0
+            * (mem.t_177df
+                    * (mot.w_E_1 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                        - 2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05
+                        - 2.0 * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0)
+                + mem.t_3678c
+                    * (2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.w_E_1
+                        + mot.t_90b05 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                        - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522))
+        - t_f07e9
+            * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+                + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05);
+    let t_5e543 = mem.t_177df
+            * (mem.rE_3_sq
+                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
+                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                        - t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
+                        - 0.5 * inv_t_92daf * t_d7532 * t_fa38f
+                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522)
+                + 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+                + mot.rE_3
+                    * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9
+                        - t_cf1d0
+                            * (2.0 * inv_t_92daf * t_d4ea7 * t_d7532
+                                + 4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)))
+        + t_497b2
+            * (mot.t_90b05
+                    * (0.5 * mot.t_3bcce * t_d7532 * t_fa38f
+                        + 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
+                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        - 0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq)
+                + t_4b05f * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - mot.t_3bcce * inv_sqrt_t_63522 * t_793e0)
+        + mem.t_3678c
+            * (mem.rE_3_sq
+                    * (phi_d * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                        - inv_t_92daf * phi_dd * inv_sqrt_t_63522)
+                - 4.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0)
+        + t_651ee
+            * (mot.t_90b05 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + mot.t_3bcce * t_d4ea7 * t_d7532)
+                - 2.0 * mot.t_3bcce * t_4b05f * inv_sqrt_t_63522)
+        - mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.t_90b05;
+    let t_89bc8 = mem.t_177df
+            * (mot.rE_3
+                    * (0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq
+                        + 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
+                        - 0.5 * mot.t_3bcce * t_d7532 * t_fa38f
+                        - pre.phi_d_sq * mot.t_3bcce * inv_sqrt_t_63522)
+                + mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9
+                - t_cf1d0 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
+        + mem.t_3678c
+            * (phi_d
+                    * (mot.rE_3 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                        - 2.0 * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
+                - mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3);
+    let t_8b482 = mem.t_3678c
+            * (mot.rE_3
+                    * (pre.phi_d_sq * mot.t_3bcce * inv_sqrt_t_63522
+                        + 0.5 * mot.t_3bcce * t_d7532 * t_fa38f
+                        + 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
+                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        - 0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq)
+                + t_cf1d0 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9)
+        + mem.t_177df
+            * (phi_d
+                    * (mot.rE_3 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                        - 2.0 * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
+                - mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3);
+    let t_797b0 = (mot.w_E_1 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_01443 * t_9f9fd)
                 + mot.t_3bcce * mem.t_e72ad
-                - 0.5 * t_01443 * t_9f9fd * mot.w_E_1
                 - t_6e171 * mem.t_796d0 * t_9f9fd)
             * t_b144c
         + t_18298 * t_6373e
         + t_41ad2 * t_499a6
         + t_0270f
             * (mot.t_3bcce * t_f07e9
-                + 0.75 * t_23572 * t_6e171_sq * mot.rE_3
-                - 0.5 * t_01443 * t_9f9fd * mot.rE_3
+                + mot.rE_3 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_01443 * t_9f9fd)
                 - t_6e171 * t_9f9fd * t_cf1d0)
-        + (mot.t_3bcce * t_793e0
-                + 0.75 * t_23572 * t_6e171_sq * mot.t_90b05
-                - 0.5 * t_01443 * mot.t_90b05 * t_9f9fd
+        + (mot.t_90b05 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_01443 * t_9f9fd)
+                + mot.t_3bcce * t_793e0
                 - t_4b05f * t_6e171 * t_9f9fd)
             * t_e9057
         + t_2beed * t_61f90;
     let t_e4ede = mot.t_3bcce * t_41f7a * mot.w_E_1
         + t_0587a * mot.t_3bcce * mot.t_90b05
         + mot.t_3bcce * t_4df74 * mot.rE_3;
-    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
-        + mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522 * mot.rE_3
-        - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522 * mot.rE_3;
-    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
-        + mem.t_177df * t_22ddc * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
-        + mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
-        + 0.5 * mem.t_3678c * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
-        + t_2beed * t_651ee * inv_sqrt_t_63522
-        + 0.5 * mem.t_3678c * mot.t_3bcce * t_6373e * mot.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_3678c * mot.t_3bcce * t_41ad2 * phi_d * inv_sqrt_t_63522 * mot.rE_3
-        - mem.t_3678c * mot.t_3bcce * t_5e543 * inv_sqrt_t_63522 * mot.rE_3
-        - 0.5 * mem.t_177df * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
-        - 0.5 * mem.t_177df * mot.t_3bcce * t_41ad2 * mot.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_177df * mot.t_3bcce * phi_d * t_6373e * inv_sqrt_t_63522 * mot.rE_3
-        - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
+    let t_fd013 = mot.rE_3
+            * (mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522
+                - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522)
+        + t_2beed * t_497b2 * inv_sqrt_t_63522;
+    let t_7477b = mot.rE_3
+            * (mem.t_3678c
+                    * (t_6373e
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
+                        - mot.t_3bcce * t_41ad2 * phi_d * inv_sqrt_t_63522
+                        - mot.t_3bcce * t_5e543 * inv_sqrt_t_63522)
+                + mem.t_177df
+                    * (t_22ddc * mot.t_3bcce * inv_sqrt_t_63522
+                        - t_41ad2
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
+                        - mot.t_3bcce * phi_d * t_6373e * inv_sqrt_t_63522))
+        + t_3a9a9 * t_497b2 * inv_sqrt_t_63522
+        + t_cf1d0
+            * (mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522
+                - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522)
+        + t_2beed * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532);
     let t_baaa6 = mot.t_3bcce * t_4df74 * t_cf1d0
         + t_0587a * mot.t_3bcce * t_4b05f
         + mot.t_3bcce * t_8b482 * mot.w_E_1
@@ -1787,41 +1634,43 @@ pub fn body_conrod(
         + mot.t_3bcce * t_41f7a * mem.t_796d0
         + mot.t_3bcce
             * mot.rE_3
-            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
+            * (t_497b2 * (0.75 * t_72554 * t_d4ea7_sq - 0.5 * t_d7532 * t_fa38f)
                 + t_42cc1 * inv_sqrt_t_63522
-                - 0.5 * t_497b2 * t_d7532 * t_fa38f
                 - t_651ee * t_d4ea7 * t_d7532)
-        - 0.5 * t_0587a * t_6e171 * mot.t_90b05 * t_9f9fd
-        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * mot.w_E_1
-        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * mot.rE_3;
-    let t_5baaa = 0.5 * t_289bf * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
-        + mot.t_3bcce * t_7477b * mot.w_E_1
+        - t_6e171
+            * (0.5 * t_0587a * mot.t_90b05 * t_9f9fd
+                + 0.5 * t_41f7a * t_9f9fd * mot.w_E_1
+                + 0.5 * t_4df74 * t_9f9fd * mot.rE_3);
+    let t_5baaa = t_289bf
+            * (mem.t_3678c
+                    * (mot.rE_3
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
+                        - mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
+                - mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3)
+        + mot.w_E_1 * (mot.t_3bcce * t_7477b - 0.5 * t_6e171 * t_9f9fd * t_fd013)
         + mot.t_3bcce * mem.t_796d0 * t_fd013
         + t_6373e * t_e4ede
         + t_b144c * t_baaa6
-        + 0.5 * t_289bf * mem.t_3678c * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1 * t_fd013
-        - mem.t_177df * t_289bf * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
-        - t_289bf * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
         - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_797b0 * mot.rE_3;
-    let t_5c555 = mot.t_3bcce * t_7477b * mot.t_90b05
-        + mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_797b0 * mot.rE_3
+    let t_5c555 = mot.t_90b05 * (mot.t_3bcce * t_7477b - 0.5 * t_6e171 * t_9f9fd * t_fd013)
+        + mem.t_177df
+            * (t_289bf
+                    * (mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
+                        - mot.rE_3
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532))
+                + mot.t_3bcce * inv_sqrt_t_63522 * t_797b0 * mot.rE_3)
         + t_baaa6 * t_e9057
         + mot.t_3bcce * t_4b05f * t_fd013
         + t_41ad2 * t_e4ede
-        + mem.t_177df * t_289bf * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * mem.t_177df * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mot.rE_3
-        - 0.5 * mem.t_177df * t_289bf * mot.t_3bcce * mot.rE_3 * t_d4ea7 * t_d7532
-        - t_289bf * mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3
-        - 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd * t_fd013;
-    let t_a7ece = t_0270f * t_baaa6
+        - t_289bf * mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3;
+    let t_a7ece = t_289bf * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532)
+        + t_0270f * t_baaa6
         + t_2beed * t_e4ede
-        + mot.t_3bcce * t_7477b * mot.rE_3
+        + mot.rE_3 * (mot.t_3bcce * t_7477b - 0.5 * t_6e171 * t_9f9fd * t_fd013)
         + t_497b2 * inv_sqrt_t_63522 * t_797b0
-        + t_289bf * t_651ee * inv_sqrt_t_63522
-        + mot.t_3bcce * t_cf1d0 * t_fd013
-        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * mot.rE_3 * t_fd013;
+        + mot.t_3bcce * t_cf1d0 * t_fd013;
     crate::BodyMotion {
         rotation: [
             [t_b144c, t_e9057, t_0270f],
@@ -1839,9 +1688,10 @@ pub fn body_conrod(
         alpha: [t_5baaa, t_5c555, t_a7ece],
         alpha_body: [
             t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c,
-            mem.t_177df * mot.t_3bcce * t_5c555 * inv_sqrt_t_63522 * mot.rE_3
-                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
-                - mem.t_3678c * mot.t_3bcce * t_5baaa * inv_sqrt_t_63522 * mot.rE_3,
+            mot.rE_3
+                    * (mem.t_177df * mot.t_3bcce * t_5c555 * inv_sqrt_t_63522
+                        - mem.t_3678c * mot.t_3bcce * t_5baaa * inv_sqrt_t_63522)
+                + t_497b2 * inv_sqrt_t_63522 * t_a7ece,
             mot.t_3bcce * t_a7ece * mot.rE_3
                 + mot.t_3bcce * t_5baaa * mot.w_E_1
                 + mot.t_3bcce * t_5c555 * mot.t_90b05,
@@ -1853,18 +1703,20 @@ pub fn body_conrod(
             t_e5477 * t_e9057
                 + t_9a642 * t_b144c
                 + t_0270f * mot.t_3bcce * own.rCR * mot.rE_3,
-            mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_e5477
-                + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * own.rCR * mot.rE_3
-                - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_9a642 * mot.rE_3,
+            mot.rE_3
+                    * (mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_e5477
+                        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * own.rCR
+                        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_9a642),
             mot.t_3bcce * t_9a642 * mot.w_E_1
                 + mem.rE_3_sq * inv_t_92daf * own.rCR
                 + mot.t_3bcce * mot.t_90b05 * t_e5477,
         ],
         v_cg_body: [
             t_b9892 * t_e9057 + t_0270f * t_80af9 + t_3e9ba * t_b144c,
-            mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_b9892 * mot.rE_3
-                + t_497b2 * inv_sqrt_t_63522 * t_80af9
-                - mem.t_3678c * mot.t_3bcce * t_3e9ba * inv_sqrt_t_63522 * mot.rE_3,
+            mot.rE_3
+                    * (mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_b9892
+                        - mem.t_3678c * mot.t_3bcce * t_3e9ba * inv_sqrt_t_63522)
+                + t_497b2 * inv_sqrt_t_63522 * t_80af9,
             mot.t_3bcce * t_3e9ba * mot.w_E_1
                 + mot.t_3bcce * t_80af9 * mot.rE_3
                 + mot.t_3bcce * mot.t_90b05 * t_b9892,
@@ -1872,8 +1724,9 @@ pub fn body_conrod(
         a_cg_body: [
             t_5515e * t_e9057 + t_09441 * t_b144c + t_0270f * t_0492d,
             t_0492d * t_497b2 * inv_sqrt_t_63522
-                + mem.t_177df * mot.t_3bcce * t_5515e * inv_sqrt_t_63522 * mot.rE_3
-                - t_09441 * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3,
+                + mot.rE_3
+                    * (mem.t_177df * mot.t_3bcce * t_5515e * inv_sqrt_t_63522
+                        - t_09441 * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522),
             t_0492d * mot.t_3bcce * mot.rE_3
                 + mot.t_3bcce * t_5515e * mot.t_90b05
                 + t_09441 * mot.t_3bcce * mot.w_E_1,
@@ -1882,7 +1735,7 @@ pub fn body_conrod(
 }
 /// Body `yoke`.
 ///
-/// From `body yoke`. Operations: 46.
+/// From `body yoke`. Operations: 43.
 #[must_use]
 pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
@@ -1891,9 +1744,9 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta_d_sq = theta_d.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let t_58762 = -(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz;
+    let t_58762 = -(p.rvpz * (sin_theta * theta_dd + theta_d_sq * cos_theta));
     let t_6c80a = p.Ry + p.Lis + cos_theta * p.rvpz;
-    let t_d6323 = theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz;
+    let t_d6323 = p.rvpz * (theta_d_sq * sin_theta - cos_theta * theta_dd);
     crate::BodyMotion {
         rotation: [
             [1.0, 0.0, 0.0],
@@ -1909,7 +1762,7 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         a_cg: [0.0, t_d6323, t_58762],
         r_cg_body: [
             p.rvpx,
-            t_6c80a * sin_theta - cos_theta * sin_theta * p.rvpz,
+            sin_theta * (t_6c80a - cos_theta * p.rvpz),
             sin_theta.powi(2) * p.rvpz + t_6c80a * cos_theta,
         ],
         v_cg_body: [0.0, -(theta_d * p.rvpz), 0.0],
@@ -1922,7 +1775,7 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 }
 /// Body `actuating_link`.
 ///
-/// From `body actuating_link`. Operations: 224.
+/// From `body actuating_link`. Operations: 187.
 #[must_use]
 pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
@@ -1952,53 +1805,56 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let sin_t_9ec79 = t_9ec79.sin();
     let cos_t_9ec79 = t_9ec79.cos();
-    let t_0186c = theta_d * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
-        - theta_d * cos_theta * p.L3 * sin_gamma5
-        - theta_d * sin_theta * p.L3 * cos_gamma5;
-    let t_46017 = sin_theta * p.L3 * sin_gamma5 * theta_dd
-        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
-        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
-        - cos_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+    let t_0186c = theta_d
+            * p.L3
+            * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79
+                - cos_theta * sin_gamma5
+                - sin_theta * cos_gamma5);
+    let t_46017 = p.L3
+            * (theta_dd
+                    * (sin_theta * sin_gamma5
+                        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * cos_t_9ec79
+                        - cos_theta * cos_gamma5)
+                + theta_d_sq
+                    * (sin_theta * cos_gamma5
+                        + cos_theta * sin_gamma5
+                        - inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * cos_t_9ec79))
         - theta_d_sq
             * L3_sq
             * t_75ba8
             * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * cos_t_9ec79
-            * t_f360f
-        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
+            * (t_a4d04 * t_b41f1 * cos_t_9ec79 * t_f360f
+                + inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq);
     let t_5b9e8 = t_75ba8 * sin_t_9ec79
-        - sin_theta * p.L3 * cos_gamma5
-        - cos_theta * p.L3 * sin_gamma5;
+        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5);
     let t_a19de = p.Ry
         + p.Lis
-        + cos_theta * p.L3 * cos_gamma5
-        - t_75ba8 * cos_t_9ec79
-        - sin_theta * p.L3 * sin_gamma5;
-    let t_aafcf = theta_d * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-        + theta_d * sin_theta * p.L3 * sin_gamma5
-        - theta_d * cos_theta * p.L3 * cos_gamma5;
+        + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
+        - t_75ba8 * cos_t_9ec79;
+    let t_aafcf = theta_d
+            * p.L3
+            * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * cos_t_9ec79
+                + sin_theta * sin_gamma5
+                - cos_theta * cos_gamma5);
     let t_ce2c3 = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f;
-    let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
-        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
-        - cos_theta * p.L3 * sin_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
-        - sin_theta * p.L3 * cos_gamma5 * theta_dd
         - theta_d_sq
+            * (inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
+                + L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
+    let t_f7b79 = theta_d_sq
             * L3_sq
             * t_75ba8
             * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * sin_t_9ec79
-            * t_f360f
-        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
+            * (inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
+                - t_a4d04 * t_b41f1 * sin_t_9ec79 * t_f360f)
+        + p.L3
+            * (theta_dd
+                    * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79
+                        - cos_theta * sin_gamma5
+                        - sin_theta * cos_gamma5)
+                + theta_d_sq
+                    * (sin_theta * sin_gamma5
+                        - inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79
+                        - cos_theta * cos_gamma5));
     crate::BodyMotion {
         rotation: [
             [1.0, 0.0, 0.0],
@@ -2033,7 +1889,7 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
 ///
 /// translates only, so its inertia tensor plays no part.
 ///
-/// From `body ram`. Operations: 170.
+/// From `body ram`. Operations: 136.
 #[must_use]
 pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
@@ -2060,37 +1916,51 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let sin_t_9ec79 = t_9ec79.sin();
     let cos_t_9ec79 = t_9ec79.cos();
-    let t_2ba35 = sin_theta * p.L3 * sin_gamma5 * theta_dd
-        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
-        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
-        + inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 * theta_dd
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
-        - cos_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_31618 = theta_d * sin_theta * p.L3 * sin_gamma5
-        + theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79
-        - theta_d * cos_theta * p.L3 * cos_gamma5;
-    let t_480bc = theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3
-        - theta_d * cos_theta * p.L3 * sin_gamma5
-        - theta_d * sin_theta * p.L3 * cos_gamma5;
-    let t_824ef = inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 * theta_dd
-        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
-        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
-        - cos_theta * p.L3 * sin_gamma5 * theta_dd
-        - sin_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq
-        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
+    let t_2ba35 = p.L3
+            * (theta_dd
+                    * (sin_theta * sin_gamma5
+                        + inv_sqrt_t_7bcf5 * cos_alpha_y * cos_t_9ec79
+                        - cos_theta * cos_gamma5)
+                + theta_d_sq
+                    * (sin_theta * cos_gamma5
+                        + cos_theta * sin_gamma5
+                        - inv_sqrt_t_7bcf5 * sin_alpha_y * cos_t_9ec79))
+        - theta_d_sq
+            * L3_sq
+            * cos_alpha_y_sq
+            * (inv_t_7bcf5 * inv_Lac * sin_t_9ec79
+                + t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq);
+    let t_31618 = theta_d
+            * p.L3
+            * (sin_theta * sin_gamma5
+                + inv_sqrt_t_7bcf5 * cos_alpha_y * cos_t_9ec79
+                - cos_theta * cos_gamma5);
+    let t_480bc = theta_d
+            * p.L3
+            * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79
+                - cos_theta * sin_gamma5
+                - sin_theta * cos_gamma5);
+    let t_824ef = p.L3
+            * (theta_dd
+                    * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79
+                        - cos_theta * sin_gamma5
+                        - sin_theta * cos_gamma5)
+                + theta_d_sq
+                    * (sin_theta * sin_gamma5
+                        - inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79
+                        - cos_theta * cos_gamma5))
+        + theta_d_sq
+            * L3_sq
+            * cos_alpha_y_sq
+            * (inv_t_7bcf5 * inv_Lac * cos_t_9ec79
+                - t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq);
     let t_e038b = p.Ry
         + p.Lis
-        + cos_theta * p.L3 * cos_gamma5
+        + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
         - p.rRAMz * p.eps.cos()
-        - p.Lac * cos_t_9ec79
-        - sin_theta * p.L3 * sin_gamma5;
+        - p.Lac * cos_t_9ec79;
     let t_f75d8 = sin_t_9ec79 * p.Lac
-        - sin_theta * p.L3 * cos_gamma5
-        - cos_theta * p.L3 * sin_gamma5
+        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5)
         - p.rRAMz * p.eps.sin();
     crate::BodyMotion {
         rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -2111,7 +1981,7 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 /// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the
 /// bore's radius.
 ///
-/// From `family i / body oil`. Operations: 84.
+/// From `family i / body oil`. Operations: 76.
 #[must_use]
 pub fn body_oil(
     p: &crate::Params,
@@ -2156,29 +2026,24 @@ pub fn body_oil(
         v_cg: [mem.t_b90a4, t_83a09, t_054b7],
         a_cg: [t_8c3af, t_7f899, t_e250a],
         r_cg_body: [
-            mot.t_b0c6a * p.r * mot.t_cfc17
-                + mem.oil_cg_3 * pre.sin_theta * mot.t_cfc17
-                + pre.cos_theta * mot.t_cfc17 * mem.oil_cg_2,
-            pre.cos_theta * mot.t_b0c6a * mem.oil_cg_2
-                + mem.oil_cg_3 * pre.sin_theta * mot.t_b0c6a
+            mot.t_cfc17 * (mot.t_b0c6a * p.r + mem.oil_cg_3 * pre.sin_theta + pre.cos_theta * mem.oil_cg_2),
+            mot.t_b0c6a * (pre.cos_theta * mem.oil_cg_2 + mem.oil_cg_3 * pre.sin_theta)
                 - mem.t_cfc17_sq * p.r,
             mem.oil_cg_3 * pre.cos_theta - pre.sin_theta * mem.oil_cg_2,
         ],
         v_cg_body: [
-            t_054b7 * pre.sin_theta * mot.t_cfc17
-                + pre.cos_theta * t_83a09 * mot.t_cfc17
+            mot.t_cfc17 * (t_054b7 * pre.sin_theta + pre.cos_theta * t_83a09)
                 + pre.t_34a92 * mem.t_b0c6a_sq * p.r,
-            t_054b7 * pre.sin_theta * mot.t_b0c6a
-                + pre.cos_theta * t_83a09 * mot.t_b0c6a
-                - pre.t_34a92 * mot.t_b0c6a * p.r * mot.t_cfc17,
+            mot.t_b0c6a
+                    * (t_054b7 * pre.sin_theta
+                        + pre.cos_theta * t_83a09
+                        - pre.t_34a92 * p.r * mot.t_cfc17),
             t_054b7 * pre.cos_theta - t_83a09 * pre.sin_theta,
         ],
         a_cg_body: [
-            pre.sin_theta * mot.t_cfc17 * t_e250a
-                + t_8c3af * mot.t_b0c6a
-                + pre.cos_theta * t_7f899 * mot.t_cfc17,
-            pre.sin_theta * mot.t_b0c6a * t_e250a
-                + pre.cos_theta * t_7f899 * mot.t_b0c6a
+            mot.t_cfc17 * (pre.sin_theta * t_e250a + pre.cos_theta * t_7f899)
+                + t_8c3af * mot.t_b0c6a,
+            mot.t_b0c6a * (pre.sin_theta * t_e250a + pre.cos_theta * t_7f899)
                 - t_8c3af * mot.t_cfc17,
             pre.cos_theta * t_e250a - t_7f899 * pre.sin_theta,
         ],
@@ -2186,7 +2051,7 @@ pub fn body_oil(
 }
 /// Output `stroke`, one of the family over `i`.
 ///
-/// From `family i / output stroke`. Operations: 188.
+/// From `family i / output stroke`. Operations: 186.
 #[must_use]
 pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2208,7 +2073,7 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
@@ -2238,9 +2103,9 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         let cos_phi_b = phi_b.cos();
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
@@ -2262,7 +2127,7 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         let t_b2ff6 = t_365b2
             + cos_phi_i * t_3ae81 * sin_theta * t_a8240
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
             + t_c40a0
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
@@ -2273,14 +2138,14 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
             + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
-            + (-1.0 + sin_theta_sq) * R_sq).sqrt()
+            + (sin_theta_sq - 1.0) * R_sq).sqrt()
         + minus_Ry
         + p.R * sin_theta
         - s_E
 }
 /// Output `stroke_rate`, one of the family over `i`.
 ///
-/// From `family i / output stroke_rate`. Operations: 448.
+/// From `family i / output stroke_rate`. Operations: 425.
 #[must_use]
 pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2306,15 +2171,15 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_18fd7 = theta_d
+            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                + 2.0 * cos_theta * sin_theta * R_sq
+                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+        + t_e69ad;
     let sin_phi_i = phi_i.sin();
     let t_1c046 = 0.5
         * t_18fd7
@@ -2323,7 +2188,7 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
             + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
-            + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+            + (sin_theta_sq - 1.0) * R_sq).sqrt();
     let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
         let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
@@ -2354,14 +2219,14 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         let cos_phi_bi = phi_bi.cos();
         let sin_phi_bi = phi_bi.sin();
         let port_1 = p.r * sin_phi_bi;
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let t_34a92 = if cv_exact > 0.0 {
             let sin_phi_sq = sin_phi.powi(2);
             let t_93f5c = if abs_cv_offset > 0.0 {
                 let L_KI_sq = L_KI.powi(2);
-                (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                     / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
             } else {
                 0.5 * theta_d
@@ -2390,33 +2255,26 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
             - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
         let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
         let t_269b7 = p.ecc_barrel
-            * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-                - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-                - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+            * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
         let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
             + p.ecc_barrel
-                * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                    + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                    + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                    - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-            - theta_d * cos_theta * cos_phi_bi * p.r
-            - theta_d * L_KI * sin_theta;
-        let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+                * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                    + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
+            - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
+        let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
             + t_34a92 * cos_phi_bi * p.r
-            - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+            - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
             - cos_phi_i * phi_d * p.R;
         let t_e8005 = t_269b7
-            + theta_d * sin_theta * cos_phi_bi * p.r
+            + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
             + t_34a92 * cos_theta * p.r * sin_phi_bi
             - sin_phi_i * phi_d * p.R
-            - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-            - theta_d * cos_theta * L_KI;
+            - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
         let t_b6cce = 2.0
                 * (t_32537 * cos_theta
                     - sin_theta * t_e8005
-                    - theta_d * w_E_3 * sin_theta
-                    - theta_d * cos_theta * w_E_2)
+                    - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2))
                 * t_f021f
             - 2.0 * t_32537 * w_E_3
             - 2.0 * t_796d0 * w_E_1
@@ -2428,10 +2286,9 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
                 - w_E_1.powi(2)
                 - w_E_2.powi(2)
                 - w_E_3.powi(2)).sqrt();
-        theta_d * w_E_3 * sin_theta
+        theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2)
             + t_27964
             + sin_theta * t_e8005
-            + theta_d * cos_theta * w_E_2
             - t_32537 * cos_theta
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
@@ -2440,29 +2297,28 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                     - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-            + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-            + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+            + t_3ae81
+                * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                    - sin_phi_i * phi_d * sin_theta * t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                 * R_sq
-            + t_e69ad
-            - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+            + t_e69ad;
         let t_b2ff6 = t_365b2
             + cos_phi_i * t_3ae81 * sin_theta * t_a8240
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
             + t_c40a0
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
         t_3ae9a
-            + theta_d * cos_phi_i * p.R * cos_theta
+            + p.R * (theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta)
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - sin_phi_i * phi_d * p.R * sin_theta
     };
     t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_3f4f3
 }
 /// Output `stroke_accel`, one of the family over `i`.
 ///
-/// From `family i / output stroke_accel`. Operations: 1138.
+/// From `family i / output stroke_accel`. Operations: 966.
 #[must_use]
 pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2496,43 +2352,42 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let cos_half_theta_sq = cos_half_theta.powi(2);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let t_d35e1 = -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq);
     let t_e4e39 = 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_18fd7 = theta_d
+            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                + 2.0 * cos_theta * sin_theta * R_sq
+                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+        + t_e69ad;
     let sin_phi_i = phi_i.sin();
-    let t_b8607 = t_3ae81 * p.R * sin_theta_sq * theta_dd
-        + 3.0 * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+    let t_b8607 = theta_dd
+            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                + 2.0 * cos_theta * sin_theta * R_sq
+                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+        + theta_d_sq
+            * (p.R
+                    * (3.0 * t_3ae81 * cos_theta * sin_theta
+                        + p.r * (2.0 * sin_half_theta_sq - 2.0 * cos_half_theta_sq))
+                + R_sq * (2.0 * cos_theta_sq - 2.0 * sin_theta_sq)
+                - t_3ae81 * sin_theta * t_a8240)
         + t_45584
-        + 2.0 * theta_d_sq * cos_theta_sq * R_sq
-        + t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + 2.0 * cos_theta * sin_theta * R_sq * theta_dd
         + t_d35e1
-        + t_e4e39
-        + 2.0 * theta_d_sq * p.R * sin_half_theta_sq * p.r
-        - 2.0 * theta_d_sq * p.R * cos_half_theta_sq * p.r
-        - theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d_sq * sin_theta_sq * R_sq
-        - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r * theta_dd;
+        + t_e4e39;
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq;
-    p.R * cos_theta * theta_dd
+        + (sin_theta_sq - 1.0) * R_sq;
+    p.R * (cos_theta * theta_dd - theta_d_sq * sin_theta)
         + 0.5 * t_b8607 / t_e6b40.sqrt()
         + t_75c8b
         + t_c183b
         - 0.25 * t_18fd7.powi(2) / (t_e6b40 * t_e6b40.sqrt())
-        - theta_d_sq * p.R * sin_theta
         - (if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
             let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
             let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
@@ -2546,7 +2401,7 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
             let rI_2 = -(L_KI * sin_theta);
             let L_KI_sq = L_KI.powi(2);
             let t_05160 = p.Ry + t_60f7c;
-            let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+            let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
             let beta1 = if abs_cv_offset > 0.0 {
                 (L_KI * sin_theta).atan2(t_05160)
             } else {
@@ -2584,9 +2439,9 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
             let sin_phi_bi = phi_bi.sin();
             let port_1 = p.r * sin_phi_bi;
             let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-            let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+            let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
             let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-            let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+            let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
             let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
             let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
             let w_E_2 = e_barrel_2
@@ -2602,151 +2457,114 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
             let t_1ee57 = if cv_exact > 0.0 {
                 let t_58484 = if abs_cv_offset > 0.0 {
                     inv_t_a5265
-                            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                                + t_05160 * cos_theta * L_KI * theta_dd
-                                + sin_theta_sq * L_KI_sq * theta_dd
-                                - t_05160 * theta_d_sq * L_KI * sin_theta)
-                        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                            * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
+                                + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
+                        - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                             * t_316c8
                             / t_a5265.powi(2)
                 } else {
                     0.5 * theta_dd
                 };
                 let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-                let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-                    - 2.0 * phi_d * sin_phi * cos_phi
+                let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
                     - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-                let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-                    - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-                    - cos_beta1 * sin_phi * t_93f5c.powi(2)
-                    - sin_beta1 * t_58484 * sin_phi
-                    - phi_d_sq * cos_beta1 * sin_phi;
+                let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c.powi(2) + phi_d_sq))
+                    - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
                 let t_63466_sq = t_63466.powi(2);
-                let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+                let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
                     + cos_phi * t_e54b6
-                    + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-                    - phi_d * sin_phi * t_dd4df
-                    - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-                let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-                    + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-                    - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-                    - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-                    - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-                    - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-                let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                        - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                        - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+                    - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
+                let t_1d716 = cos_t_6bfe1
+                        * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                            - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+                    + sin_t_6bfe1
+                        * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+                            - (theta_dd - t_58484) * cos_t_24c23);
+                let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                        - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
                     * t_dc0e1
                     / t_a6fc5.powi(2));
-                let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-                    - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+                let t_950b4 = cos_t_6bfe1
+                        * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                            - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
                     - t_1d716 * sin_t_24c23
-                    - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-                    - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-                    - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+                    - t_63466
+                        * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                            + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
                 t_0a063 + t_950b4 * inv_t_a6fc5
             } else {
                 phi_dd
             };
             let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
             let t_269b7 = p.ecc_barrel
-                * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                    - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-                    - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-                    - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+                * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                    - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
             let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
                 + p.ecc_barrel
-                    * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                        + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                        + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                        - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-                - theta_d * cos_theta * cos_phi_bi * p.r
-                - theta_d * L_KI * sin_theta;
+                    * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                        + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
+                - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
             let t_4983b = t_f021f.powi(2)
                 + LCR_sq
                 - w_E_1.powi(2)
                 - w_E_2.powi(2)
                 - w_E_3.powi(2);
-            let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-                + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-                - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
-                - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
-                - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
-                - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
-            let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+            let t_67cb6 = cos_theta
+                    * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (t_34a92_sq + theta_d_sq))
+                        - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
+                + sin_theta
+                    * (sin_ecc_barrel_phase * (2.0 * theta_d * t_34a92 * sin_phi_b - cos_phi_b * theta_dd)
+                        - cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
+            let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
                 + t_34a92 * cos_phi_bi * p.r
-                - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+                - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
                 - cos_phi_i * phi_d * p.R;
-            let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
-                + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
-                + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
-                - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
-                - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
-                - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-                - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+            let t_e3b24 = sin_theta
+                    * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
+                        - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
+                + cos_theta
+                    * (sin_ecc_barrel_phase * (cos_phi_b * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_b)
+                        + cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
             let t_e8005 = t_269b7
-                + theta_d * sin_theta * cos_phi_bi * p.r
+                + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
                 + t_34a92 * cos_theta * p.r * sin_phi_bi
                 - sin_phi_i * phi_d * p.R
-                - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-                - theta_d * cos_theta * L_KI;
-            let t_26672 = t_34a92_sq * cos_theta * cos_phi_bi * p.r
-                + sin_theta * cos_phi_bi * p.r * theta_dd
+                - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
+            let t_26672 = p.r
+                    * (cos_theta * (cos_phi_bi * (t_34a92_sq + theta_d_sq) + t_1ee57 * sin_phi_bi)
+                        + sin_theta * (cos_phi_bi * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_bi))
+                + L_KI * (theta_d_sq * sin_theta - cos_theta * theta_dd)
                 + p.ecc_barrel * t_67cb6
-                + t_1ee57 * cos_theta * p.r * sin_phi_bi
-                + theta_d_sq * L_KI * sin_theta
-                + theta_d_sq * cos_theta * cos_phi_bi * p.r
-                - cos_theta * L_KI * theta_dd
-                - (phi_dd * cos_ecc_flange_phase * cos_phi
-                        - phi_d_sq * sin_ecc_flange_phase * cos_phi
-                        - phi_d_sq * cos_ecc_flange_phase * sin_phi
-                        - phi_dd * sin_phi * sin_ecc_flange_phase)
+                - (phi_dd * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)
+                        - phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))
                     * p.ecc_flange
-                - 2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi
-                - sin_phi_i * p.R * phi_dd
-                - cos_phi_i * phi_d_sq * p.R;
+                - p.R * (sin_phi_i * phi_dd + cos_phi_i * phi_d_sq);
             let t_5faad = t_32537 * cos_theta
                 - sin_theta * t_e8005
-                - theta_d * w_E_3 * sin_theta
-                - theta_d * cos_theta * w_E_2;
-            let t_bcbd4 = theta_d_sq * sin_theta * cos_phi_bi * p.r
-                + t_34a92_sq * sin_theta * cos_phi_bi * p.r
-                + t_1ee57 * sin_theta * p.r * sin_phi_bi
+                - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2);
+            let t_bcbd4 = p.r
+                    * (sin_theta * (cos_phi_bi * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_bi)
+                        + cos_theta * (2.0 * theta_d * t_34a92 * sin_phi_bi - cos_phi_bi * theta_dd))
                 + p.ecc_barrel * t_e3b24
-                + 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi
-                - cos_theta * cos_phi_bi * p.r * theta_dd
-                - L_KI * sin_theta * theta_dd
-                - theta_d_sq * cos_theta * L_KI;
-            let t_e72ad = t_1ee57 * cos_phi_bi * p.r
+                - L_KI * (sin_theta * theta_dd + theta_d_sq * cos_theta);
+            let t_e72ad = p.r * (t_1ee57 * cos_phi_bi - t_34a92_sq * sin_phi_bi)
+                + p.R * (phi_d_sq * sin_phi_i - cos_phi_i * phi_dd)
                 + p.ecc_barrel
-                    * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-                        - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
-                        - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-                        - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase)
-                + phi_d_sq * sin_phi_i * p.R
-                - t_34a92_sq * p.r * sin_phi_bi
-                - cos_phi_i * p.R * phi_dd
-                - (phi_d_sq * sin_phi * sin_ecc_flange_phase
-                        - phi_dd * sin_ecc_flange_phase * cos_phi
-                        - phi_d_sq * cos_ecc_flange_phase * cos_phi
-                        - phi_dd * cos_ecc_flange_phase * sin_phi)
+                    * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - t_1ee57 * cos_phi_b)
+                        - cos_ecc_barrel_phase * (t_34a92_sq * cos_phi_b + t_1ee57 * sin_phi_b))
+                - (phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi)
+                        - phi_dd * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))
                     * p.ecc_flange;
-            let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
-                + cos_theta * t_bcbd4
-                - w_E_3 * sin_theta * theta_dd
-                - cos_theta * w_E_2 * theta_dd
-                - theta_d_sq * w_E_3 * cos_theta
-                - 2.0 * theta_d * t_32537 * sin_theta
-                - t_26672 * sin_theta
-                - 2.0 * theta_d * cos_theta * t_e8005;
+            let t_2d8b0 = sin_theta
+                    * (theta_d_sq * w_E_2
+                        - w_E_3 * theta_dd
+                        - 2.0 * theta_d * t_32537
+                        - t_26672)
+                + cos_theta
+                    * (t_bcbd4
+                        - w_E_2 * theta_dd
+                        - theta_d_sq * w_E_3
+                        - 2.0 * theta_d * t_e8005);
             let t_29d69 = 2.0 * t_5faad.powi(2)
                 + 2.0 * t_2d8b0 * t_f021f
                 - 2.0 * t_e72ad * w_E_1
@@ -2755,85 +2573,86 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
                 - 2.0 * t_e8005.powi(2)
                 - 2.0 * t_796d0.powi(2)
                 - 2.0 * w_E_3 * t_bcbd4;
-            cos_theta * w_E_2 * theta_dd
-                + theta_d_sq * w_E_3 * cos_theta
-                + w_E_3 * sin_theta * theta_dd
-                + 2.0 * theta_d * t_32537 * sin_theta
-                + t_26672 * sin_theta
-                + 2.0 * theta_d * cos_theta * t_e8005
+            sin_theta
+                    * (w_E_3 * theta_dd
+                        + 2.0 * theta_d * t_32537
+                        + t_26672
+                        - theta_d_sq * w_E_2)
+                + cos_theta
+                    * (w_E_2 * theta_dd
+                        + theta_d_sq * w_E_3
+                        + 2.0 * theta_d * t_e8005
+                        - t_bcbd4)
                 + 0.5 * t_29d69 / t_4983b.sqrt()
-                - theta_d_sq * sin_theta * w_E_2
                 - 0.25
                     * (2.0 * t_5faad * t_f021f
                         - 2.0 * t_32537 * w_E_3
                         - 2.0 * t_796d0 * w_E_1
                         - 2.0 * w_E_2 * t_e8005).powi(2)
                     / (t_4983b * t_4983b.sqrt())
-                - cos_theta * t_bcbd4
         } else {
             let cos_phi_i_sq = cos_phi_i.powi(2);
             let sin_phi_i_sq = sin_phi_i.powi(2);
-            let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-                + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-                + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-                + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-                - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-                - theta_d_sq * cos_phi_i_sq * cos_half_theta_sq
+            let t_90fb9 = cos_phi_i_sq
+                    * (4.0 * phi_d_sq * sin_half_theta_sq
+                        + theta_d_sq * (sin_half_theta_sq - cos_half_theta_sq)
+                        - 2.0 * sin_half_theta * cos_half_theta * theta_dd)
+                + cos_phi_i
+                    * sin_phi_i
+                    * (4.0 * phi_dd * sin_half_theta_sq + 8.0 * theta_d * phi_d * sin_half_theta * cos_half_theta)
                 - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-            let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-                + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+            let t_97796 = cos_phi_i_sq
+                    * (theta_d_sq * (2.0 * cos_theta_sq - 2.0 * sin_theta_sq)
+                        + 2.0 * cos_theta * sin_theta * theta_dd
+                        - 2.0 * phi_d_sq * sin_theta_sq)
                 + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-                - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-                - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-                - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-                - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+                - cos_phi_i
+                    * sin_phi_i
+                    * (8.0 * theta_d * phi_d * cos_theta * sin_theta + 2.0 * phi_dd * sin_theta_sq);
             let t_81a0f = 2.0
                     * p.R
                     * p.r
                     * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                         - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-                + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-                + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+                + t_3ae81
+                    * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                        - sin_phi_i * phi_d * sin_theta * t_a8240)
                 + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                         - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                     * R_sq
-                + t_e69ad
-                - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+                + t_e69ad;
             let t_8beeb = t_97796 * R_sq
                 + t_45584
+                + t_3ae81
+                    * (cos_phi_i
+                            * (sin_theta * (theta_d_sq * (3.0 * p.R * cos_theta - t_a8240) - phi_d_sq * t_a8240)
+                                + theta_dd * (cos_theta * t_a8240 + p.R * sin_theta_sq))
+                        - sin_phi_i
+                            * (theta_d * phi_d * (2.0 * cos_theta * t_a8240 + 2.0 * p.R * sin_theta_sq)
+                                + phi_dd * sin_theta * t_a8240))
                 + 2.0 * p.R * t_90fb9 * p.r
-                + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
                 + t_d35e1
-                + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-                + t_e4e39
-                + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-                - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-                - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-                - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-                - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-                - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+                + t_e4e39;
             let t_b2ff6 = t_365b2
                 + cos_phi_i * t_3ae81 * sin_theta * t_a8240
                 + LCR_sq
-                + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+                + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
                 + t_c40a0
                 + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-            0.5 * t_8beeb / t_b2ff6.sqrt()
+            p.R
+                    * (cos_phi_i * (cos_theta * theta_dd - sin_theta * (phi_d_sq + theta_d_sq))
+                        - sin_phi_i * (2.0 * theta_d * phi_d * cos_theta + phi_dd * sin_theta))
+                + 0.5 * t_8beeb / t_b2ff6.sqrt()
                 + t_75c8b
                 + t_c183b
-                + cos_phi_i * p.R * cos_theta * theta_dd
-                - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
                 - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-                - cos_phi_i * phi_d_sq * p.R * sin_theta
-                - sin_phi_i * p.R * phi_dd * sin_theta
-                - cos_phi_i * theta_d_sq * p.R * sin_theta
         })
 }
 /// Output `v_rel`, one of the family over `i`.
 ///
 /// velocity of piston i relative to its cylinder, in A (3.265).
 ///
-/// From `family i / output v_rel`. Operations: 454.
+/// From `family i / output v_rel`. Operations: 430.
 #[must_use]
 pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] {
     let phi = q.phi[0];
@@ -2858,15 +2677,15 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_18fd7 = theta_d
+            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                + 2.0 * cos_theta * sin_theta * R_sq
+                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+        + t_e69ad;
     let sin_phi_i = phi_i.sin();
     let t_8f490 = -(0.5
         * t_18fd7
@@ -2875,7 +2694,7 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
             + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
-            + (-1.0 + sin_theta_sq) * R_sq).sqrt());
+            + (sin_theta_sq - 1.0) * R_sq).sqrt());
     let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
         let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
@@ -2906,14 +2725,14 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         let cos_phi_bi = phi_bi.cos();
         let sin_phi_bi = phi_bi.sin();
         let port_1 = p.r * sin_phi_bi;
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let t_34a92 = if cv_exact > 0.0 {
             let sin_phi_sq = sin_phi.powi(2);
             let t_93f5c = if abs_cv_offset > 0.0 {
                 let L_KI_sq = L_KI.powi(2);
-                (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                     / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
             } else {
                 0.5 * theta_d
@@ -2942,33 +2761,26 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
             - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
         let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
         let t_269b7 = p.ecc_barrel
-            * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-                - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-                - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+            * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
         let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
             + p.ecc_barrel
-                * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                    + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                    + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                    - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-            - theta_d * cos_theta * cos_phi_bi * p.r
-            - theta_d * L_KI * sin_theta;
-        let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+                * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                    + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
+            - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
+        let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
             + t_34a92 * cos_phi_bi * p.r
-            - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+            - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
             - cos_phi_i * phi_d * p.R;
         let t_e8005 = t_269b7
-            + theta_d * sin_theta * cos_phi_bi * p.r
+            + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
             + t_34a92 * cos_theta * p.r * sin_phi_bi
             - sin_phi_i * phi_d * p.R
-            - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-            - theta_d * cos_theta * L_KI;
+            - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
         let t_b6cce = 2.0
                 * (t_32537 * cos_theta
                     - sin_theta * t_e8005
-                    - theta_d * w_E_3 * sin_theta
-                    - theta_d * cos_theta * w_E_2)
+                    - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2))
                 * t_f021f
             - 2.0 * t_32537 * w_E_3
             - 2.0 * t_796d0 * w_E_1
@@ -2980,10 +2792,9 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
                 - w_E_1.powi(2)
                 - w_E_2.powi(2)
                 - w_E_3.powi(2)).sqrt();
-        theta_d * w_E_3 * sin_theta
+        theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2)
             + t_27964
             + sin_theta * t_e8005
-            + theta_d * cos_theta * w_E_2
             - t_32537 * cos_theta
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
@@ -2992,28 +2803,26 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                     - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-            + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-            + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+            + t_3ae81
+                * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                    - sin_phi_i * phi_d * sin_theta * t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                 * R_sq
-            + t_e69ad
-            - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+            + t_e69ad;
         let t_b2ff6 = t_365b2
             + cos_phi_i * t_3ae81 * sin_theta * t_a8240
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
             + t_c40a0
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-        theta_d * sin_theta * rK_3
-            + theta_d * cos_phi_i * p.R * cos_theta
+        theta_d * (sin_theta * rK_3 + cos_phi_i * p.R * cos_theta)
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
             - sin_phi_i * phi_d * p.R * sin_theta
     };
     let t_b3fca = t_3f4f3
         + t_8f490
-        - theta_d * sin_theta * rK_3
-        - theta_d * p.R * cos_theta;
+        - theta_d * (sin_theta * rK_3 + p.R * cos_theta);
     [0.0, -(sin_theta * t_b3fca), cos_theta * t_b3fca]
 }
 /// Output `x_ram`.
@@ -3031,7 +2840,7 @@ pub fn output_x_ram(p: &crate::Params, q: &crate::Coords) -> f64 {
 }
 /// Output `ram_speed`.
 ///
-/// From `output ram_speed`. Operations: 19.
+/// From `output ram_speed`. Operations: 17.
 #[must_use]
 pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
     let theta = q.theta[0];
@@ -3039,16 +2848,14 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_alpha_y = alpha_y.sin();
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    theta_d * sin_alpha_y * p.L3
-        + theta_d
-            * alpha_y.cos()
+    theta_d
             * p.L3
-            * t_f360f
-            / (p.Lac.powi(2) - t_f360f.powi(2)).sqrt()
+            * (sin_alpha_y
+                + alpha_y.cos() * t_f360f / (p.Lac.powi(2) - t_f360f.powi(2)).sqrt())
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
-/// From `family i / output v_cyl`. Operations: 204.
+/// From `family i / output v_cyl`. Operations: 201.
 #[must_use]
 pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -3071,7 +2878,7 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_bee27 = (t_365b2
@@ -3079,7 +2886,7 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+        + (sin_theta_sq - 1.0) * R_sq).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -3113,9 +2920,9 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         let cos_phi_b = phi_b.cos();
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
@@ -3137,13 +2944,13 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         let t_b2ff6 = t_365b2
             + cos_phi_i * t_3ae81 * sin_theta * t_a8240
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
             + t_c40a0
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead
+    p.Ac * (z + LC1) + p.Vfixed + own.V_dead
 }
 /// Output `p_cyl`, one of the family over `i`.
 ///
@@ -3175,7 +2982,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// From `family i / output q_cyl`. Operations: 708.
+/// From `family i / output q_cyl`. Operations: 685.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -3333,15 +3140,15 @@ pub fn output_q_cyl(
         let t_365b2 = -(rK_3_sq * sin_theta_sq);
         let sin_half_theta_sq = sin_half_theta.powi(2);
         let t_a8240 = p.r - p.R * cos_theta;
-        let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+        let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
         let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
         let phi_i = phi + t_bf276;
         let cos_phi_i = phi_i.cos();
-        let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-            + theta_d * t_3ae81 * cos_theta * t_a8240
-            + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-            + t_e69ad
-            - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+        let t_18fd7 = theta_d
+                * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                    + 2.0 * cos_theta * sin_theta * R_sq
+                    - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+            + t_e69ad;
         let sin_phi_i = phi_i.sin();
         let t_1c046 = 0.5
             * t_18fd7
@@ -3350,7 +3157,7 @@ pub fn output_q_cyl(
                 + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
                 + t_3ae81 * sin_theta * t_a8240
                 + t_c40a0
-                + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+                + (sin_theta_sq - 1.0) * R_sq).sqrt();
         let t_63b5f = 0.5235987755982988
             * (t_6cf15 + p.p_vap - p.p_case)
             * p.rp
@@ -3404,14 +3211,14 @@ pub fn output_q_cyl(
             let cos_phi_bi = phi_bi.cos();
             let sin_phi_bi = phi_bi.sin();
             let port_1 = p.r * sin_phi_bi;
-            let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+            let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
             let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-            let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+            let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
             let t_34a92 = if cv_exact > 0.0 {
                 let sin_phi_sq = sin_phi.powi(2);
                 let t_93f5c = if abs_cv_offset > 0.0 {
                     let L_KI_sq = L_KI.powi(2);
-                    (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                    (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                         / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
                 } else {
                     0.5 * theta_d
@@ -3440,33 +3247,26 @@ pub fn output_q_cyl(
                 - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
             let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
             let t_269b7 = p.ecc_barrel
-                * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                    - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-                    - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-                    - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+                * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                    - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
             let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
                 + p.ecc_barrel
-                    * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                        + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                        + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                        - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-                - theta_d * cos_theta * cos_phi_bi * p.r
-                - theta_d * L_KI * sin_theta;
-            let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+                    * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                        + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
+                - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
+            let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
                 + t_34a92 * cos_phi_bi * p.r
-                - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+                - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
                 - cos_phi_i * phi_d * p.R;
             let t_e8005 = t_269b7
-                + theta_d * sin_theta * cos_phi_bi * p.r
+                + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
                 + t_34a92 * cos_theta * p.r * sin_phi_bi
                 - sin_phi_i * phi_d * p.R
-                - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-                - theta_d * cos_theta * L_KI;
+                - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
             let t_b6cce = 2.0
                     * (t_32537 * cos_theta
                         - sin_theta * t_e8005
-                        - theta_d * w_E_3 * sin_theta
-                        - theta_d * cos_theta * w_E_2)
+                        - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2))
                     * t_f021f
                 - 2.0 * t_32537 * w_E_3
                 - 2.0 * t_796d0 * w_E_1
@@ -3478,10 +3278,9 @@ pub fn output_q_cyl(
                     - w_E_1.powi(2)
                     - w_E_2.powi(2)
                     - w_E_3.powi(2)).sqrt();
-            theta_d * w_E_3 * sin_theta
+            theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2)
                 + t_27964
                 + sin_theta * t_e8005
-                + theta_d * cos_theta * w_E_2
                 - t_32537 * cos_theta
         } else {
             let cos_phi_i_sq = cos_phi_i.powi(2);
@@ -3490,23 +3289,22 @@ pub fn output_q_cyl(
                     * p.r
                     * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                         - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-                + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-                + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+                + t_3ae81
+                    * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                        - sin_phi_i * phi_d * sin_theta * t_a8240)
                 + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                         - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                     * R_sq
-                + t_e69ad
-                - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+                + t_e69ad;
             let t_b2ff6 = t_365b2
                 + cos_phi_i * t_3ae81 * sin_theta * t_a8240
                 + LCR_sq
-                + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+                + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
                 + t_c40a0
                 + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
             t_3ae9a
-                + theta_d * cos_phi_i * p.R * cos_theta
+                + p.R * (theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta)
                 + 0.5 * t_81a0f / t_b2ff6.sqrt()
-                - sin_phi_i * phi_d * p.R * sin_theta
         };
         let Q_bore = std::f64::consts::PI
                 * p.rp
@@ -3563,7 +3361,7 @@ pub fn output_m_cyl(
 /// the oil cylinder i holds less the oil its pressure stands for: the integrator's error, pulled
 /// back over tau_mass.
 ///
-/// From `family i / output m_drift_cyl`. Operations: 261.
+/// From `family i / output m_drift_cyl`. Operations: 258.
 #[must_use]
 pub fn output_m_drift_cyl(
     p: &crate::Params,
@@ -3597,7 +3395,7 @@ pub fn output_m_drift_cyl(
     let t_750c9 = half_theta.sin().powi(2);
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_bee27 = (t_365b2
@@ -3605,7 +3403,7 @@ pub fn output_m_drift_cyl(
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+        + (sin_theta_sq - 1.0) * R_sq).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -3650,9 +3448,9 @@ pub fn output_m_drift_cyl(
         let cos_phi_b = phi_b.cos();
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
@@ -3674,7 +3472,7 @@ pub fn output_m_drift_cyl(
         let t_b2ff6 = t_365b2
             + cos_phi_i * t_3ae81 * sin_theta * t_a8240
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
             + t_c40a0
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
@@ -3700,7 +3498,7 @@ pub fn output_m_drift_cyl(
     } else {
         0.0
     };
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead;
+    let V = p.Ac * (z + LC1) + p.Vfixed + own.V_dead;
     xf[1]
         - V * p.rho * ((xf[0] - p.p_atm) / p.B).exp() / (1.0 + gas_c)
 }
@@ -3970,7 +3768,7 @@ pub fn output_v_gas_lpa(
 ///
 /// power the film's drag takes from the barrel.
 ///
-/// From `output power_film`. Operations: 171.
+/// From `output power_film`. Operations: 165.
 #[must_use]
 pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let phi = q.phi[0];
@@ -4006,7 +3804,7 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
-            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -4026,18 +3824,13 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
         - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
     let t_7dcce = t_34a92 * sin_phi_b.powi(2)
-        + (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-            * sin_theta
-            * cos_phi_b
-        + cos_theta
-            * cos_phi_b
-            * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta);
+        + cos_phi_b
+            * ((t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b) * sin_theta
+                + cos_theta * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta));
     let w_barrel = cos_theta
-            * (cos_theta * t_7dcce
-                + t_5d015 * sin_phi_b * sin_theta
-                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
-        - (t_5d015 * cos_theta * sin_phi_b
-                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+            * (sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
+                + cos_theta * t_7dcce)
+        - (cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
                 - t_7dcce * sin_theta)
             * sin_theta;
     0.5
@@ -4301,7 +4094,7 @@ pub fn output_power_shaft(
 ///
 /// power the ram supplies to the yoke.
 ///
-/// From `output power_ram`. Operations: 61.
+/// From `output power_ram`. Operations: 53.
 #[must_use]
 pub fn output_power_ram(
     p: &crate::Params,
@@ -4325,15 +4118,19 @@ pub fn output_power_ram(
     let gamma8 = -(t_f360f / p.Lac).asin();
     let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
     let t_9ec79 = gamma8 - p.eps;
-    let t_46f12 = -((theta_d * t_48cda * cos_alpha_y * t_9ec79.sin() * p.L3
-            - theta_d * cos_theta * p.L3 * sin_gamma5
-            - theta_d * sin_theta * p.L3 * cos_gamma5)
+    let t_46f12 = -((theta_d
+                * p.L3
+                * (t_48cda * cos_alpha_y * t_9ec79.sin()
+                    - cos_theta * sin_gamma5
+                    - sin_theta * cos_gamma5))
         * lg[47]
         * p.eps.cos());
     t_46f12
-        - (theta_d * sin_theta * p.L3 * sin_gamma5
-                + theta_d * t_48cda * cos_alpha_y * p.L3 * t_9ec79.cos()
-                - theta_d * cos_theta * p.L3 * cos_gamma5)
+        - (theta_d
+                    * p.L3
+                    * (sin_theta * sin_gamma5
+                        + t_48cda * cos_alpha_y * t_9ec79.cos()
+                        - cos_theta * cos_gamma5))
             * lg[47]
             * p.eps.sin()
 }

@@ -181,7 +181,7 @@ pub fn mass_ram(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties 
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// From `family i / body oil`. Operations: 219.
+/// From `family i / body oil`. Operations: 216.
 #[must_use]
 pub fn mass_oil(
     p: &crate::Params,
@@ -209,7 +209,7 @@ pub fn mass_oil(
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_bee27 = (t_365b2
@@ -217,7 +217,7 @@ pub fn mass_oil(
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+        + (sin_theta_sq - 1.0) * R_sq).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -251,9 +251,9 @@ pub fn mass_oil(
         let cos_phi_b = phi_b.cos();
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
-        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
@@ -275,13 +275,13 @@ pub fn mass_oil(
         let t_b2ff6 = t_365b2
             + cos_phi_i * t_3ae81 * sin_theta * t_a8240
             + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
             + t_c40a0
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead;
+    let V = p.Ac * (z + LC1) + p.Vfixed + own.V_dead;
     let t_15b89 = (0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2))
         * V
         * p.rho;
@@ -460,7 +460,7 @@ pub fn joint_telescope(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint output_pins`. Operations: 59.
+/// From `joint output_pins`. Operations: 57.
 #[must_use]
 pub fn joint_output_pins(
     p: &crate::Params,
@@ -500,8 +500,7 @@ pub fn joint_output_pins(
         [
             [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
             [
-                sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-                    - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
+                cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta),
                 -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta,
                 cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b,
             ],
@@ -512,7 +511,7 @@ pub fn joint_output_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint barrel_pins`. Operations: 60.
+/// From `joint barrel_pins`. Operations: 58.
 #[must_use]
 pub fn joint_barrel_pins(
     p: &crate::Params,
@@ -552,8 +551,7 @@ pub fn joint_barrel_pins(
         [
             [-sin_t_24c23, cos_beta1 * cos_t_24c23, sin_beta1 * cos_t_24c23],
             [
-                sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-                    - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
+                cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta),
                 -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta,
                 cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b,
             ],
@@ -693,7 +691,7 @@ pub fn joint_yoke_pin_discharge(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint link_pin_yoke`. Operations: 19.
+/// From `joint link_pin_yoke`. Operations: 17.
 #[must_use]
 pub fn joint_link_pin_yoke(
     p: &crate::Params,
@@ -704,18 +702,15 @@ pub fn joint_link_pin_yoke(
     let sin_theta = theta.sin();
     let cos_gamma5 = p.gamma5.cos();
     let sin_gamma5 = p.gamma5.sin();
-    let r66_2 = -(sin_theta * p.L3 * cos_gamma5) - cos_theta * p.L3 * sin_gamma5;
-    let r66_3 = p.Ry
-        + p.Lis
-        + cos_theta * p.L3 * cos_gamma5
-        - sin_theta * p.L3 * sin_gamma5;
+    let r66_2 = -(p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5));
+    let r66_3 = p.Ry + p.Lis + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5);
     ([0.0, r66_2, r66_3], [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
 }
 /// Joint `link_pin_ram`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint link_pin_ram`. Operations: 38.
+/// From `joint link_pin_ram`. Operations: 36.
 #[must_use]
 pub fn joint_link_pin_ram(
     p: &crate::Params,
@@ -730,20 +725,18 @@ pub fn joint_link_pin_ram(
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
     let t_9ec79 = gamma8 - p.eps;
     let r90_2 = t_9ec79.sin() * p.Lac
-        - sin_theta * p.L3 * cos_gamma5
-        - cos_theta * p.L3 * sin_gamma5;
+        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5);
     let r90_3 = p.Ry
         + p.Lis
-        + cos_theta * p.L3 * cos_gamma5
-        - p.Lac * t_9ec79.cos()
-        - sin_theta * p.L3 * sin_gamma5;
+        + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
+        - p.Lac * t_9ec79.cos();
     ([0.0, r90_2, r90_3], [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
 }
 /// Joint `ram_bore`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint ram_bore`. Operations: 47.
+/// From `joint ram_bore`. Operations: 45.
 #[must_use]
 pub fn joint_ram_bore(
     p: &crate::Params,
@@ -764,15 +757,13 @@ pub fn joint_ram_bore(
         [
             0.0,
             t_9ec79.sin() * p.Lac
-                - sin_theta * p.L3 * cos_gamma5
-                - cos_theta * p.L3 * sin_gamma5
+                - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5)
                 - p.rRAMz * sin_eps,
             p.Ry
                 + p.Lis
-                + cos_theta * p.L3 * cos_gamma5
+                + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
                 - p.rRAMz * cos_eps
-                - p.Lac * t_9ec79.cos()
-                - sin_theta * p.L3 * sin_gamma5,
+                - p.Lac * t_9ec79.cos(),
         ],
         [[0.0, cos_eps, u_ram_2]],
         [[1.0, 0.0, 0.0]],
@@ -782,7 +773,7 @@ pub fn joint_ram_bore(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint ram_force`. Operations: 48.
+/// From `joint ram_force`. Operations: 46.
 #[must_use]
 pub fn joint_ram_force(
     p: &crate::Params,
@@ -804,15 +795,13 @@ pub fn joint_ram_force(
         [
             0.0,
             t_9ec79.sin() * p.Lac
-                - sin_theta * p.L3 * cos_gamma5
-                - cos_theta * p.L3 * sin_gamma5
+                - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5)
                 - p.rRAMz * sin_eps,
             p.Ry
                 + p.Lis
-                + cos_theta * p.L3 * cos_gamma5
+                + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
                 - p.rRAMz * cos_eps
-                - p.Lac * t_9ec79.cos()
-                - sin_theta * p.L3 * sin_gamma5,
+                - p.Lac * t_9ec79.cos(),
         ],
         [[0.0, u_ram_2, u_ram_3]],
         [],
@@ -943,7 +932,7 @@ pub fn load_pressure(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_barrel`. Operations: 392.
+/// From `load film_on_barrel`. Operations: 381.
 #[must_use]
 pub fn load_film_on_barrel(
     p: &crate::Params,
@@ -1039,10 +1028,9 @@ pub fn load_film_on_barrel(
         * t_9d81d
         * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
         / (t_b072f + 5.0 * t_9899c * t_e8342);
-    let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
-        - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
-        - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
-        - 0.08333333333333333 * zeta_k * t_93963 * t_9d81d;
+    let t_8333a = -(zeta_k
+            * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
+                + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
     let t_83e5f = -(0.08333333333333333
         * t_6382c
         * zeta_k
@@ -1072,7 +1060,7 @@ pub fn load_film_on_barrel(
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
-            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -1092,18 +1080,13 @@ pub fn load_film_on_barrel(
     let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
         - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
     let t_7dcce = t_34a92 * sin_phi_b.powi(2)
-        + (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-            * sin_theta
-            * cos_phi_b
-        + cos_theta
-            * cos_phi_b
-            * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta);
+        + cos_phi_b
+            * ((t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b) * sin_theta
+                + cos_theta * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta));
     let w_barrel = cos_theta
-            * (cos_theta * t_7dcce
-                + t_5d015 * sin_phi_b * sin_theta
-                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
-        - (t_5d015 * cos_theta * sin_phi_b
-                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+            * (sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
+                + cos_theta * t_7dcce)
+        - (cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
                 - t_7dcce * sin_theta)
             * sin_theta;
     (
@@ -1122,7 +1105,7 @@ pub fn load_film_on_barrel(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_plate`. Operations: 395.
+/// From `load film_on_plate`. Operations: 384.
 #[must_use]
 pub fn load_film_on_plate(
     p: &crate::Params,
@@ -1218,10 +1201,9 @@ pub fn load_film_on_plate(
         * t_9d81d
         * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
         / (t_b072f + 5.0 * t_9899c * t_e8342);
-    let F_film = 0.08333333333333333 * zeta_k * t_93963 * t_9d81d
-        + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
-        + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
-        + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
+    let F_film = zeta_k
+            * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
+                + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
     let t_83e5f = -(0.08333333333333333
         * t_6382c
         * zeta_k
@@ -1254,7 +1236,7 @@ pub fn load_film_on_plate(
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
-            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -1274,18 +1256,13 @@ pub fn load_film_on_plate(
     let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
         - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
     let t_7dcce = t_34a92 * sin_phi_b.powi(2)
-        + (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-            * sin_theta
-            * cos_phi_b
-        + cos_theta
-            * cos_phi_b
-            * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta);
+        + cos_phi_b
+            * ((t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b) * sin_theta
+                + cos_theta * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta));
     let w_barrel = cos_theta
-            * (cos_theta * t_7dcce
-                + t_5d015 * sin_phi_b * sin_theta
-                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
-        - (t_5d015 * cos_theta * sin_phi_b
-                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+            * (sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
+                + cos_theta * t_7dcce)
+        - (cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
                 - t_7dcce * sin_theta)
             * sin_theta;
     (
@@ -1616,7 +1593,7 @@ pub fn reactions_i_0_coefficients(
 /// - `conrod`: moment balance along A.e2
 /// - `conrod`: moment balance along A.e3.
 ///
-/// From `family i / reactions reactions_i_0`. Operations: 140.
+/// From `family i / reactions reactions_i_0`. Operations: 114.
 #[must_use]
 pub fn reactions_i_0_rhs(
     p: &crate::Params,
@@ -1633,44 +1610,39 @@ pub fn reactions_i_0_rhs(
     i: usize,
 ) -> [f64; 9] {
     let own = p.member_i(i);
-    let t_2443b = mot.t_2cc62 * w[8] * lf[26]
-        + mot.t_3bcce * w[8] * own.rCR * lf[18] * mot.rE_3
-        - lf[24] * w[8] * mot.t_713ba
-        - w[8] * lf[22]
-        - w[2] * mem.t_54bd1
-        - mot.t_3bcce * w[8] * own.rCR * lf[20] * mot.w_E_1
-        - w[8] * lf[28];
-    let t_64827 = w[8] * lf[25] * mot.t_713ba
-        + mot.t_3bcce * w[8] * own.rCR * mot.t_90b05 * lf[20]
-        - lf[19] * mot.t_3bcce * w[8] * own.rCR * mot.rE_3
-        - mot.t_2d4a0 * w[8] * lf[26]
-        - w[8] * lf[21]
-        - w[8] * lf[27]
+    let t_2443b = w[8]
+            * (mot.t_2cc62 * lf[26]
+                + own.rCR * (mot.t_3bcce * lf[18] * mot.rE_3 - mot.t_3bcce * lf[20] * mot.w_E_1)
+                - lf[24] * mot.t_713ba
+                - lf[22]
+                - lf[28])
+        - w[2] * mem.t_54bd1;
+    let t_64827 = w[8]
+            * (own.rCR * (mot.t_3bcce * mot.t_90b05 * lf[20] - lf[19] * mot.t_3bcce * mot.rE_3)
+                + lf[25] * mot.t_713ba
+                - mot.t_2d4a0 * lf[26]
+                - lf[21]
+                - lf[27])
         - w[2] * mem.t_b8727;
-    let t_a7f1d = lf[24] * mot.t_2d4a0 * w[8]
-        + lf[19] * mot.t_3bcce * w[8] * own.rCR * mot.w_E_1
-        - lf[23] * w[8]
-        - w[2] * mem.t_3c1d7
-        - mot.t_3bcce * w[8] * own.rCR * lf[18] * mot.t_90b05
-        - w[8] * lf[29]
-        - mot.t_2cc62 * w[8] * lf[25];
+    let t_a7f1d = w[8]
+            * (lf[24] * mot.t_2d4a0
+                + own.rCR * (lf[19] * mot.t_3bcce * mot.w_E_1 - mot.t_3bcce * lf[18] * mot.t_90b05)
+                - lf[23]
+                - lf[29]
+                - mot.t_2cc62 * lf[25])
+        - w[2] * mem.t_3c1d7;
     [
-        w[2] * mem.t_50f1b * own.Mp + lf[24] * w[8] - lf[30] * w[8],
+        w[2] * mem.t_50f1b * own.Mp + w[8] * (lf[24] - lf[30]),
         w[0] * p.Ac * pre.sin_theta * mot.t_a1fa9
-            + w[8] * lf[25]
-            + w[2] * mem.t_6537c * own.Mp
-            - lf[31] * w[8]
-            - w[7] * p.g * own.Mp,
-        w[8] * lf[26]
+            + w[8] * (lf[25] - lf[31])
+            + own.Mp * (w[2] * mem.t_6537c - w[7] * p.g),
+        w[8] * (lf[26] - lf[32])
             + w[2] * own.Mp * mem.t_ddc4b
-            - w[8] * lf[32]
             - w[0] * p.Ac * pre.cos_theta * mot.t_a1fa9,
-        mem.t_09441 * w[2] * own.MCR - w[8] * lf[18] - lf[24] * w[8],
-        w[2] * mem.t_5515e * own.MCR
-            - w[8] * lf[25]
-            - w[7] * p.g * own.MCR
-            - lf[19] * w[8],
-        mem.t_0492d * w[2] * own.MCR - w[8] * lf[20] - w[8] * lf[26],
+        mem.t_09441 * w[2] * own.MCR - w[8] * (lf[18] + lf[24]),
+        own.MCR * (w[2] * mem.t_5515e - w[7] * p.g)
+            - w[8] * (lf[25] + lf[19]),
+        mem.t_0492d * w[2] * own.MCR - w[8] * (lf[20] + lf[26]),
         t_64827,
         t_2443b,
         t_a7f1d,
@@ -1716,7 +1688,7 @@ pub fn reactions_i_1_coefficients(
 /// - `piston`: moment balance along A.e2
 /// - `piston`: moment balance along A.e3.
 ///
-/// From `family i / reactions reactions_i_1`. Operations: 50.
+/// From `family i / reactions reactions_i_1`. Operations: 46.
 #[must_use]
 pub fn reactions_i_1_rhs(
     p: &crate::Params,
@@ -1734,22 +1706,20 @@ pub fn reactions_i_1_rhs(
 ) -> [f64; 3] {
     let own = p.member_i(i);
     let t_2aa5c = -lf[4] - lf[24] * w[8];
-    let t_ea957 = w[8] * lf[27]
+    let t_ea957 = w[8] * (lf[27] - lf[33])
         - w[2] * mem.t_5d6d7
         - w[0] * mot.t_a5559
-        - pre.sin_theta * (-(w[8] * lf[26]) - lf[6]) * own.rWP
-        - w[8] * lf[33]
-        - (-(w[8] * lf[25]) - lf[5]) * pre.cos_theta * own.rWP;
+        - own.rWP
+            * (pre.sin_theta * (-(w[8] * lf[26]) - lf[6])
+                + (-(w[8] * lf[25]) - lf[5]) * pre.cos_theta);
     [
         t_ea957,
         t_2aa5c * pre.cos_theta * own.rWP
-            + w[8] * lf[28]
-            - w[2] * mem.t_c4a76
-            - w[8] * lf[34],
+            + w[8] * (lf[28] - lf[34])
+            - w[2] * mem.t_c4a76,
         t_2aa5c * pre.sin_theta * own.rWP
-            + w[8] * lf[29]
-            - w[2] * mem.t_728e6
-            - lf[35] * w[8],
+            + w[8] * (lf[29] - lf[35])
+            - w[2] * mem.t_728e6,
     ]
 }
 /// Coefficients `reactions_i_2`, one of the family over `i`.
@@ -1777,7 +1747,7 @@ pub fn reactions_i_2_coefficients(
 /// The right-hand sides of block `reactions_i_2`, one per row:
 /// - `oil`: force balance along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_2`. Operations: 69.
+/// From `family i / reactions reactions_i_2`. Operations: 58.
 #[must_use]
 pub fn reactions_i_2_rhs(
     p: &crate::Params,
@@ -1794,21 +1764,19 @@ pub fn reactions_i_2_rhs(
     _i: usize,
 ) -> [f64; 1] {
     let t_463ed = lf[13] * pre.sin_theta * mot.t_b0c6a
-        + mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
-        + lf[14] * pre.cos_theta
-        - mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9
+        + pre.cos_theta
+            * (w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port)
+                + lf[14]
+                - mot.t_061d1 * p.rho * w[5] * mot.t_d62a9)
         - mot.V * p.rho * w[5] * mem.t_e250a;
     let t_7565c = lf[13] * pre.cos_theta * mot.t_b0c6a
-        + w[7] * p.g * mot.V * p.rho
-        + mot.t_061d1 * pre.sin_theta * p.rho * w[5] * mot.t_d62a9
-        - lf[14] * pre.sin_theta
-        - mot.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mot.t_7622c * pre.sin_theta * mot.A_port
-        - mem.t_7f899 * mot.V * p.rho * w[5];
+        + mot.V * p.rho * (w[7] * p.g - mem.t_7f899 * w[5])
+        + pre.sin_theta
+            * (mot.t_061d1 * p.rho * w[5] * mot.t_d62a9
+                - lf[14]
+                - w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port));
     let t_10906 = -(mot.t_b0c6a * (-(mot.V * mem.t_8c3af * p.rho * w[5]) - lf[13] * mot.t_cfc17))
-        - pre.cos_theta * t_7565c * mot.t_cfc17
-        - t_463ed * pre.sin_theta * mot.t_cfc17;
+        - mot.t_cfc17 * (pre.cos_theta * t_7565c + t_463ed * pre.sin_theta);
     [t_10906]
 }
 /// Coefficients `reactions_i_3`, one of the family over `i`.
@@ -1836,7 +1804,7 @@ pub fn reactions_i_3_coefficients(
 /// The right-hand sides of block `reactions_i_3`, one per row:
 /// - `oil`: force balance along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_3`. Operations: 67.
+/// From `family i / reactions reactions_i_3`. Operations: 56.
 #[must_use]
 pub fn reactions_i_3_rhs(
     p: &crate::Params,
@@ -1852,23 +1820,21 @@ pub fn reactions_i_3_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_20615 = mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
-        + lf[14] * pre.cos_theta
+    let t_20615 = pre.cos_theta
+            * (w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port)
+                + lf[14]
+                - mot.t_061d1 * p.rho * w[5] * mot.t_d62a9)
         + lf[12] * pre.sin_theta * mot.t_cfc17
-        - mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9
         - mot.V * p.rho * w[5] * mem.t_e250a;
-    let t_7679b = w[7] * p.g * mot.V * p.rho
-        + mot.t_061d1 * pre.sin_theta * p.rho * w[5] * mot.t_d62a9
-        + lf[12] * pre.cos_theta * mot.t_cfc17
-        - lf[14] * pre.sin_theta
-        - mot.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mot.t_7622c * pre.sin_theta * mot.A_port
-        - mem.t_7f899 * mot.V * p.rho * w[5];
+    let t_7679b = mot.V * p.rho * (w[7] * p.g - mem.t_7f899 * w[5])
+        + pre.sin_theta
+            * (mot.t_061d1 * p.rho * w[5] * mot.t_d62a9
+                - lf[14]
+                - w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port))
+        + lf[12] * pre.cos_theta * mot.t_cfc17;
     [
         (lf[12] * mot.t_b0c6a - mot.V * mem.t_8c3af * p.rho * w[5]) * mot.t_cfc17
-            - t_20615 * pre.sin_theta * mot.t_b0c6a
-            - pre.cos_theta * t_7679b * mot.t_b0c6a,
+            - mot.t_b0c6a * (t_20615 * pre.sin_theta + pre.cos_theta * t_7679b),
     ]
 }
 /// Coefficients `reactions_i_4`, one of the family over `i`.
@@ -1896,7 +1862,7 @@ pub fn reactions_i_4_coefficients(
 /// The right-hand sides of block `reactions_i_4`, one per row:
 /// - `oil`: force balance along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_4`. Operations: 57.
+/// From `family i / reactions reactions_i_4`. Operations: 47.
 #[must_use]
 pub fn reactions_i_4_rhs(
     p: &crate::Params,
@@ -1912,18 +1878,15 @@ pub fn reactions_i_4_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_59618 = lf[13] * pre.cos_theta * mot.t_b0c6a
-        + w[7] * p.g * mot.V * p.rho
-        + mot.t_061d1 * pre.sin_theta * p.rho * w[5] * mot.t_d62a9
-        + lf[12] * pre.cos_theta * mot.t_cfc17
-        - mot.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mot.t_7622c * pre.sin_theta * mot.A_port
-        - mem.t_7f899 * mot.V * p.rho * w[5];
-    let t_eb64f = lf[13] * pre.sin_theta * mot.t_b0c6a
-        + mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
-        + lf[12] * pre.sin_theta * mot.t_cfc17
-        - mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9
+    let t_59618 = pre.cos_theta * (lf[13] * mot.t_b0c6a + lf[12] * mot.t_cfc17)
+        + mot.V * p.rho * (w[7] * p.g - mem.t_7f899 * w[5])
+        + pre.sin_theta
+            * (mot.t_061d1 * p.rho * w[5] * mot.t_d62a9
+                - w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port));
+    let t_eb64f = pre.sin_theta * (lf[13] * mot.t_b0c6a + lf[12] * mot.t_cfc17)
+        + pre.cos_theta
+            * (w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port)
+                - mot.t_061d1 * p.rho * w[5] * mot.t_d62a9)
         - mot.V * p.rho * w[5] * mem.t_e250a;
     [t_59618 * pre.sin_theta - pre.cos_theta * t_eb64f]
 }
@@ -1952,7 +1915,7 @@ pub fn reactions_i_5_coefficients(
 /// The right-hand sides of block `reactions_i_5`, one per row:
 /// - `oil`: moment balance along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_5`. Operations: 43.
+/// From `family i / reactions reactions_i_5`. Operations: 40.
 #[must_use]
 pub fn reactions_i_5_rhs(
     p: &crate::Params,
@@ -1968,19 +1931,16 @@ pub fn reactions_i_5_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_6c837 = -(pre.cos_theta
-            * (w[5] * mem.t_e3957
-                + pre.cos_theta * mot.t_b0c6a * lf[16]
-                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
-                - lf[17] * pre.sin_theta)
-            * mot.t_cfc17)
-        - (w[5] * mem.t_e654a + mot.t_0718c * w[0] - mot.t_cfc17 * lf[16]) * mot.t_b0c6a
-        - (pre.sin_theta * mot.t_b0c6a * lf[16]
-                + lf[17] * pre.cos_theta
-                + mem.t_12d77 * w[5]
-                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
-            * pre.sin_theta
-            * mot.t_cfc17;
+    let t_6c837 = -(mot.t_cfc17
+            * (pre.cos_theta
+                    * (w[5] * mem.t_e3957
+                        + pre.cos_theta * (mot.t_b0c6a * lf[16] - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
+                        - lf[17] * pre.sin_theta)
+                + (pre.sin_theta * (mot.t_b0c6a * lf[16] - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
+                        + lf[17] * pre.cos_theta
+                        + mem.t_12d77 * w[5])
+                    * pre.sin_theta))
+        - (w[5] * mem.t_e654a + mot.t_0718c * w[0] - mot.t_cfc17 * lf[16]) * mot.t_b0c6a;
     [t_6c837]
 }
 /// Coefficients `reactions_i_6`, one of the family over `i`.
@@ -2008,7 +1968,7 @@ pub fn reactions_i_6_coefficients(
 /// The right-hand sides of block `reactions_i_6`, one per row:
 /// - `oil`: moment balance along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_6`. Operations: 41.
+/// From `family i / reactions reactions_i_6`. Operations: 38.
 #[must_use]
 pub fn reactions_i_6_rhs(
     p: &crate::Params,
@@ -2025,18 +1985,15 @@ pub fn reactions_i_6_rhs(
     _i: usize,
 ) -> [f64; 1] {
     let t_03be0 = mot.t_cfc17 * (w[5] * mem.t_e654a + lf[15] * mot.t_b0c6a + mot.t_0718c * w[0])
-        - pre.sin_theta
-            * (lf[17] * pre.cos_theta
-                + lf[15] * pre.sin_theta * mot.t_cfc17
-                + mem.t_12d77 * w[5]
-                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
-            * mot.t_b0c6a
-        - pre.cos_theta
-            * (lf[15] * pre.cos_theta * mot.t_cfc17
-                + w[5] * mem.t_e3957
-                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
-                - lf[17] * pre.sin_theta)
-            * mot.t_b0c6a;
+        - mot.t_b0c6a
+            * (pre.sin_theta
+                    * (pre.sin_theta * (lf[15] * mot.t_cfc17 - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
+                        + lf[17] * pre.cos_theta
+                        + mem.t_12d77 * w[5])
+                + pre.cos_theta
+                    * (pre.cos_theta * (lf[15] * mot.t_cfc17 - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
+                        + w[5] * mem.t_e3957
+                        - lf[17] * pre.sin_theta));
     [t_03be0]
 }
 /// Coefficients `reactions_i_7`, one of the family over `i`.
@@ -2064,7 +2021,7 @@ pub fn reactions_i_7_coefficients(
 /// The right-hand sides of block `reactions_i_7`, one per row:
 /// - `oil`: moment balance along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_7`. Operations: 32.
+/// From `family i / reactions reactions_i_7`. Operations: 28.
 #[must_use]
 pub fn reactions_i_7_rhs(
     p: &crate::Params,
@@ -2080,15 +2037,17 @@ pub fn reactions_i_7_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_7313f = (lf[15] * pre.cos_theta * mot.t_cfc17
-                + w[5] * mem.t_e3957
-                + pre.cos_theta * mot.t_b0c6a * lf[16]
-                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta)
+    let t_7313f = (pre.cos_theta
+                    * (lf[15] * mot.t_cfc17
+                        + mot.t_b0c6a * lf[16]
+                        - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
+                + w[5] * mem.t_e3957)
             * pre.sin_theta
-        - (pre.sin_theta * mot.t_b0c6a * lf[16]
-                + lf[15] * pre.sin_theta * mot.t_cfc17
-                + mem.t_12d77 * w[5]
-                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
+        - (pre.sin_theta
+                    * (mot.t_b0c6a * lf[16]
+                        + lf[15] * mot.t_cfc17
+                        - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
+                + mem.t_12d77 * w[5])
             * pre.cos_theta;
     [t_7313f]
 }
@@ -2097,7 +2056,7 @@ pub fn reactions_i_7_rhs(
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 251.
+/// From `family i / reactions reaction sums over i`. Operations: 226.
 #[must_use]
 pub fn reaction_sums_i(
     _p: &crate::Params,
@@ -2140,36 +2099,30 @@ pub fn reaction_sums_i(
     let t_ad62d = -lf[1] - lf[19] * w[8];
     let t_f797a = -(w[8] * lf[20]) - lf[2];
     let t_0f6e1 = t_5ae2b * mot.t_887a2
-        + mot.t_cfc17 * lf[16]
+        + mot.t_cfc17 * (lf[16] + lf[10])
         + t_51532 * mot.t_fea83
-        + lf[10] * mot.t_cfc17
         + w[0] * mot.t_b19b8
         - t_57841 * mot.t_ff8b9
-        - lf[15] * mot.t_b0c6a
+        - mot.t_b0c6a * (lf[15] + lf[9])
         - mot.t_02439 * t_a9ec3
-        - w[8] * lf[33]
-        - lf[9] * mot.t_b0c6a;
+        - w[8] * lf[33];
     let t_26cc4 = t_57841 * mot.t_d711f
-        + w[0] * mot.t_52b73 * pre.sin_theta * mot.t_b99f9
+        + pre.sin_theta
+            * (w[0] * mot.t_52b73 * mot.t_b99f9
+                - mot.t_cfc17 * (lf[9] + lf[15])
+                - mot.t_b0c6a * (lf[10] + lf[16]))
         + mot.t_61c14 * t_a9ec3
-        - lf[9] * pre.sin_theta * mot.t_cfc17
-        - lf[11] * pre.cos_theta
+        - pre.cos_theta * (lf[11] + lf[17])
         - t_0119c * mot.t_fea83
-        - lf[10] * pre.sin_theta * mot.t_b0c6a
-        - lf[15] * pre.sin_theta * mot.t_cfc17
-        - lf[17] * pre.cos_theta
         - mot.t_887a2 * t_9e992
-        - lf[35] * w[8]
-        - pre.sin_theta * mot.t_b0c6a * lf[16];
-    let t_4d514 = t_0119c * mot.t_02439
+        - lf[35] * w[8];
+    let t_4d514 = pre.cos_theta
+            * (w[0] * mot.t_52b73 * mot.t_b99f9
+                - mot.t_cfc17 * (lf[9] + lf[15])
+                - mot.t_b0c6a * (lf[16] + lf[10]))
+        + t_0119c * mot.t_02439
         + t_9e992 * mot.t_ff8b9
-        + w[0] * mot.t_52b73 * pre.cos_theta * mot.t_b99f9
-        + lf[17] * pre.sin_theta
-        + lf[11] * pre.sin_theta
-        - lf[9] * pre.cos_theta * mot.t_cfc17
-        - lf[15] * pre.cos_theta * mot.t_cfc17
-        - pre.cos_theta * mot.t_b0c6a * lf[16]
-        - lf[10] * pre.cos_theta * mot.t_b0c6a
+        + pre.sin_theta * (lf[17] + lf[11])
         - t_5ae2b * mot.t_d711f
         - w[8] * lf[34]
         - t_51532 * mot.t_61c14;
@@ -2208,14 +2161,11 @@ pub fn reaction_sums_i(
         t_4d514,
         t_26cc4,
         0.0,
-        -(w[0] * pre.sin_theta * mot.t_b99f9)
-            - w[0] * mot.t_23ae9 * pre.sin_theta * mot.A_port,
-        w[0] * pre.cos_theta * mot.t_b99f9 + w[0] * mot.t_23ae9 * pre.cos_theta * mot.A_port,
-        w[0] * mot.t_a94db + mot.t_05b70 * w[0],
-        -(w[0] * mot.t_23ae9 * pre.cos_theta * mot.t_93dc9 * mot.A_port)
-            - w[0] * mot.t_1ea12 * pre.cos_theta * mot.t_b99f9,
-        -(w[0] * mot.t_1ea12 * pre.sin_theta * mot.t_b99f9)
-            - w[0] * mot.t_23ae9 * pre.sin_theta * mot.t_93dc9 * mot.A_port,
+        -(w[0] * pre.sin_theta * (mot.t_b99f9 + mot.t_23ae9 * mot.A_port)),
+        w[0] * pre.cos_theta * (mot.t_b99f9 + mot.t_23ae9 * mot.A_port),
+        w[0] * (mot.t_a94db + mot.t_05b70),
+        -(w[0] * pre.cos_theta * (mot.t_23ae9 * mot.t_93dc9 * mot.A_port + mot.t_1ea12 * mot.t_b99f9)),
+        -(w[0] * pre.sin_theta * (mot.t_1ea12 * mot.t_b99f9 + mot.t_23ae9 * mot.t_93dc9 * mot.A_port)),
     ]
 }
 /// Coefficients `reactions_global_0`.
@@ -2265,7 +2215,7 @@ pub fn reactions_global_0_coefficients(
 /// - `cross_2`: moment balance along A.e3
 /// - `barrel`: moment balance along D.e3.
 ///
-/// From `reactions reactions_global_0`. Operations: 158.
+/// From `reactions reactions_global_0`. Operations: 135.
 #[must_use]
 pub fn reactions_global_0_rhs(
     p: &crate::Params,
@@ -2285,57 +2235,39 @@ pub fn reactions_global_0_rhs(
     let t_3964b = lg[31] * gmo.t_a1dec + lg[84] * w[8] - gmo.t_82e3f * lg[32];
     let t_e8504 = lg[33] * gmo.t_a1dec + w[8] * lg[90] - lg[34] * gmo.t_82e3f;
     let t_46cdc = t_3964b * gmo.t_4cf00
-        + lg[94] * w[8]
-        + lg[100] * w[8]
+        + w[8] * (lg[94] + lg[100] + gmo.t_37bf3 * lg[96] + lg[88])
         + w[1] * gmo.t_75c28
         + rs[10]
         + gmo.t_3ef71
-            * gmo.inv_Mos
             * p.barrel_unbalance
-            * (gmo.t_82e3f * lg[31] * gmo.sin_theta
-                + w[8] * lg[86]
-                + gmo.sin_theta * lg[32] * gmo.t_a1dec)
+            * (gmo.inv_Mos
+                    * (gmo.sin_theta * (gmo.t_82e3f * lg[31] + lg[32] * gmo.t_a1dec) + w[8] * lg[86])
+                + gmo.inv_Mos * (w[8] * lg[80] + lg[28])
+                + gmo.inv_Mos * (lg[35] * gmo.cos_theta + w[8] * lg[98])
+                + gmo.inv_Mos
+                    * (w[8] * lg[92] + gmo.sin_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec)))
         + t_181cc * gmo.t_7e429
-        + gmo.t_37bf3 * w[8] * lg[96]
         + gmo.t_29ea4 * t_e8504
         + w[4] * stg.t_856dc
-        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * (w[8] * lg[80] + lg[28])
-        + lg[88] * w[8]
-        + t_c844f
-        + gmo.t_3ef71 * gmo.inv_Mos * (lg[35] * gmo.cos_theta + w[8] * lg[98]) * p.barrel_unbalance
-        + gmo.t_3ef71
-            * gmo.inv_Mos
-            * (w[8] * lg[92]
-                + lg[33] * gmo.t_82e3f * gmo.sin_theta
-                + lg[34] * gmo.sin_theta * gmo.t_a1dec)
-            * p.barrel_unbalance;
-    let t_861b2 = lg[101] * w[8]
+        + t_c844f;
+    let t_861b2 = w[8] * (lg[101] + lg[95] + lg[89] - lg[96] * gmo.t_833e6)
         + gmo.t_0a6e2 * w[1]
-        + w[8] * lg[95]
-        + w[8] * lg[89]
         + rs[11]
         + t_eb1ee
         + w[4] * stg.t_92b31
-        - w[8] * lg[96] * gmo.t_833e6
         - gmo.t_ddce7 * t_e8504
         - gmo.t_15efb * t_181cc
-        - (lg[79] * w[8] + lg[27]) * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
-        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * (lg[97] * w[8] - lg[35] * gmo.sin_theta)
-        - t_3964b * gmo.t_e0cea
         - gmo.t_3ef71
-            * gmo.inv_Mos
             * p.barrel_unbalance
-            * (gmo.cos_theta * lg[32] * gmo.t_a1dec
-                + gmo.cos_theta * gmo.t_82e3f * lg[31]
-                + w[8] * lg[85])
-        - gmo.t_3ef71
-            * gmo.inv_Mos
-            * p.barrel_unbalance
-            * (lg[33] * gmo.cos_theta * gmo.t_82e3f
-                + gmo.cos_theta * lg[34] * gmo.t_a1dec
-                + w[8] * lg[91]);
+            * ((lg[79] * w[8] + lg[27]) * gmo.inv_Mos
+                + gmo.inv_Mos * (lg[97] * w[8] - lg[35] * gmo.sin_theta)
+                + gmo.inv_Mos
+                    * (gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31]) + w[8] * lg[85])
+                + gmo.inv_Mos
+                    * (gmo.cos_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec) + w[8] * lg[91]))
+        - t_3964b * gmo.t_e0cea;
     [
-        w[8] * lg[81] - w[3] * stg.t_e81df - lg[75] * w[8],
+        w[8] * (lg[81] - lg[75]) - w[3] * stg.t_e81df,
         t_c844f - lg[76] * w[8] - stg.t_9681a * w[3],
         t_eb1ee - lg[77] * w[8] - stg.t_23876 * w[3],
         t_46cdc * gmo.sin_theta - gmo.cos_theta * t_861b2,
@@ -2477,7 +2409,7 @@ pub fn reactions_global_1_coefficients(
 /// - `intermediate_shaft_2`: moment balance along A.e2
 /// - `intermediate_shaft_2`: moment balance along A.e3.
 ///
-/// From `reactions reactions_global_1`. Operations: 123.
+/// From `reactions reactions_global_1`. Operations: 109.
 #[must_use]
 pub fn reactions_global_1_rhs(
     p: &crate::Params,
@@ -2492,44 +2424,30 @@ pub fn reactions_global_1_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 15] {
     [
-        w[8] * lg[69] - w[8] * lg[63] - w[3] * stg.t_fce44,
-        w[8] * lg[70] - w[8] * lg[64] - stg.t_c82c5 * w[3],
-        lg[71] * w[8] - stg.t_6ca48 * w[3] - w[8] * lg[65],
+        w[8] * (lg[69] - lg[63]) - w[3] * stg.t_fce44,
+        w[8] * (lg[70] - lg[64]) - stg.t_c82c5 * w[3],
+        w[8] * (lg[71] - lg[65]) - stg.t_6ca48 * w[3],
         -(w[8] * lg[66]),
-        p.Mim1 * stg.t_6c7f4 * w[3]
-            - w[7] * p.Mim1 * p.g
-            - w[8] * lg[67],
+        p.Mim1 * (stg.t_6c7f4 * w[3] - w[7] * p.g) - w[8] * lg[67],
         p.Mim1 * stg.t_aff57 * w[3] - w[8] * lg[68],
         -(w[3] * stg.t_d1ce6)
-            - w[8] * lg[69]
-            - w[8] * p.rim1z * gmo.t_67896 * lg[67]
-            - w[8] * gmo.t_488ea * p.rim1z * lg[68],
-        w[8] * p.rim1z * gmo.t_67896 * lg[66]
-            - w[8] * lg[70]
-            - w[3] * stg.t_f25bd,
-        w[8] * gmo.t_488ea * p.rim1z * lg[66]
-            - w[3] * stg.t_fb846
-            - lg[71] * w[8],
+            - w[8] * (lg[69] + p.rim1z * (gmo.t_67896 * lg[67] + gmo.t_488ea * lg[68])),
+        w[8] * (p.rim1z * gmo.t_67896 * lg[66] - lg[70]) - w[3] * stg.t_f25bd,
+        w[8] * (gmo.t_488ea * p.rim1z * lg[66] - lg[71]) - w[3] * stg.t_fb846,
         lg[72] * w[8],
-        p.Mim2 * w[3] * stg.t_df672
-            + w[8] * lg[73]
-            - w[7] * p.g * p.Mim2,
+        p.Mim2 * (w[3] * stg.t_df672 - w[7] * p.g) + w[8] * lg[73],
         w[8] * lg[74] + stg.t_27f26 * p.Mim2 * w[3],
-        gmo.t_56769 * lg[25]
-            + gmo.t_1e2d9 * w[8] * lg[74]
-            + lg[75] * w[8]
+        w[8] * (gmo.t_1e2d9 * lg[74] + lg[75] - lg[73] * gmo.t_de4c4)
+            + gmo.t_56769 * lg[25]
             + lg[24] * gmo.t_a1dec
-            - w[8] * lg[73] * gmo.t_de4c4
             - stg.t_af461 * w[3],
         lg[24] * gmo.cos_theta * gmo.t_82e3f
-            + lg[72] * w[8] * gmo.t_de4c4
-            + lg[76] * w[8]
+            + w[8] * (lg[72] * gmo.t_de4c4 + lg[76])
             + lg[25] * gmo.t_bd797
             - stg.t_61973 * w[3],
         gmo.t_16a23 * lg[25]
+            + w[8] * (lg[77] - gmo.t_1e2d9 * lg[72])
             + lg[24] * gmo.t_82e3f * gmo.sin_theta
-            + lg[77] * w[8]
-            - gmo.t_1e2d9 * lg[72] * w[8]
             - stg.t_c417d * w[3],
     ]
 }
@@ -2556,7 +2474,7 @@ pub fn reactions_global_2_coefficients(
 /// The right-hand sides of block `reactions_global_2`, one per row:
 /// - `cross_1`: force balance along A.e1.
 ///
-/// From `reactions reactions_global_2`. Operations: 5.
+/// From `reactions reactions_global_2`. Operations: 4.
 #[must_use]
 pub fn reactions_global_2_rhs(
     _p: &crate::Params,
@@ -2570,7 +2488,7 @@ pub fn reactions_global_2_rhs(
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [lg[11] + w[8] * lg[66] - w[8] * lg[60]]
+    [w[8] * (lg[66] - lg[60]) + lg[11]]
 }
 /// Coefficients `reactions_global_3`.
 ///
@@ -2598,7 +2516,7 @@ pub fn reactions_global_3_coefficients(
 /// - `main_shaft`: force balance along A.e1
 /// - `main_shaft`: moment balance along A.e2.
 ///
-/// From `reactions reactions_global_3`. Operations: 70.
+/// From `reactions reactions_global_3`. Operations: 60.
 #[must_use]
 pub fn reactions_global_3_rhs(
     p: &crate::Params,
@@ -2612,26 +2530,26 @@ pub fn reactions_global_3_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 2] {
-    let t_343e7 = w[8] * lg[64]
-        + lg[9] * gmo.t_67896 * gmo.t_9387e
-        - gmo.t_488ea * lg[10] * gmo.t_9387e * gmo.cos_phi
-        - p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017 * (lg[4] + w[8] * lg[56])
-        - (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
-        - lg[48] * w[8] * gmo.t_846e5
-        - lg[54] * gmo.t_3a00f * w[8]
-        - lg[50] * w[8] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+    let t_343e7 = gmo.t_9387e * (lg[9] * gmo.t_67896 - gmo.t_488ea * lg[10] * gmo.cos_phi)
+        + w[8]
+            * (lg[64]
+                - lg[48] * gmo.t_846e5
+                - lg[54] * gmo.t_3a00f
+                - lg[50] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+                - lg[58]
+                - lg[52])
+        - p.shaft_unbalance
+            * gmo.t_b5017
+            * (gmo.inv_MMS * (lg[4] + w[8] * lg[56])
+                + (-lg[8] - w[8] * lg[62]) * gmo.inv_MMS)
         - gmo.t_07740 * (-(w[8] * lg[60]) - lg[6])
-        - w[8] * lg[58]
         - stg.t_29e1f * w[3]
-        - w[8] * lg[52]
         - rs[4];
     [
         p.shaft_unbalance * w[3] * stg.t_d5304
+            + w[8] * (lg[60] - lg[48] - lg[54])
             + lg[6]
-            + w[8] * lg[60]
-            - lg[48] * w[8]
-            - rs[0]
-            - lg[54] * w[8],
+            - rs[0],
         t_343e7,
     ]
 }
@@ -2658,7 +2576,7 @@ pub fn reactions_global_4_coefficients(
 /// The right-hand sides of block `reactions_global_4`, one per row:
 /// - `cross_1`: force balance along A.e2.
 ///
-/// From `reactions reactions_global_4`. Operations: 9.
+/// From `reactions reactions_global_4`. Operations: 8.
 #[must_use]
 pub fn reactions_global_4_rhs(
     p: &crate::Params,
@@ -2672,12 +2590,7 @@ pub fn reactions_global_4_rhs(
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [
-        w[8] * lg[67]
-            + lg[12]
-            - w[7] * p.g * p.Mc1
-            - w[8] * lg[61],
-    ]
+    [w[8] * (lg[67] - lg[61]) + lg[12] - w[7] * p.g * p.Mc1]
 }
 /// Coefficients `reactions_global_5`.
 ///
@@ -2705,7 +2618,7 @@ pub fn reactions_global_5_coefficients(
 /// - `main_shaft`: force balance along A.e2
 /// - `main_shaft`: moment balance along A.e1.
 ///
-/// From `reactions reactions_global_5`. Operations: 67.
+/// From `reactions reactions_global_5`. Operations: 58.
 #[must_use]
 pub fn reactions_global_5_rhs(
     p: &crate::Params,
@@ -2721,21 +2634,22 @@ pub fn reactions_global_5_rhs(
 ) -> [f64; 2] {
     let t_2da50 = lg[7]
         + p.shaft_unbalance * stg.t_a2171 * w[3]
-        + w[8] * lg[61]
+        + w[8] * (lg[61] - lg[55] - lg[49])
         - rs[1]
-        - w[8] * lg[55]
-        - w[8] * lg[49]
         - w[7] * p.g * p.MMS;
     let t_f3d3b = gmo.t_07740 * (-lg[7] - w[8] * lg[61])
-        + (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b
-        + gmo.t_3a00f * w[8] * lg[55]
-        + w[8] * lg[49] * gmo.t_846e5
-        + p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b * (lg[4] + w[8] * lg[56])
-        + lg[50] * w[8] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b
+        + p.shaft_unbalance
+            * gmo.t_a8c0b
+            * ((-lg[8] - w[8] * lg[62]) * gmo.inv_MMS
+                + gmo.inv_MMS * (lg[4] + w[8] * lg[56]))
+        + w[8]
+            * (gmo.t_3a00f * lg[55]
+                + lg[49] * gmo.t_846e5
+                + lg[50] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b
+                + lg[63]
+                - lg[57]
+                - lg[51])
         + gmo.t_488ea * gmo.sin_phi * lg[10] * gmo.t_9387e
-        + w[8] * lg[63]
-        - w[8] * lg[57]
-        - w[8] * lg[51]
         - lg[9] * gmo.t_748d1
         - stg.t_4362b * w[3]
         - rs[3];
@@ -2764,7 +2678,7 @@ pub fn reactions_global_6_coefficients(
 /// The right-hand sides of block `reactions_global_6`, one per row:
 /// - `cross_1`: force balance along A.e3.
 ///
-/// From `reactions reactions_global_6`. Operations: 5.
+/// From `reactions reactions_global_6`. Operations: 4.
 #[must_use]
 pub fn reactions_global_6_rhs(
     _p: &crate::Params,
@@ -2778,7 +2692,7 @@ pub fn reactions_global_6_rhs(
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [lg[13] + w[8] * lg[68] - w[8] * lg[62]]
+    [lg[13] + w[8] * (lg[68] - lg[62])]
 }
 /// Coefficients `reactions_global_7`.
 ///
@@ -2803,7 +2717,7 @@ pub fn reactions_global_7_coefficients(
 /// The right-hand sides of block `reactions_global_7`, one per row:
 /// - `main_shaft`: force balance along A.e3.
 ///
-/// From `reactions reactions_global_7`. Operations: 10.
+/// From `reactions reactions_global_7`. Operations: 8.
 #[must_use]
 pub fn reactions_global_7_rhs(
     _p: &crate::Params,
@@ -2817,13 +2731,7 @@ pub fn reactions_global_7_rhs(
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [
-        lg[8]
-            + w[8] * lg[62]
-            - lg[50] * w[8]
-            - w[8] * lg[56]
-            - rs[2],
-    ]
+    [w[8] * (lg[62] - lg[50] - lg[56]) + lg[8] - rs[2]]
 }
 /// Coefficients `reactions_global_8`.
 ///
@@ -2848,7 +2756,7 @@ pub fn reactions_global_8_coefficients(
 /// The right-hand sides of block `reactions_global_8`, one per row:
 /// - `main_shaft`: moment balance along A.e3.
 ///
-/// From `reactions reactions_global_8`. Operations: 60.
+/// From `reactions reactions_global_8`. Operations: 49.
 #[must_use]
 pub fn reactions_global_8_rhs(
     p: &crate::Params,
@@ -2863,18 +2771,19 @@ pub fn reactions_global_8_rhs(
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
     let phi_dd = q.phi[2];
-    let t_7607d = phi_dd * w[3] * p.Ims33
-        + p.shaft_unbalance * (-lg[7] - w[8] * lg[61]) * gmo.inv_MMS * gmo.t_b5017
-        + w[8] * lg[65]
-        + p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017 * (w[8] * lg[49] + lg[1])
-        + (w[8] * lg[55] + lg[3]) * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+    let t_7607d = p.shaft_unbalance
+            * (gmo.t_b5017
+                    * ((-lg[7] - w[8] * lg[61]) * gmo.inv_MMS
+                        + gmo.inv_MMS * (w[8] * lg[49] + lg[1])
+                        + (w[8] * lg[55] + lg[3]) * gmo.inv_MMS)
+                - gmo.t_a8c0b
+                    * ((lg[2] + lg[54] * w[8]) * gmo.inv_MMS
+                        + (lg[0] + lg[48] * w[8]) * gmo.inv_MMS
+                        + (-(w[8] * lg[60]) - lg[6]) * gmo.inv_MMS))
+        + w[8] * (lg[65] - lg[53] - lg[59])
+        + phi_dd * w[3] * p.Ims33
         + gmo.t_69026 * lg[10]
         + gmo.t_488ea * lg[9] * gmo.t_9387e
-        - p.shaft_unbalance * (lg[2] + lg[54] * w[8]) * gmo.inv_MMS * gmo.t_a8c0b
-        - w[8] * lg[53]
-        - p.shaft_unbalance * (lg[0] + lg[48] * w[8]) * gmo.inv_MMS * gmo.t_a8c0b
-        - p.shaft_unbalance * (-(w[8] * lg[60]) - lg[6]) * gmo.inv_MMS * gmo.t_a8c0b
-        - lg[59] * w[8]
         - rs[5];
     [t_7607d]
 }
@@ -2901,7 +2810,7 @@ pub fn reactions_global_9_coefficients(
 /// The right-hand sides of block `reactions_global_9`, one per row:
 /// - `cross_2`: force balance along A.e1.
 ///
-/// From `reactions reactions_global_9`. Operations: 6.
+/// From `reactions reactions_global_9`. Operations: 5.
 #[must_use]
 pub fn reactions_global_9_rhs(
     _p: &crate::Params,
@@ -2915,7 +2824,7 @@ pub fn reactions_global_9_rhs(
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [lg[78] * w[8] - lg[72] * w[8] - lg[21]]
+    [w[8] * (lg[78] - lg[72]) - lg[21]]
 }
 /// Coefficients `reactions_global_10`.
 ///
@@ -2940,7 +2849,7 @@ pub fn reactions_global_10_coefficients(
 /// The right-hand sides of block `reactions_global_10`, one per row:
 /// - `cross_2`: force balance along A.e2.
 ///
-/// From `reactions reactions_global_10`. Operations: 13.
+/// From `reactions reactions_global_10`. Operations: 11.
 #[must_use]
 pub fn reactions_global_10_rhs(
     p: &crate::Params,
@@ -2955,11 +2864,9 @@ pub fn reactions_global_10_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
     [
-        lg[79] * w[8]
-            + p.Mc2 * w[3] * stg.t_d0f95
-            - w[7] * p.Mc2 * p.g
-            - lg[22]
-            - w[8] * lg[73],
+        w[8] * (lg[79] - lg[73])
+            + p.Mc2 * (w[3] * stg.t_d0f95 - w[7] * p.g)
+            - lg[22],
     ]
 }
 /// Coefficients `reactions_global_11`.
@@ -2985,7 +2892,7 @@ pub fn reactions_global_11_coefficients(
 /// The right-hand sides of block `reactions_global_11`, one per row:
 /// - `cross_2`: force balance along A.e3.
 ///
-/// From `reactions reactions_global_11`. Operations: 9.
+/// From `reactions reactions_global_11`. Operations: 8.
 #[must_use]
 pub fn reactions_global_11_rhs(
     p: &crate::Params,
@@ -2999,12 +2906,7 @@ pub fn reactions_global_11_rhs(
     _gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [
-        p.Mc2 * w[3] * stg.t_f7ffc
-            + w[8] * lg[80]
-            - w[8] * lg[74]
-            - lg[23],
-    ]
+    [w[8] * (lg[80] - lg[74]) + p.Mc2 * w[3] * stg.t_f7ffc - lg[23]]
 }
 /// Coefficients `reactions_global_12`.
 ///
@@ -3032,7 +2934,7 @@ pub fn reactions_global_12_coefficients(
 /// - `barrel`: force balance along D.e1
 /// - `barrel`: moment balance along D.e2.
 ///
-/// From `reactions reactions_global_12`. Operations: 231.
+/// From `reactions reactions_global_12`. Operations: 206.
 #[must_use]
 pub fn reactions_global_12_rhs(
     p: &crate::Params,
@@ -3077,7 +2979,8 @@ pub fn reactions_global_12_rhs(
     let t_c0b81 = t_c3636 + lg[28];
     let t_eabbe = t_b7e6f + t_f3445;
     let t_ae588 = -(gmo.cos_theta
-        * (t_32feb
+        * (p.Mos * (w[7] * p.g - w[4] * stg.t_f877a)
+            + t_32feb
             + lg[27]
             + rs[7]
             + t_68d68
@@ -3086,44 +2989,38 @@ pub fn reactions_global_12_rhs(
             + t_b7e6f
             + t_d827d
             + t_f3445
-            + w[7] * p.g * p.Mos
-            - w[4] * p.Mos * stg.t_f877a
             - w[1] * gmo.t_8333a * gmo.sin_theta)
         * gmo.t_82e3f);
-    let t_0a4f4 = lg[94] * w[8]
-        + lg[100] * w[8]
+    let t_0a4f4 = w[8] * (lg[94] + lg[100] + gmo.t_37bf3 * lg[96] + lg[88] + lg[82])
         + w[1] * gmo.t_75c28
         + lg[30] * gmo.t_bd797
         + rs[10]
         + gmo.t_29ea4 * t_716ac
         + t_181cc * gmo.t_7e429
         + lg[29] * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_37bf3 * w[8] * lg[96]
         + w[4] * stg.t_856dc
-        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_c0b81
-        + gmo.t_3ef71 * gmo.inv_Mos * t_541b6 * p.barrel_unbalance
-        + lg[88] * w[8]
-        + gmo.t_4cf00 * t_bd1b8
-        + w[8] * lg[82]
-        + gmo.t_3ef71 * gmo.inv_Mos * t_9c156 * p.barrel_unbalance
-        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_baf04;
+        + gmo.t_3ef71
+            * p.barrel_unbalance
+            * (gmo.inv_Mos * t_c0b81
+                + gmo.inv_Mos * t_541b6
+                + gmo.inv_Mos * t_9c156
+                + gmo.inv_Mos * t_baf04)
+        + gmo.t_4cf00 * t_bd1b8;
     let t_33724 = lg[29] * gmo.t_488ea * gmo.t_6c290
-        + lg[101] * w[8]
+        + w[8] * (lg[101] + lg[95] + lg[89] + lg[83] - lg[96] * gmo.t_833e6)
         + gmo.t_0a6e2 * w[1]
-        + w[8] * lg[95]
         + gmo.t_16a23 * lg[30]
-        + w[8] * lg[89]
         + rs[11]
-        + w[8] * lg[83]
         + w[4] * stg.t_92b31
         - t_716ac * gmo.t_ddce7
-        - gmo.t_3ef71 * gmo.inv_Mos * t_67610 * p.barrel_unbalance
+        - gmo.t_3ef71
+            * p.barrel_unbalance
+            * (gmo.inv_Mos * t_67610
+                + t_03233 * gmo.inv_Mos
+                + gmo.inv_Mos * t_ba0c8
+                + gmo.inv_Mos * t_eabbe)
         - t_bd1b8 * gmo.t_e0cea
-        - w[8] * lg[96] * gmo.t_833e6
-        - gmo.t_15efb * t_181cc
-        - t_03233 * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
-        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_ba0c8
-        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_eabbe;
+        - gmo.t_15efb * t_181cc;
     let t_39f88 = t_ae588
         - gmo.t_82e3f
             * (t_143b5
@@ -3148,10 +3045,8 @@ pub fn reactions_global_12_rhs(
                 + t_f719f
                 - w[4] * stg.t_96263 * p.barrel_unbalance)
             * gmo.t_a1dec;
-    let t_e6f35 = lg[87] * w[8]
-        + lg[93] * w[8]
+    let t_e6f35 = w[8] * (lg[87] + lg[93] + lg[99] + lg[81])
         + rs[9]
-        + w[8] * lg[99]
         + w[1] * gmo.t_a1553
         + gmo.t_15efb * t_c0b81
         + w[4] * stg.t_636d9
@@ -3159,7 +3054,6 @@ pub fn reactions_global_12_rhs(
         + gmo.t_56769 * lg[30]
         + t_baf04 * gmo.t_ddce7
         + gmo.t_833e6 * t_9c156
-        + w[8] * lg[81]
         - gmo.t_4cf00 * t_67610
         - gmo.t_37bf3 * t_ba0c8
         - gmo.t_29ea4 * t_eabbe
@@ -3168,8 +3062,7 @@ pub fn reactions_global_12_rhs(
     [
         t_39f88,
         gmo.t_82e3f * t_e6f35
-            - t_33724 * gmo.sin_theta * gmo.t_a1dec
-            - t_0a4f4 * gmo.cos_theta * gmo.t_a1dec,
+            - gmo.t_a1dec * (t_33724 * gmo.sin_theta + t_0a4f4 * gmo.cos_theta),
     ]
 }
 /// Coefficients `reactions_global_13`.
@@ -3198,7 +3091,7 @@ pub fn reactions_global_13_coefficients(
 /// - `barrel`: force balance along D.e2
 /// - `barrel`: moment balance along D.e1.
 ///
-/// From `reactions reactions_global_13`. Operations: 229.
+/// From `reactions reactions_global_13`. Operations: 204.
 #[must_use]
 pub fn reactions_global_13_rhs(
     p: &crate::Params,
@@ -3242,7 +3135,8 @@ pub fn reactions_global_13_rhs(
     let t_e1611 = t_143b5 + t_b934a;
     let t_f21ef = t_e1d1a + t_f719f;
     let t_fd905 = t_c3b29 + t_ed9e6;
-    let t_fa912 = -((t_2f5a3
+    let t_fa912 = -((p.Mos * (w[7] * p.g - w[4] * stg.t_f877a)
+            + t_2f5a3
             + t_32feb
             + lg[27]
             + rs[7]
@@ -3251,27 +3145,23 @@ pub fn reactions_global_13_rhs(
             + t_ab599
             + t_d827d
             + t_f3445
-            + w[7] * p.g * p.Mos
-            - w[4] * p.Mos * stg.t_f877a
             - w[1] * gmo.t_8333a * gmo.sin_theta)
         * gmo.cos_theta
         * gmo.t_a1dec);
-    let t_05c91 = lg[94] * w[8]
-        + lg[100] * w[8]
+    let t_05c91 = w[8] * (lg[94] + lg[100] + gmo.t_37bf3 * lg[96] + lg[88] + lg[82])
         + gmo.t_29ea4 * t_fd905
         + w[1] * gmo.t_75c28
         + lg[30] * gmo.t_bd797
         + rs[10]
         + t_181cc * gmo.t_7e429
         + lg[29] * gmo.t_67896 * gmo.t_6c290
-        + gmo.t_37bf3 * w[8] * lg[96]
         + w[4] * stg.t_856dc
-        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_c0b81
-        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_e1611
-        + lg[88] * w[8]
-        + w[8] * lg[82]
-        + gmo.t_3ef71 * gmo.inv_Mos * t_9c156 * p.barrel_unbalance
-        + t_1b578 * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
+        + gmo.t_3ef71
+            * p.barrel_unbalance
+            * (gmo.inv_Mos * t_c0b81
+                + gmo.inv_Mos * t_e1611
+                + gmo.inv_Mos * t_9c156
+                + t_1b578 * gmo.inv_Mos)
         + gmo.t_4cf00 * t_f21ef;
     let t_91f08 = (lg[26]
                 + rs[6]
@@ -3297,10 +3187,8 @@ pub fn reactions_global_13_rhs(
                 - w[4] * p.Mos * stg.t_f2d74)
             * gmo.sin_theta
             * gmo.t_a1dec;
-    let t_a97c5 = lg[87] * w[8]
-        + lg[93] * w[8]
+    let t_a97c5 = w[8] * (lg[87] + lg[93] + lg[99] + lg[81])
         + rs[9]
-        + w[8] * lg[99]
         + w[1] * gmo.t_a1553
         + gmo.t_15efb * t_c0b81
         + w[4] * stg.t_636d9
@@ -3308,33 +3196,29 @@ pub fn reactions_global_13_rhs(
         + gmo.t_56769 * lg[30]
         + gmo.t_833e6 * t_9c156
         + gmo.t_ddce7 * t_e1611
-        + w[8] * lg[81]
         - gmo.t_4cf00 * t_7e035
         - gmo.t_29ea4 * t_971ab
         - gmo.t_37bf3 * t_ba0c8
         - t_03233 * gmo.t_7e429
         - lg[29] * gmo.t_8b23c;
     let t_ad239 = lg[29] * gmo.t_488ea * gmo.t_6c290
-        + lg[101] * w[8]
+        + w[8] * (lg[101] + lg[95] + lg[89] + lg[83] - lg[96] * gmo.t_833e6)
         + gmo.t_0a6e2 * w[1]
-        + w[8] * lg[95]
         + gmo.t_16a23 * lg[30]
-        + w[8] * lg[89]
         + rs[11]
-        + w[8] * lg[83]
         + w[4] * stg.t_92b31
-        - w[8] * lg[96] * gmo.t_833e6
         - gmo.t_15efb * t_181cc
-        - t_03233 * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
+        - gmo.t_3ef71
+            * p.barrel_unbalance
+            * (t_03233 * gmo.inv_Mos
+                + gmo.inv_Mos * t_ba0c8
+                + gmo.inv_Mos * t_7e035
+                + gmo.inv_Mos * t_971ab)
         - gmo.t_e0cea * t_f21ef
-        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_ba0c8
-        - gmo.t_3ef71 * gmo.inv_Mos * t_7e035 * p.barrel_unbalance
-        - gmo.t_ddce7 * t_fd905
-        - gmo.t_3ef71 * gmo.inv_Mos * t_971ab * p.barrel_unbalance;
+        - gmo.t_ddce7 * t_fd905;
     [
         t_91f08,
-        -(gmo.t_82e3f * gmo.sin_theta * t_ad239)
-            - t_05c91 * gmo.cos_theta * gmo.t_82e3f
+        -(gmo.t_82e3f * (gmo.sin_theta * t_ad239 + t_05c91 * gmo.cos_theta))
             - gmo.t_a1dec * t_a97c5,
     ]
 }
@@ -3361,7 +3245,7 @@ pub fn reactions_global_14_coefficients(
 /// The right-hand sides of block `reactions_global_14`, one per row:
 /// - `barrel`: force balance along D.e3.
 ///
-/// From `reactions reactions_global_14`. Operations: 64.
+/// From `reactions reactions_global_14`. Operations: 47.
 #[must_use]
 pub fn reactions_global_14_rhs(
     p: &crate::Params,
@@ -3375,30 +3259,17 @@ pub fn reactions_global_14_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    let t_1f2a0 = lg[33] * gmo.cos_theta * gmo.t_82e3f
-        + lg[79] * w[8]
+    let t_1f2a0 = p.Mos * (w[7] * p.g - w[4] * stg.t_f877a)
+        + gmo.cos_theta * (gmo.t_82e3f * (lg[33] + lg[31]) + gmo.t_a1dec * (lg[32] + lg[34]))
+        + w[8] * (lg[79] + lg[97] + lg[85] + lg[91])
         + lg[27]
         + rs[7]
-        + gmo.cos_theta * lg[32] * gmo.t_a1dec
-        + lg[97] * w[8]
-        + gmo.cos_theta * gmo.t_82e3f * lg[31]
-        + gmo.cos_theta * lg[34] * gmo.t_a1dec
-        + w[8] * lg[85]
-        + w[8] * lg[91]
-        + w[7] * p.g * p.Mos
-        - w[4] * p.Mos * stg.t_f877a
         - w[1] * gmo.t_8333a * gmo.sin_theta;
-    let t_5f35a = w[8] * lg[92]
-        + gmo.t_82e3f * lg[31] * gmo.sin_theta
+    let t_5f35a = w[8] * (lg[92] + lg[98] + lg[80] + lg[86])
+        + gmo.sin_theta * (gmo.t_82e3f * (lg[31] + lg[33]) + gmo.t_a1dec * (lg[34] + lg[32]))
         + w[1] * gmo.cos_theta * gmo.t_8333a
-        + w[8] * lg[98]
         + rs[8]
-        + lg[33] * gmo.t_82e3f * gmo.sin_theta
-        + w[8] * lg[80]
         + lg[28]
-        + lg[34] * gmo.sin_theta * gmo.t_a1dec
-        + w[8] * lg[86]
-        + gmo.sin_theta * lg[32] * gmo.t_a1dec
         - w[4] * p.Mos * stg.t_f2d74;
     [t_1f2a0 * gmo.sin_theta - t_5f35a * gmo.cos_theta]
 }
@@ -3425,7 +3296,7 @@ pub fn reactions_global_15_coefficients(
 /// The right-hand sides of block `reactions_global_15`, one per row:
 /// - `yoke`: force balance along A.e1.
 ///
-/// From `reactions reactions_global_15`. Operations: 23.
+/// From `reactions reactions_global_15`. Operations: 17.
 #[must_use]
 pub fn reactions_global_15_rhs(
     _p: &crate::Params,
@@ -3439,16 +3310,10 @@ pub fn reactions_global_15_rhs(
     gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    let t_0919e = w[8] * lg[96]
-        + lg[33] * gmo.t_a1dec
-        + lg[31] * gmo.t_a1dec
-        + w[8] * lg[90]
-        + lg[84] * w[8]
-        - w[8] * lg[102]
+    let t_0919e = w[8] * (lg[96] + lg[90] + lg[84] - lg[102] - lg[108])
+        + gmo.t_a1dec * (lg[33] + lg[31])
         - rs[12]
-        - gmo.t_82e3f * lg[32]
-        - w[8] * lg[108]
-        - lg[34] * gmo.t_82e3f;
+        - gmo.t_82e3f * (lg[32] + lg[34]);
     [t_0919e]
 }
 /// Coefficients `reactions_global_16`.
@@ -3520,7 +3385,7 @@ pub fn reactions_global_16_coefficients(
 /// - `actuating_link`: force balance along A.e3
 /// - `actuating_link`: moment balance along A.e1.
 ///
-/// From `reactions reactions_global_16`. Operations: 343.
+/// From `reactions reactions_global_16`. Operations: 271.
 #[must_use]
 pub fn reactions_global_16_rhs(
     p: &crate::Params,
@@ -3535,111 +3400,81 @@ pub fn reactions_global_16_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 8] {
     let theta_dd = q.theta[2];
-    let t_0e27a = -(lg[34] * gmo.sin_theta * gmo.t_a1dec)
-        - lg[33] * gmo.t_82e3f * gmo.sin_theta
+    let t_0e27a = -(gmo.sin_theta * (lg[34] * gmo.t_a1dec + lg[33] * gmo.t_82e3f))
         - w[8] * lg[92];
-    let t_4afc5 = -(gmo.cos_theta * lg[32] * gmo.t_a1dec)
-        - w[8] * lg[85]
-        - gmo.cos_theta * gmo.t_82e3f * lg[31];
+    let t_4afc5 = -(gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31]))
+        - w[8] * lg[85];
     let t_8c67c = lg[34] * gmo.t_82e3f - lg[33] * gmo.t_a1dec - w[8] * lg[90];
-    let t_8cf3b = w[8] * lg[92]
-        + gmo.t_82e3f * lg[31] * gmo.sin_theta
-        + lg[35] * gmo.cos_theta
-        + w[8] * lg[98]
-        + lg[33] * gmo.t_82e3f * gmo.sin_theta
-        + lg[34] * gmo.sin_theta * gmo.t_a1dec
-        + w[8] * lg[86]
-        + gmo.sin_theta * lg[32] * gmo.t_a1dec
+    let t_8cf3b = w[8] * (lg[92] + lg[98] + lg[86] - lg[110] - lg[104])
+        + gmo.sin_theta * (gmo.t_82e3f * (lg[31] + lg[33]) + gmo.t_a1dec * (lg[34] + lg[32]))
+        + gmo.cos_theta * (lg[35] - w[1] * gmo.F_film)
         + stg.t_58762 * p.Mvp * w[6]
-        - w[8] * lg[110]
-        - w[0] * p.A_hose * gmo.cos_theta_L * gmo.PSg
-        - w[0] * gmo.PDg * p.A_hose * gmo.cos_theta_L
-        - rs[14]
-        - w[1] * gmo.F_film * gmo.cos_theta
-        - w[8] * lg[104];
+        - w[0] * p.A_hose * gmo.cos_theta_L * (gmo.PSg + gmo.PDg)
+        - rs[14];
     let t_96c4d = lg[35] * gmo.sin_theta - lg[97] * w[8];
-    let t_a68b5 = -(gmo.cos_theta * lg[34] * gmo.t_a1dec)
-        - w[8] * lg[91]
-        - lg[33] * gmo.cos_theta * gmo.t_82e3f;
+    let t_a68b5 = -(gmo.cos_theta * (lg[34] * gmo.t_a1dec + lg[33] * gmo.t_82e3f))
+        - w[8] * lg[91];
     let t_b11f1 = lg[36] + w[8] * lg[102];
     let t_d0d8d = gmo.t_82e3f * lg[32] - lg[84] * w[8] - lg[31] * gmo.t_a1dec;
-    let t_d1d74 = p.Mvp * w[6] * stg.t_d6323
-        + lg[33] * gmo.cos_theta * gmo.t_82e3f
-        + gmo.cos_theta * lg[32] * gmo.t_a1dec
-        + lg[97] * w[8]
-        + w[0] * gmo.PDg * p.A_hose * gmo.sin_theta_L
-        + gmo.cos_theta * gmo.t_82e3f * lg[31]
-        + w[1] * gmo.F_film * gmo.sin_theta
-        + gmo.cos_theta * lg[34] * gmo.t_a1dec
-        + w[8] * lg[85]
-        + w[8] * lg[91]
-        + w[0] * p.A_hose * gmo.sin_theta_L * gmo.PSg
-        - rs[13]
-        - w[8] * lg[109]
-        - w[7] * p.g * p.Mvp
-        - lg[35] * gmo.sin_theta
-        - w[8] * lg[103];
-    let t_e6d24 = -(gmo.t_82e3f * lg[31] * gmo.sin_theta)
-        - gmo.sin_theta * lg[32] * gmo.t_a1dec
+    let t_d1d74 = p.Mvp * (w[6] * stg.t_d6323 - w[7] * p.g)
+        + gmo.cos_theta * (gmo.t_82e3f * (lg[33] + lg[31]) + gmo.t_a1dec * (lg[32] + lg[34]))
+        + w[8] * (lg[97] + lg[85] + lg[91] - lg[109] - lg[103])
+        + w[0] * p.A_hose * gmo.sin_theta_L * (gmo.PDg + gmo.PSg)
+        + gmo.sin_theta * (w[1] * gmo.F_film - lg[35])
+        - rs[13];
+    let t_e6d24 = -(gmo.sin_theta * (gmo.t_82e3f * lg[31] + lg[32] * gmo.t_a1dec))
         - w[8] * lg[86];
     let t_fdc6f = -(lg[35] * gmo.cos_theta) - w[8] * lg[98];
-    let t_12acd = w[8] * lg[96] * gmo.t_edc98
-        + w[0] * gmo.t_8b9b4 * p.A_hose * gmo.cos_theta_L * gmo.PSg
-        + lg[94] * w[8]
+    let t_12acd = w[8]
+            * (lg[96] * gmo.t_edc98
+                + lg[94]
+                + lg[100]
+                + gmo.t_23d80 * lg[110]
+                + lg[108] * gmo.cos_theta * p.rvpz
+                + lg[104] * gmo.t_e19eb
+                + lg[88]
+                - lg[112]
+                - lg[106])
+        + w[0] * p.A_hose * gmo.cos_theta_L * (gmo.t_8b9b4 * gmo.PSg + gmo.t_4387b * gmo.PDg)
         + gmo.cos_theta * t_b11f1 * p.rvpz
-        + lg[100] * w[8]
-        + gmo.t_23d80 * w[8] * lg[110]
-        + w[8] * lg[108] * gmo.cos_theta * p.rvpz
-        + w[8] * lg[104] * gmo.t_e19eb
-        + w[0] * gmo.t_4387b * gmo.PDg * p.A_hose * gmo.cos_theta_L
-        + lg[88] * w[8]
         - w[1] * gmo.t_be6dc
-        - t_0e27a * p.rvpx
-        - w[8] * lg[112]
+        - p.rvpx * (t_0e27a + t_fdc6f + t_e6d24)
         - stg.t_8119b * w[6]
         - rs[16]
-        - lg[106] * w[8]
-        - p.rvpx * t_fdc6f
-        - p.rvpx * t_e6d24
         - gmo.t_7ab9b * t_d0d8d
         - gmo.t_024df * t_8c67c;
     let t_72869 = gmo.sin_theta * t_b11f1 * p.rvpz
-        + p.rvpx * t_96c4d
-        + lg[101] * w[8]
-        + t_4afc5 * p.rvpx
-        + w[8] * lg[95]
-        + w[0] * gmo.t_4387b * gmo.PDg * p.A_hose * gmo.sin_theta_L
-        + w[0] * gmo.t_8b9b4 * p.A_hose * gmo.sin_theta_L * gmo.PSg
-        + w[8] * lg[89]
-        + p.rvpx * t_a68b5
+        + p.rvpx * (t_96c4d + t_4afc5 + t_a68b5)
+        + w[8]
+            * (lg[101]
+                + lg[95]
+                + lg[89]
+                + lg[108] * gmo.sin_theta * p.rvpz
+                - lg[103] * gmo.t_e19eb
+                - lg[113]
+                - lg[96] * gmo.t_b82b0
+                - lg[107]
+                - gmo.t_23d80 * lg[109])
+        + w[0] * p.A_hose * gmo.sin_theta_L * (gmo.t_4387b * gmo.PDg + gmo.t_8b9b4 * gmo.PSg)
         + t_8c67c * gmo.t_e8f94
         + gmo.t_97edb * t_d0d8d
-        + w[8] * lg[108] * gmo.sin_theta * p.rvpz
         - stg.t_4f4ef * w[6]
-        - w[8] * lg[103] * gmo.t_e19eb
-        - w[8] * lg[113]
         - w[1] * gmo.t_b47f3
-        - w[8] * lg[96] * gmo.t_b82b0
-        - w[8] * lg[107]
-        - rs[17]
-        - gmo.t_23d80 * w[8] * lg[109];
-    let t_ae428 = lg[87] * w[8]
-        + lg[93] * w[8]
+        - rs[17];
+    let t_ae428 = w[8]
+            * (lg[87]
+                + lg[93]
+                + lg[99]
+                - p.rvpz * (gmo.sin_theta * (lg[110] + lg[104]) + gmo.cos_theta * (lg[109] + lg[103]))
+                - lg[105]
+                - lg[111])
         + t_4afc5 * gmo.t_7ab9b
         + gmo.t_024df * t_a68b5
         + p.Ivp11 * w[6] * theta_dd
         + t_96c4d * gmo.t_edc98
-        + w[8] * lg[99]
-        - w[0] * gmo.t_9a137
-        - w[8] * lg[110] * gmo.sin_theta * p.rvpz
-        - w[0] * gmo.t_7ba66
-        - w[8] * gmo.cos_theta * lg[109] * p.rvpz
+        - w[0] * (gmo.t_9a137 + gmo.t_7ba66)
         - gmo.t_97edb * t_e6d24
-        - w[8] * lg[105]
         - rs[15]
-        - w[8] * gmo.sin_theta * lg[104] * p.rvpz
-        - w[8] * lg[103] * gmo.cos_theta * p.rvpz
-        - w[8] * lg[111]
         - gmo.t_b82b0 * t_fdc6f
         - w[1] * gmo.t_a9cc2
         - t_0e27a * gmo.t_e8f94;
@@ -3649,7 +3484,7 @@ pub fn reactions_global_16_rhs(
         t_ae428,
         t_12acd,
         t_72869,
-        stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
+        p.MAC * (stg.t_46017 * w[6] - w[7] * p.g),
         w[6] * p.MAC * stg.t_f7b79,
         p.IAC11 * w[6] * stg.t_ce2c3,
     ]
@@ -3680,7 +3515,7 @@ pub fn reactions_global_17_coefficients(
 /// - `ram`: force balance along A.e2
 /// - `ram`: force balance along A.e3.
 ///
-/// From `reactions reactions_global_17`. Operations: 10.
+/// From `reactions reactions_global_17`. Operations: 9.
 #[must_use]
 pub fn reactions_global_17_rhs(
     p: &crate::Params,
@@ -3695,7 +3530,7 @@ pub fn reactions_global_17_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 2] {
     [
-        lg[43] + p.MRAM * stg.t_2ba35 * w[6] - w[7] * p.MRAM * p.g,
+        lg[43] + p.MRAM * (stg.t_2ba35 * w[6] - w[7] * p.g),
         p.MRAM * stg.t_824ef * w[6] + lg[44],
     ]
 }
@@ -3722,7 +3557,7 @@ pub fn reactions_global_18_coefficients(
 /// The right-hand sides of block `reactions_global_18`, one per row:
 /// - `ram`: moment balance along A.e1.
 ///
-/// From `reactions reactions_global_18`. Operations: 6.
+/// From `reactions reactions_global_18`. Operations: 5.
 #[must_use]
 pub fn reactions_global_18_rhs(
     p: &crate::Params,
@@ -3736,7 +3571,7 @@ pub fn reactions_global_18_rhs(
     gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [lg[44] * p.rRAMz * gmo.sin_eps - lg[43] * p.rRAMz * gmo.cos_eps]
+    [p.rRAMz * (lg[44] * gmo.sin_eps - lg[43] * gmo.cos_eps)]
 }
 /// Friction `friction_i`, one of the family over `i`.
 ///
@@ -3788,7 +3623,7 @@ pub fn friction_i(
 /// `input_pins`, `intermediate_pins`, `output_pins`, `barrel_pins`, `needle_front`, `needle_rear`,
 /// `barrel_thrust`, `yoke_pin_suction`, `yoke_pin_discharge`, from the reactions in the slice.
 ///
-/// From `friction friction_global`. Operations: 216.
+/// From `friction friction_global`. Operations: 211.
 #[must_use]
 pub fn friction_global(
     p: &crate::Params,
@@ -3810,17 +3645,18 @@ pub fn friction_global(
     let t_8b3e6 = (lg[26].powi(2) + lg[27].powi(2) + lg[28].powi(2)).sqrt();
     let t_dd0c9 = (lg[8].powi(2) + lg[6].powi(2) + lg[7].powi(2)).sqrt();
     let t_ff628 = (lg[23].powi(2) + lg[22].powi(2) + lg[21].powi(2)).sqrt();
-    let t_3cb04 = (gmo.t_82e3f * lg[31] * gmo.sin_theta + gmo.sin_theta * lg[32] * gmo.t_a1dec).powi(2)
-        + (gmo.cos_theta * lg[32] * gmo.t_a1dec + gmo.cos_theta * gmo.t_82e3f * lg[31]).powi(2)
+    let t_3cb04 = (gmo.sin_theta * (gmo.t_82e3f * lg[31] + lg[32] * gmo.t_a1dec)).powi(2)
+        + (gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31])).powi(2)
         + (lg[31] * gmo.t_a1dec - gmo.t_82e3f * lg[32]).powi(2);
-    let t_d63fd = (lg[33] * gmo.t_82e3f * gmo.sin_theta + lg[34] * gmo.sin_theta * gmo.t_a1dec).powi(2)
+    let t_d63fd = (gmo.sin_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec)).powi(2)
         + (lg[33] * gmo.t_a1dec - lg[34] * gmo.t_82e3f).powi(2)
-        + (lg[33] * gmo.cos_theta * gmo.t_82e3f + gmo.cos_theta * lg[34] * gmo.t_a1dec).powi(2);
+        + (gmo.cos_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec)).powi(2);
     let t_1cf56 = gmo.t_55465 - 0.0012 * (gmo.inv_C0_bthrust * t_dd5e9).powf(0.33) * p.dm_bthrust * t_dd5e9;
     let t_27652 = phi_d
         * (gmo.t_00550
-            - 9e-6 * lg[4].abs() * p.dm_taper
-            - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt())
+            - p.dm_taper
+                * (9e-6 * lg[4].abs()
+                    + 0.0004 * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt()))
         * gmo.t_e010c;
     let t_6ce35 = gmo.t_ae170 - 0.0005 * p.dm_needle * t_3cb04.sqrt();
     let t_ad6e7 = gmo.t_ae170 - 0.0005 * t_d63fd.sqrt() * p.dm_needle;

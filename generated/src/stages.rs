@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 318.
+/// From `family i / stage prelude_i_rates`. Operations: 303.
 pub fn prelude_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
@@ -49,11 +49,11 @@ pub fn prelude_i_rates(
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_18fd7 = theta_d
+            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                + 2.0 * cos_theta * sin_theta * R_sq
+                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+        + t_e69ad;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -66,15 +66,14 @@ pub fn prelude_i_rates(
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq;
+        + (sin_theta_sq - 1.0) * R_sq;
     let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
-    let t_4449f = -(theta_d * sin_theta * rK_3)
-        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
-        - theta_d * p.R * cos_theta;
+    let t_4449f = -(theta_d * (sin_theta * rK_3 + p.R * cos_theta))
+        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -86,14 +85,14 @@ pub fn prelude_i_rates(
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
     let t_34a92 = if cv_exact > 0.0 {
         let sin_phi_sq = sin_phi.powi(2);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let L_KI_sq = L_KI.powi(2);
-            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -111,10 +110,8 @@ pub fn prelude_i_rates(
         phi_d
     };
     let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
     *out = crate::PreludeIRates {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
@@ -158,9 +155,9 @@ pub fn prelude_i_rates(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
-        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        t_3c8eb: -((phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange),
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_940ce: -((-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange),
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         t_bee27: sqrt_t_e6b40,
@@ -174,12 +171,10 @@ pub fn prelude_i_rates(
         e_barrel_3,
         t_34a92,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
         t_f670a: p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
+            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
     };
 }
 /// Stage `member_i_rates`, one of the family over `i`.
@@ -187,7 +182,7 @@ pub fn prelude_i_rates(
 /// What one member's rates compute before they read its states: computed once per member and
 /// instant, read by every iterate.
 ///
-/// From `family i / stage member_i_rates`. Operations: 225.
+/// From `family i / stage member_i_rates`. Operations: 216.
 pub fn member_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
@@ -205,7 +200,7 @@ pub fn member_i_rates(
     let own = p.member_i(i);
     let i = i as f64;
     let A_port = uf[1] + uf[0];
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
     let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
@@ -225,7 +220,7 @@ pub fn member_i_rates(
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let t_4983b = t_f021f.powi(2)
@@ -239,21 +234,18 @@ pub fn member_i_rates(
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
     let t_3f4f3 = if pre.t_906eb > 0.0 {
-        let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
+        let t_32537 = p.r * (pre.t_34a92 * pre.sin_theta * sin_phi_bi - theta_d * pre.cos_theta * cos_phi_bi)
             + pre.t_aba6c
-            + pre.t_f670a
-            - theta_d * pre.cos_theta * cos_phi_bi * p.r;
+            + pre.t_f670a;
         let t_e8005 = pre.t_269b7
             + pre.t_3c8eb
-            + theta_d * pre.sin_theta * cos_phi_bi * p.r
-            + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
+            + p.r * (theta_d * pre.sin_theta * cos_phi_bi + pre.t_34a92 * pre.cos_theta * sin_phi_bi)
             + pre.t_a7a95
             - sin_phi_i * phi_d * p.R;
         let t_b6cce = 2.0
                 * (t_32537 * pre.cos_theta
                     - pre.sin_theta * t_e8005
-                    - theta_d * w_E_3 * pre.sin_theta
-                    - theta_d * pre.cos_theta * w_E_2)
+                    - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2))
                 * t_f021f
             - 2.0 * t_32537 * w_E_3
             - 2.0
@@ -263,10 +255,9 @@ pub fn member_i_rates(
                     - cos_phi_i * phi_d * p.R)
                 * w_E_1
             - 2.0 * w_E_2 * t_e8005;
-        theta_d * w_E_3 * pre.sin_theta
+        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
             + 0.5 * t_b6cce / t_4983b.sqrt()
             + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
             - t_32537 * pre.cos_theta
     } else {
         let t_81a0f = 2.0
@@ -274,17 +265,16 @@ pub fn member_i_rates(
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                     - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-            + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            + pre.t_3ae81
+                * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
+                    - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
                 * pre.R_sq
-            + pre.t_e69ad
-            - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+            + pre.t_e69ad;
         pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
@@ -338,7 +328,7 @@ pub fn states_i_rates(
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 345.
+/// From `family i / stage prelude_i_jacobian`. Operations: 330.
 pub fn prelude_i_jacobian(
     p: &crate::Params,
     q: &crate::Coords,
@@ -384,11 +374,11 @@ pub fn prelude_i_jacobian(
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_18fd7 = theta_d
+            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                + 2.0 * cos_theta * sin_theta * R_sq
+                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+        + t_e69ad;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -405,15 +395,14 @@ pub fn prelude_i_jacobian(
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq;
+        + (sin_theta_sq - 1.0) * R_sq;
     let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
-    let t_4449f = -(theta_d * sin_theta * rK_3)
-        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
-        - theta_d * p.R * cos_theta;
+    let t_4449f = -(theta_d * (sin_theta * rK_3 + p.R * cos_theta))
+        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -425,14 +414,14 @@ pub fn prelude_i_jacobian(
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
     let t_34a92 = if cv_exact > 0.0 {
         let sin_phi_sq = sin_phi.powi(2);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let L_KI_sq = L_KI.powi(2);
-            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -450,10 +439,8 @@ pub fn prelude_i_jacobian(
         phi_d
     };
     let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
     *out = crate::PreludeIJacobian {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
@@ -497,9 +484,9 @@ pub fn prelude_i_jacobian(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
-        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        t_3c8eb: -((phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange),
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_940ce: -((-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange),
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
         P_L,
         t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
@@ -520,19 +507,17 @@ pub fn prelude_i_jacobian(
         e_barrel_3,
         t_34a92,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
         t_f670a: p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
+            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
     };
 }
 /// Stage `prelude_i_reactions`, one of the family over `i`.
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 793.
+/// From `family i / stage prelude_i_reactions`. Operations: 712.
 pub fn prelude_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -589,21 +574,21 @@ pub fn prelude_i_reactions(
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_4829c = sin_theta_sq * L_KI_sq;
-    let t_4e955 = phi_d_sq * sin_phi * sin_ecc_flange_phase - phi_d_sq * cos_ecc_flange_phase * cos_phi;
+    let t_4e955 = phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
-    let t_b64d9 = -(phi_d_sq * sin_ecc_flange_phase * cos_phi) - phi_d_sq * cos_ecc_flange_phase * sin_phi;
+    let t_b64d9 = -(phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_18fd7 = theta_d
+            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
+                + 2.0 * cos_theta * sin_theta * R_sq
+                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+        + t_e69ad;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
@@ -630,7 +615,7 @@ pub fn prelude_i_reactions(
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq;
+        + (sin_theta_sq - 1.0) * R_sq;
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
@@ -677,7 +662,7 @@ pub fn prelude_i_reactions(
         0.0
     };
     let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
-    let t_68974 = sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b;
+    let t_68974 = sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b);
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_f91e8 = t_2d02e + t_3f639;
     let e_barrel_2 = p.ecc_barrel * t_f91e8;
@@ -687,72 +672,59 @@ pub fn prelude_i_reactions(
     let t_34a92_sq = t_34a92.powi(2);
     let t_f42f9 = if cv_exact > 0.0 {
         let t_5dec9 = if abs_cv_offset > 0.0 {
-            inv_t_a5265
-                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        - t_05160 * theta_d_sq * L_KI * sin_theta)
-                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
+                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
             0.0
         };
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-            - 2.0 * phi_d * sin_phi * cos_phi
+        let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_2b603 = (-(sin_beta1 * t_5dec9 * sin_phi)
-                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-                - cos_beta1 * sin_phi * t_93f5c.powi(2)
-                - phi_d_sq * cos_beta1 * sin_phi)
+        let t_2b603 = (-(sin_phi * (sin_beta1 * t_5dec9 + cos_beta1 * (t_93f5c.powi(2) + phi_d_sq)))
+                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi)
             * cos_phi;
         let t_63466_sq = t_63466.powi(2);
         let t_72833 = t_2b603
             + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * sin_phi * t_dd4df
-            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
+        let t_51c89 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1 * (t_5dec9 * cos_t_24c23 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
+        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        let t_850d1 = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
             - t_51c89 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
         t_0a063 + t_850d1 * inv_t_a6fc5
     } else {
         0.0
     };
     let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_056ea = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-        + cos_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * cos_theta * sin_phi_b * t_f42f9;
-    let t_428d2 = sin_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
-        - sin_ecc_barrel_phase * sin_phi_b * sin_theta * t_f42f9
-        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase;
+        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
+    let t_056ea = cos_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (t_34a92_sq + theta_d_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
+        + theta_d
+            * t_34a92
+            * sin_theta
+            * (2.0 * sin_ecc_barrel_phase * sin_phi_b - 2.0 * cos_phi_b * cos_ecc_barrel_phase);
+    let t_428d2 = sin_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
+        + theta_d
+            * t_34a92
+            * cos_theta
+            * (2.0 * cos_phi_b * cos_ecc_barrel_phase - 2.0 * sin_ecc_barrel_phase * sin_phi_b);
     *out = crate::PreludeIReactions {
         minus_Lis: -p.Lis,
         inv_N,
@@ -828,10 +800,10 @@ pub fn prelude_i_reactions(
         t_0f737: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5)),
         e_flange_2,
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
-        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        t_3c8eb: -((phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange),
         e_flange_1,
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_940ce: -((-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange),
         t_a05a0: t_4e955 * p.ecc_flange,
         t_af328: t_b0940 * p.ecc_flange,
         t_ba328: -(t_b64d9 * p.ecc_flange),
@@ -853,14 +825,10 @@ pub fn prelude_i_reactions(
         t_08f12,
         t_16ab9,
         t_59546,
-        t_03c3c: -(inv_Mos
-            * p.barrel_unbalance
-            * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd)),
+        t_03c3c: -(inv_Mos * p.barrel_unbalance * (cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))),
         e_barrel_2,
         t_11e26: -(p.ecc_barrel * t_68974),
-        t_456da: -(inv_Mos
-            * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
-            * p.barrel_unbalance),
+        t_456da: -(inv_Mos * (sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30)) * p.barrel_unbalance),
         t_4b51d: -(p.ecc_barrel * t_59546),
         t_53fe2: -(p.ecc_barrel * t_f91e8),
         e_barrel_1,
@@ -869,38 +837,27 @@ pub fn prelude_i_reactions(
         t_34a92,
         t_34a92_sq,
         t_19089: p.ecc_barrel
-            * (t_16ab9 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_phi_b * sin_theta * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * sin_theta * cos_phi_b
-                - sin_ecc_barrel_phase * t_16ab9 * cos_theta * sin_phi_b),
-        t_3752e: p.ecc_barrel
-            * (t_08f12 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_08f12 * sin_phi_b * sin_theta),
-        t_51e42: p.ecc_barrel * (-(t_08f12 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_08f12 * cos_phi_b),
+            * (cos_ecc_barrel_phase * (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta)
+                - sin_ecc_barrel_phase * (sin_theta * cos_phi_b + t_16ab9 * cos_theta * sin_phi_b)),
+        t_3752e: p.ecc_barrel * (t_08f12 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)),
+        t_51e42: p.ecc_barrel * (-(t_08f12 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
         t_9438f: (t_2d02e
                 + t_3f639
-                + t_16ab9 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_16ab9 * sin_phi_b * sin_theta)
+                + t_16ab9 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b))
             * p.ecc_barrel,
-        t_9e130: p.ecc_barrel * (-(sin_ecc_barrel_phase * t_16ab9 * cos_phi_b) - t_16ab9 * sin_phi_b * cos_ecc_barrel_phase),
-        t_baa6d: (t_08f12 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_08f12 * cos_theta * sin_phi_b)
-            * p.ecc_barrel,
+        t_9e130: p.ecc_barrel * (-(t_16ab9 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase))),
+        t_baa6d: (t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)) * p.ecc_barrel,
         t_f42f9,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
         t_f670a: p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
+            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
         t_5503f: p.ecc_barrel * t_428d2,
         t_cb311: t_056ea * p.ecc_barrel,
         t_d8d6a: p.ecc_barrel
-            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-                - sin_phi_b * cos_ecc_barrel_phase * t_f42f9
-                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * cos_phi_b * t_f42f9),
+            * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - cos_phi_b * t_f42f9)
+                - cos_ecc_barrel_phase * (sin_phi_b * t_f42f9 + t_34a92_sq * cos_phi_b)),
     };
 }
 /// Stage `motion_i_reactions`, one of the family over `i`.
@@ -909,7 +866,7 @@ pub fn prelude_i_reactions(
 /// once per member and positions and velocities, read by every solve and every iterate of the
 /// accelerations.
 ///
-/// From `family i / stage motion_i_reactions`. Operations: 3766.
+/// From `family i / stage motion_i_reactions`. Operations: 3236.
 pub fn motion_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -932,7 +889,7 @@ pub fn motion_i_reactions(
     let A_port = uf[1] + uf[0];
     let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
     let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
     let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
@@ -1002,46 +959,33 @@ pub fn motion_i_reactions(
     let w_E_1_sq = w_E_1.powi(2);
     let t_fd3d3 = -(pre.sin_theta
         * (2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
-            - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
-            - pre.cos_theta * sin_phi_bi * pre.t_f42f9
-            - pre.theta_d_sq * pre.cos_theta * cos_phi_bi));
+            - pre.cos_theta * (cos_phi_bi * (pre.t_34a92_sq + pre.theta_d_sq) + sin_phi_bi * pre.t_f42f9)));
     let t_2cef0 = sin_phi_bi_sq * pre.t_f42f9
-        + (2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
-                + pre.sin_theta * cos_phi_bi * pre.t_f42f9
-                - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
-                - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi)
-            * pre.sin_theta
-            * cos_phi_bi
-        + pre.cos_theta
-            * cos_phi_bi
-            * (pre.cos_theta * cos_phi_bi * pre.t_f42f9
-                - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
-                - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
-                - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi)
-        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
-        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
-        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
-        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
-        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
+        + cos_phi_bi
+            * ((2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
+                        + pre.sin_theta * (cos_phi_bi * pre.t_f42f9 - sin_phi_bi * (pre.theta_d_sq + pre.t_34a92_sq)))
+                    * pre.sin_theta
+                + pre.cos_theta
+                    * (pre.cos_theta * (cos_phi_bi * pre.t_f42f9 - sin_phi_bi * (pre.theta_d_sq + pre.t_34a92_sq))
+                        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi)
+                + theta_d * (t_15737 * pre.cos_theta - pre.sin_theta * t_ec421)
+                + 2.0 * pre.t_34a92_sq * sin_phi_bi)
+        - pre.t_34a92 * sin_phi_bi * (pre.cos_theta * t_ec421 + t_15737 * pre.sin_theta);
     let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
     let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
-        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
-        + pre.sin_theta * cos_phi_bi * (t_4defa + pre.t_16ab9 * pre.sin_theta * cos_phi_bi);
+        + cos_phi_bi
+            * (pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi)
+                + pre.sin_theta * (t_4defa + pre.t_16ab9 * pre.sin_theta * cos_phi_bi));
     let t_5faad = t_32537 * pre.cos_theta
         - pre.sin_theta * t_e8005
-        - theta_d * w_E_3 * pre.sin_theta
-        - theta_d * pre.cos_theta * w_E_2;
-    let t_60857 = (-(pre.theta_d_sq * pre.sin_theta * cos_phi_bi)
-                - pre.sin_theta * sin_phi_bi * pre.t_f42f9
-                - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
-                - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi)
+        - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2);
+    let t_60857 = (-(pre.sin_theta * (cos_phi_bi * (pre.theta_d_sq + pre.t_34a92_sq) + sin_phi_bi * pre.t_f42f9))
+                - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi)
             * pre.cos_theta
         + t_fd3d3
-        - theta_d * t_5c2bf * pre.sin_theta
-        - theta_d * t_3ca1f * pre.cos_theta;
-    let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
-        + pre.t_34a92 * sin_phi_bi_sq
-        + pre.cos_theta * cos_phi_bi * t_ec421;
+        - theta_d * (t_5c2bf * pre.sin_theta + t_3ca1f * pre.cos_theta);
+    let t_7921a = cos_phi_bi * (t_15737 * pre.sin_theta + pre.cos_theta * t_ec421)
+        + pre.t_34a92 * sin_phi_bi_sq;
     let t_e4b3e = pre.cos_theta * (t_cc771 - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
         - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
     let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
@@ -1050,42 +994,34 @@ pub fn motion_i_reactions(
             * p.r
             * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                 - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + pre.t_3ae81
+            * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
+                - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
         + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                 - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
             * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+        + pre.t_e69ad;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let t_2f95b = sin_phi_bi_sq + cos_phi_bi * t_e4b3e;
-    let t_377d0 = pre.cos_theta * sin_phi_bi * t_e4b3e
-        - t_5568b * pre.sin_theta
-        - pre.cos_theta * cos_phi_bi * sin_phi_bi;
+    let t_377d0 = pre.cos_theta * sin_phi_bi * (t_e4b3e - cos_phi_bi) - t_5568b * pre.sin_theta;
     let t_4983b = t_f021f.powi(2)
         + pre.LCR_sq
         - w_E_1_sq
         - w_E_2.powi(2)
         - w_E_3.powi(2);
-    let t_5a72e = t_5568b * pre.cos_theta
-        + pre.sin_theta * sin_phi_bi * t_e4b3e
-        - pre.sin_theta * cos_phi_bi * sin_phi_bi;
-    let t_8c0ca = theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
-        + t_60857 * pre.sin_theta * sin_phi_bi
-        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
-        + t_2cef0 * pre.cos_theta
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
-        - theta_d * t_7921a * pre.sin_theta
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
+    let t_5a72e = t_5568b * pre.cos_theta + pre.sin_theta * sin_phi_bi * (t_e4b3e - cos_phi_bi);
+    let t_8c0ca = pre.cos_theta * (sin_phi_bi * (theta_d * t_39ba4 - pre.theta_d_sq * cos_phi_bi) + t_2cef0)
+        + pre.sin_theta
+            * (theta_d * (pre.t_34a92 * (sin_phi_bi_sq - cos_phi_bi_sq) - t_7921a)
+                + t_60857 * sin_phi_bi
+                + pre.t_34a92 * t_39ba4 * cos_phi_bi);
     let t_94259 = t_60857 * cos_phi_bi
-        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
-        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
+        + pre.t_34a92 * sin_phi_bi * (2.0 * theta_d * cos_phi_bi - t_39ba4);
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -1100,14 +1036,11 @@ pub fn motion_i_reactions(
         - 2.0 * t_796d0 * w_E_1
         - 2.0 * w_E_2 * t_e8005;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_efdcb = theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
-        + t_60857 * pre.cos_theta * sin_phi_bi
-        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
-        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
-        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
-        - t_2cef0 * pre.sin_theta
-        - theta_d * pre.cos_theta * t_7921a;
+    let t_efdcb = pre.cos_theta
+            * (theta_d * (pre.t_34a92 * (sin_phi_bi_sq - cos_phi_bi_sq) - t_7921a)
+                + t_60857 * sin_phi_bi
+                + pre.t_34a92 * t_39ba4 * cos_phi_bi)
+        + pre.sin_theta * (sin_phi_bi * (pre.theta_d_sq * cos_phi_bi - theta_d * t_39ba4) - t_2cef0);
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
@@ -1115,19 +1048,15 @@ pub fn motion_i_reactions(
     let t_19dfa = pre.cos_theta * t_8c0ca - pre.sin_theta * t_efdcb;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
-    let t_58b02 = t_5a72e * pre.sin_theta * sin_phi_bi
-        + t_377d0 * pre.cos_theta * sin_phi_bi
+    let t_58b02 = sin_phi_bi * (t_5a72e * pre.sin_theta + t_377d0 * pre.cos_theta)
         + t_2f95b * cos_phi_bi;
     let t_5e0f0 = t_94259 * cos_phi_bi
-        + t_8c0ca * pre.sin_theta * sin_phi_bi
-        + pre.cos_theta * sin_phi_bi * t_efdcb;
+        + sin_phi_bi * (t_8c0ca * pre.sin_theta + pre.cos_theta * t_efdcb);
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_ae4f5 = t_377d0 * pre.cos_theta * cos_phi_bi
-        + t_5a72e * pre.sin_theta * cos_phi_bi
+    let t_ae4f5 = cos_phi_bi * (t_377d0 * pre.cos_theta + t_5a72e * pre.sin_theta)
         - t_2f95b * sin_phi_bi;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_fc7e6 = t_8c0ca * pre.sin_theta * cos_phi_bi
-        + pre.cos_theta * cos_phi_bi * t_efdcb
+    let t_fc7e6 = cos_phi_bi * (t_8c0ca * pre.sin_theta + pre.cos_theta * t_efdcb)
         - t_94259 * sin_phi_bi;
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
@@ -1144,24 +1073,19 @@ pub fn motion_i_reactions(
         let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
         let t_4f3dd = 2.0
                 * t_f021f
-                * (t_4818e * pre.cos_theta
-                    - w_E_3 * pre.sin_theta
-                    - pre.cos_theta * w_E_2
-                    - t_0315b * pre.sin_theta)
+                * (pre.cos_theta * (t_4818e - w_E_2) - pre.sin_theta * (w_E_3 + t_0315b))
             - 2.0 * t_4818e * w_E_3
             - 2.0 * t_2f17c * w_E_1
             - 2.0 * t_0315b * w_E_2;
-        0.5 * t_4f3dd * inv_sqrt_t_4983b
-            + pre.cos_theta * w_E_2
-            + w_E_3 * pre.sin_theta
-            + t_0315b * pre.sin_theta
-            - t_4818e * pre.cos_theta
+        pre.cos_theta * (w_E_2 - t_4818e)
+            + 0.5 * t_4f3dd * inv_sqrt_t_4983b
+            + pre.sin_theta * (w_E_3 + t_0315b)
     } else {
         let t_a769c = pre.t_29fdc
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
+            + cos_phi_i_sq
+                * (2.0 * pre.cos_theta * pre.sin_theta * pre.R_sq
+                    - 4.0 * p.R * pre.t_6e500 * pre.t_8d4ad * p.r)
+            + cos_phi_i * pre.t_3ae81 * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240);
         pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
     };
     let t_23ae9 = P_port + pre.minus_p_case;
@@ -1177,34 +1101,28 @@ pub fn motion_i_reactions(
         t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
     } else {
         0.5
-                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
-                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
-                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
+                * (sin_phi_i
+                        * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
+                            - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
                 * inv_sqrt_t_b2ff6
             - sin_phi_i * p.R * pre.sin_theta
     };
     let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * w_E_3 * pre.sin_theta
+        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
             + 0.5 * inv_sqrt_t_4983b * t_b6cce
             + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
             - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
     let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
     let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
     let t_b7267 = -(pre.cos_theta * s_E);
     let t_bb589 = -(pre.sin_theta * s_E);
-    let t_d1a72 = own.Ip11 * t_fc7e6
-        + t_39ba4 * t_7921a * own.Ip11
-        - t_39ba4 * t_7921a * own.Ip33;
-    let t_d36e6 = t_5e0f0 * own.Ip11
-        + theta_d * t_7921a * own.Ip11 * sin_phi_bi
-        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
+    let t_d1a72 = own.Ip11 * t_fc7e6 + t_39ba4 * t_7921a * (own.Ip11 - own.Ip33);
+    let t_d36e6 = theta_d * t_7921a * sin_phi_bi * (own.Ip11 - own.Ip33) + t_5e0f0 * own.Ip11;
     let t_ef027 = pre.cos_theta * s_E;
     let t_340ea = -(t_18177 * pre.sin_theta);
     let t_43a7c = t_18177 * pre.cos_theta;
@@ -1221,12 +1139,8 @@ pub fn motion_i_reactions(
             + pre.t_cb311
             + t_f252b;
         let t_6be6d = t_0dc2b + t_103d5 + t_43655 + pre.t_5503f + pre.t_6c72d + t_cea7c;
-        let t_117b9 = t_6be6d * pre.cos_theta
-            + pre.theta_d_sq * pre.sin_theta * w_E_2
-            - t_281c3 * pre.sin_theta
-            - pre.theta_d_sq * w_E_3 * pre.cos_theta
-            - 2.0 * theta_d * t_32537 * pre.sin_theta
-            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_117b9 = pre.sin_theta * (pre.theta_d_sq * w_E_2 - t_281c3 - 2.0 * theta_d * t_32537)
+            + pre.cos_theta * (t_6be6d - pre.theta_d_sq * w_E_3 - 2.0 * theta_d * t_e8005);
         let t_de97f = 2.0 * t_117b9 * t_f021f
             + 2.0 * t_5faad.powi(2)
             - 2.0 * t_281c3 * w_E_2
@@ -1235,41 +1149,34 @@ pub fn motion_i_reactions(
             - 2.0 * t_e8005.powi(2)
             - 2.0 * t_796d0_sq
             - 2.0 * t_d60d9 * w_E_1;
-        pre.theta_d_sq * w_E_3 * pre.cos_theta
-            + 2.0 * theta_d * t_32537 * pre.sin_theta
-            + t_281c3 * pre.sin_theta
+        pre.sin_theta * (2.0 * theta_d * t_32537 + t_281c3 - pre.theta_d_sq * w_E_2)
+            + pre.cos_theta * (pre.theta_d_sq * w_E_3 + 2.0 * theta_d * t_e8005 - t_6be6d)
             + 0.5 * inv_sqrt_t_4983b * t_de97f
-            + 2.0 * theta_d * pre.cos_theta * t_e8005
-            - pre.theta_d_sq * pre.sin_theta * w_E_2
-            - t_6be6d * pre.cos_theta
             - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
     } else {
         let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_16e84 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+        let t_16e84 = cos_phi_i_sq
+                * (pre.theta_d_sq * (2.0 * pre.cos_theta_sq - 2.0 * pre.sin_theta_sq) - 2.0 * pre.phi_d_sq * pre.sin_theta_sq)
             + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq;
-        let t_af4e1 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta;
+        let t_af4e1 = cos_phi_i_sq * (4.0 * pre.phi_d_sq * pre.t_6e500_sq + pre.theta_d_sq * (pre.t_6e500_sq - pre.t_8d4ad_sq))
             + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
             - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
         let t_5d220 = 2.0 * p.R * t_af4e1 * p.r
+            + pre.t_3ae81
+                * (cos_phi_i
+                        * pre.sin_theta
+                        * (pre.theta_d_sq * (3.0 * p.R * pre.cos_theta - pre.t_a8240) - pre.phi_d_sq * pre.t_a8240)
+                    - theta_d * sin_phi_i * phi_d * (2.0 * pre.cos_theta * pre.t_a8240 + 2.0 * p.R * pre.sin_theta_sq))
             + t_16e84 * pre.R_sq
-            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
             + pre.t_d35e1
-            + pre.t_e4e39
-            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240;
+            + pre.t_e4e39;
         pre.t_75c8b
             + 0.5 * t_5d220 * inv_sqrt_t_b2ff6
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+            - p.R
+                * (2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta
+                    + cos_phi_i * pre.sin_theta * (pre.phi_d_sq + pre.theta_d_sq))
             - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
     };
     let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
     let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
@@ -1370,45 +1277,50 @@ pub fn motion_i_reactions(
     let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
     let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
     let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
-    let t_392e5 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
-        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
-        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
-        + sin_phi_i * inv_sqrt_t_92daf * t_d60d9
-        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
-        + 0.5 * cos_phi_i * t_2ff3c * t_90b05 * t_9f9fd
-        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
-        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
-        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
-        - cos_phi_i * inv_sqrt_t_92daf * t_f42e1
-        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
-        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_2ff3c * sin_phi_i * t_9f9fd * w_E_1
-        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
+    let t_392e5 = cos_phi_i
+            * (t_90b05
+                    * (pre.phi_d_sq * inv_sqrt_t_92daf
+                        + 0.5 * t_2ff3c * t_9f9fd
+                        - 0.75 * t_23572 * t_6e171_sq)
+                + phi_d * (2.0 * inv_sqrt_t_92daf * t_796d0 - t_6e171 * t_9f9fd * w_E_1)
+                + t_4b05f * t_6e171 * t_9f9fd
+                - inv_sqrt_t_92daf * t_f42e1)
+        + sin_phi_i
+            * (phi_d * (2.0 * inv_sqrt_t_92daf * t_4b05f - t_6e171 * t_90b05 * t_9f9fd)
+                + inv_sqrt_t_92daf * t_d60d9
+                + w_E_1
+                    * (0.75 * t_23572 * t_6e171_sq
+                        - pre.phi_d_sq * inv_sqrt_t_92daf
+                        - 0.5 * t_2ff3c * t_9f9fd)
+                - t_6e171 * t_796d0 * t_9f9fd);
     let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
-    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
-        + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_e0cd2;
+    let t_5dbaf = cos_phi_i * (0.5 * t_57867 * t_90b05 * t_9f9fd - inv_sqrt_t_92daf * t_e0cd2)
+        + sin_phi_i * (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1);
     let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
-    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
-        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
-        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
-    let t_df730 = cos_phi_i * inv_sqrt_t_92daf * w_E_1
-        + 0.5 * cos_phi_i * t_74f9a * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_90b05
-        + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
+    let t_651ee = cos_phi_i
+            * (inv_sqrt_t_92daf * phi_d * w_E_1
+                + 0.5 * t_6e171 * t_90b05 * t_9f9fd
+                - inv_sqrt_t_92daf * t_4b05f)
+        + sin_phi_i
+            * (inv_sqrt_t_92daf * phi_d * t_90b05
+                + inv_sqrt_t_92daf * t_796d0
+                - 0.5 * t_6e171 * t_9f9fd * w_E_1);
+    let t_df730 = sin_phi_i
+            * (inv_sqrt_t_92daf * t_90b05
+                + t_17d3c * inv_sqrt_t_92daf
+                - 0.5 * t_74f9a * t_9f9fd * w_E_1)
+        + cos_phi_i
+            * (inv_sqrt_t_92daf * w_E_1
+                + 0.5 * t_74f9a * t_90b05 * t_9f9fd
+                - inv_sqrt_t_92daf * t_84c2a);
     let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_7d374 = theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
-        + t_4833d * t_5e0f0 * V * p.rho
-        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
-    let t_7f7af = t_39ba4 * t_4833d * t_7921a * V * p.rho
-        + t_4833d * V * p.rho * t_fc7e6
-        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
+    let t_7d374 = V
+            * p.rho
+            * (theta_d * t_7921a * sin_phi_bi * (t_4833d - 0.5 * pre.rp_sq)
+                + t_4833d * t_5e0f0);
+    let t_7f7af = V
+            * p.rho
+            * (t_39ba4 * t_7921a * (t_4833d - 0.5 * pre.rp_sq) + t_4833d * t_fc7e6);
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
     let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
         + 2.0 * t_497b2 * t_5dbaf
@@ -1421,216 +1333,260 @@ pub fn motion_i_reactions(
         - rE_3_sq * inv_t_92daf_sq * t_6e171;
     let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
     let t_5cd4d = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + 2.0 * t_26242 * inv_t_92daf * rE_3
-        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
+        + rE_3 * (2.0 * t_26242 * inv_t_92daf - 4.0 * inv_t_92daf_sq * t_6e171 * t_cf1d0)
+        + rE_3_sq * (2.0 * t_45bdf * t_6e171_sq - inv_t_92daf_sq * t_2ff3c)
         + 2.0 * t_392e5 * t_497b2
-        + 2.0 * t_651ee.powi(2)
-        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0
-        - rE_3_sq * inv_t_92daf_sq * t_2ff3c;
+        + 2.0 * t_651ee.powi(2);
     let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
     let t_d4ea7_sq = t_d4ea7.powi(2);
     let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_0270f = -(rE_3
+            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
+                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05));
     let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
     let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
         + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
-    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
-    let t_1497d = t_2f17c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
+    let t_0587a = cos_phi_i
+            * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+                - rE_3
+                    * (0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
+        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3;
+    let t_1497d = t_497b2
+            * (t_2f17c * inv_sqrt_t_92daf * inv_sqrt_t_63522
+                - w_E_1
+                    * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                        + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532))
         + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_98430 * t_d7532 * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * rE_3 * t_d7532 * w_E_1
-        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * t_98430 * rE_3 * t_d7532
-        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_e0cd2
-        - cos_phi_i * inv_t_92daf * t_2f17c * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * w_E_1;
-    let t_18178 = 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532
-        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522;
-    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
-    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + sin_phi_i
+            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
+                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522));
+    let t_16b32 = rE_3
+            * (cos_phi_i
+                    * (w_E_1 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
+                        - inv_t_92daf * t_2f17c * inv_sqrt_t_63522)
+                + sin_phi_i
+                    * (t_90b05 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_e0cd2))
+        - t_4097c
+            * (inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
+                + cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1);
+    let t_18178 = sin_phi_i
+            * (rE_3
+                    * (0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
+                - inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522)
+        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_2beed = rE_3
+            * (sin_phi_i
+                    * (t_90b05 * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                        + inv_t_92daf * phi_d * inv_sqrt_t_63522 * w_E_1
+                        - inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
+                + cos_phi_i
+                    * (w_E_1 * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
+                        - inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_796d0))
+        - t_cf1d0
+            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
+                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05);
+    let t_41ad2 = rE_3_sq
+            * (cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
+                - sin_phi_i * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
+        + t_497b2
+            * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_796d0
+                - w_E_1
+                    * (0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
         + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
-    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
-    let t_4bd34 = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_98430 * t_d7532
-        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
-        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
+        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1;
+    let t_41f7a = sin_phi_i
+            * (rE_3
+                    * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                        + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
+                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0)
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3;
+    let t_4bd34 = t_497b2
+            * (t_90b05
+                    * (0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532
+                        + 0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd)
+                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_e0cd2)
+        + cos_phi_i
+            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
+                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522))
+        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05;
     let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_565d1 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        + cos_phi_i * t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522
-        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
-        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd * rE_3;
-    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
+    let t_565d1 = cos_phi_i
+            * (rE_3
+                    * (0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq
+                        + 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532
+                        - pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522
+                        - 0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd)
+                + t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522
+                - t_cf1d0 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
+        + sin_phi_i
+            * phi_d
+            * (rE_3 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - 2.0 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0);
+    let t_6373e = t_497b2
+            * (t_90b05
+                    * (0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - inv_sqrt_t_92daf * t_4b05f * inv_sqrt_t_63522)
         + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
-        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
-    let t_a6b6e = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
-        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * inv_t_92daf * sin_phi_i * t_5cd4d * t_90b05 * rE_3 * t_d7532
-        + inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
-        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
-        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * cos_phi_i * inv_t_92daf * t_5cd4d * rE_3 * t_d7532 * w_E_1
-        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_d60d9
-        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
-        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
-        - t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f42e1
-        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
-        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        - cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
-        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
-        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
-        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
-    let t_abbb2 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        + 0.5 * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
-        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        - t_26242 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522;
-    let t_b43cf = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
+        - rE_3_sq
+            * (cos_phi_i * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
+                + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522)
+        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05;
+    let t_a6b6e = rE_3
+            * (cos_phi_i
+                    * (t_796d0 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
+                        + w_E_1
+                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
+                                + inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
+                                + 0.5 * inv_t_92daf * t_5cd4d * t_d7532
+                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
+                        + phi_d
+                            * (t_90b05 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
+                                - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_d60d9)
+                + sin_phi_i
+                    * (t_90b05
+                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
+                                + 0.5 * inv_t_92daf * t_5cd4d * t_d7532
+                                + inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
+                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
+                        + phi_d
+                            * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_796d0
+                                - w_E_1 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532))
+                        + t_4b05f * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_f42e1))
+        + t_cf1d0
+            * (cos_phi_i
+                    * (w_E_1 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                        - 2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05
+                        - 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_796d0)
+                + sin_phi_i
+                    * (2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * w_E_1
+                        + t_90b05 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                        - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522))
+        - t_26242
+            * (inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
+                + cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1);
+    let t_abbb2 = sin_phi_i
+            * (rE_3
+                    * (pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522
+                        + 0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd
+                        + 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532
+                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        - 0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq)
+                + t_cf1d0 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522)
+        + cos_phi_i
+            * phi_d
+            * (rE_3 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - 2.0 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0);
+    let t_b43cf = t_497b2
+            * (w_E_1
+                    * (0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        + 0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq
+                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd
+                        - 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532)
+                + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_d60d9
+                - t_796d0 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
+        + sin_phi_i
+            * (rE_3_sq
+                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
+                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                        - 0.5 * inv_t_92daf * t_5cd4d * t_d7532
+                        - inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
+                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522)
+                + rE_3
+                    * (2.0 * t_26242 * inv_t_92daf * inv_sqrt_t_63522
+                        - t_cf1d0
+                            * (4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171
+                                + 2.0 * inv_t_92daf * t_d4ea7 * t_d7532))
+                + 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq)
+        + cos_phi_i
+            * phi_d
+            * (4.0 * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+                - rE_3_sq * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
         + t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * w_E_1
-        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
-        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
-        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_d60d9
-        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
-        + 2.0 * t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3
-        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
-        - 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_d7532 * w_E_1
-        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_5cd4d * t_d7532
-        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
-    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
-        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_c52ea * t_d7532 * w_E_1
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * w_E_1
-        - inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_90b05 * rE_3;
+        + t_651ee
+            * (2.0 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_796d0
+                - w_E_1 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + inv_sqrt_t_92daf * t_d4ea7 * t_d7532));
+    let t_cdbd0 = rE_3
+            * (sin_phi_i
+                    * (t_90b05 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
+                        + inv_t_92daf * inv_sqrt_t_63522 * w_E_1
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_84c2a)
+                + cos_phi_i
+                    * (w_E_1 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
+                        - t_17d3c * inv_t_92daf * inv_sqrt_t_63522
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_90b05))
+        - t_45222
+            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
+                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05);
     let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_c52ea * t_d7532
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_90b05 * t_9f9fd
+        + t_497b2
+            * (t_90b05
+                    * (0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
+                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_84c2a)
         - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
-    let t_e5434 = t_17d3c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * rE_3
+        - rE_3_sq
+            * (cos_phi_i * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
+                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522);
+    let t_e5434 = t_497b2
+            * (t_17d3c * inv_sqrt_t_92daf * inv_sqrt_t_63522
+                - w_E_1
+                    * (0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd))
+        + sin_phi_i
+            * (2.0 * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
+                - rE_3_sq * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a))
         + t_5246b
-        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_c52ea * t_d7532 * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
-    let t_f4c84 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
-        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
-        + 2.0 * cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * rE_3
-        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-        + 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_90b05 * t_d7532
-        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
-        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
-        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_f42e1
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522
-        - t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05
-        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_5cd4d * t_d7532
-        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
-        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
+        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1;
+    let t_f4c84 = cos_phi_i
+            * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+                + rE_3
+                    * (2.0 * t_26242 * inv_t_92daf * inv_sqrt_t_63522
+                        - t_cf1d0
+                            * (2.0 * inv_t_92daf * t_d4ea7 * t_d7532
+                                + 4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
+                + rE_3_sq
+                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
+                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
+                        - inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
+                        - 0.5 * inv_t_92daf * t_5cd4d * t_d7532
+                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522))
+        + sin_phi_i
+            * phi_d
+            * (rE_3_sq * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
+                - 4.0 * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0)
+        + t_651ee
+            * (t_90b05 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
+                - 2.0 * inv_sqrt_t_92daf * t_4b05f * inv_sqrt_t_63522)
+        + t_497b2
+            * (t_90b05
+                    * (0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd
+                        + 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532
+                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
+                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
+                        - 0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq)
+                + t_4b05f * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
+                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f42e1)
+        - t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05;
     let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
     let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
         + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
@@ -1639,52 +1595,60 @@ pub fn motion_i_reactions(
         + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
         + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
     let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
-        + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
+        + rE_3
+            * (t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522
+                - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522);
     let t_4fbbf = t_497b2 * inv_sqrt_t_63522 * t_a6b6e
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
-        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + t_2beed * t_651ee * inv_sqrt_t_63522
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b43cf * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f4c84
-        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
+        + rE_3
+            * (sin_phi_i
+                    * (t_6373e
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
+                        - inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522
+                        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f4c84)
+                + cos_phi_i
+                    * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b43cf
+                        - t_41ad2
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
+                        - inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522))
+        + t_cf1d0
+            * (cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522
+                - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522)
+        + t_2beed * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532);
     let t_7e4ef = inv_sqrt_t_92daf
-            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
-                - sin_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522)
+            * (sin_phi_i
+                    * (rE_3
+                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                                + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)
+                        - inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522))
             * w_E_1
         + inv_sqrt_t_92daf
-            * (cos_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532)
+            * (cos_phi_i
+                    * (inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
+                        - rE_3
+                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                                + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)))
             * t_90b05
         + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
-    let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
-        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
+    let t_953d9 = rE_3
+            * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_e5434
+                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_dc73d)
+        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0;
     let t_97837 = t_289bf * t_497b2 * inv_sqrt_t_63522;
     let t_99ccd = cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
     let t_9fc3e = t_18298 * t_6373e
         + t_41ad2 * t_499a6
         + t_0270f
-            * (0.75 * t_23572 * t_6e171_sq * rE_3
+            * (rE_3 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_2ff3c * t_9f9fd)
                 + t_26242 * inv_sqrt_t_92daf
-                - 0.5 * t_2ff3c * t_9f9fd * rE_3
                 - t_6e171 * t_9f9fd * t_cf1d0)
         + t_e9057
             * (inv_sqrt_t_92daf * t_f42e1
-                + 0.75 * t_23572 * t_6e171_sq * t_90b05
-                - 0.5 * t_2ff3c * t_90b05 * t_9f9fd
+                + t_90b05 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_2ff3c * t_9f9fd)
                 - t_4b05f * t_6e171 * t_9f9fd)
         + (inv_sqrt_t_92daf * t_d60d9
-                + 0.75 * t_23572 * t_6e171_sq * w_E_1
-                - 0.5 * t_2ff3c * t_9f9fd * w_E_1
+                + w_E_1 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_2ff3c * t_9f9fd)
                 - t_6e171 * t_796d0 * t_9f9fd)
             * t_b144c
         + t_2beed * t_61f90;
@@ -1694,10 +1658,12 @@ pub fn motion_i_reactions(
         + inv_sqrt_t_92daf * t_4df74 * rE_3;
     let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
         + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
-        + (n_rod_1
-                + cos_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532)
+        + (cos_phi_i
+                    * (inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
+                        - rE_3
+                            * (0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd
+                                + 0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532))
+                + n_rod_1)
             * inv_sqrt_t_92daf
             * t_90b05;
     let t_f5326 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
@@ -1705,18 +1671,19 @@ pub fn motion_i_reactions(
         + inv_sqrt_t_92daf * t_abbb2 * w_E_1
         + inv_sqrt_t_92daf * t_41f7a * t_796d0
         + (t_392e5 * inv_sqrt_t_63522
-                + 0.75 * t_497b2 * t_72554 * t_d4ea7_sq
-                - 0.5 * t_497b2 * t_5cd4d * t_d7532
+                + t_497b2 * (0.75 * t_72554 * t_d4ea7_sq - 0.5 * t_5cd4d * t_d7532)
                 - t_651ee * t_d4ea7 * t_d7532)
             * inv_sqrt_t_92daf
             * rE_3
         + inv_sqrt_t_92daf * t_565d1 * t_90b05
-        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
-        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
-    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
+        - t_6e171
+            * (0.5 * t_0587a * t_90b05 * t_9f9fd
+                + 0.5 * t_41f7a * t_9f9fd * w_E_1
+                + 0.5 * t_4df74 * t_9f9fd * rE_3);
+    let t_fd013 = rE_3
+            * (cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522
+                - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522)
+        + t_2beed * t_497b2 * inv_sqrt_t_63522;
     let t_003a8 = inv_sqrt_t_92daf * w_E_1 * t_fd013;
     let t_06e26 = t_e4ede * t_e9057;
     let t_56c64 = t_0270f * t_e4ede;
@@ -1726,20 +1693,17 @@ pub fn motion_i_reactions(
     let w_ball_2 = t_06e26
         + t_82026
         + t_7921a * pre.sin_theta
-        + theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
-        + t_99ccd
-        - t_39ba4 * pre.cos_theta * sin_phi_bi;
+        + pre.cos_theta * sin_phi_bi * (theta_d * cos_phi_bi - t_39ba4)
+        + t_99ccd;
     let t_4810f = t_36327 * inv_sqrt_t_92daf * w_E_1
         + t_7e4ef * t_b144c
         - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
-    let t_5836c = inv_sqrt_t_92daf * t_4fbbf * rE_3
+    let t_5836c = rE_3 * (inv_sqrt_t_92daf * t_4fbbf - 0.5 * t_6e171 * t_9f9fd * t_fd013)
+        + t_289bf * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532)
         + t_0270f * t_f5326
         + t_2beed * t_e4ede
-        + t_289bf * t_651ee * inv_sqrt_t_63522
         + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
-        + t_497b2 * inv_sqrt_t_63522 * t_9fc3e
-        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
+        + t_497b2 * inv_sqrt_t_63522 * t_9fc3e;
     let w_cup_1 = t_003a8 + t_b74b5 + t_e04d9;
     let w_cup_2 = t_06e26 + t_82026 + t_99ccd;
     let t_733cb = t_e599a * t_e9057
@@ -1757,38 +1721,41 @@ pub fn motion_i_reactions(
     let t_af2e9 = t_36327 * inv_sqrt_t_92daf * rE_3
         + t_0270f * t_7e4ef
         + t_497b2 * inv_sqrt_t_63522 * t_c339d;
-    let t_b7d86 = inv_sqrt_t_92daf * t_4fbbf * t_90b05
+    let t_b7d86 = cos_phi_i
+            * (t_289bf
+                    * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+                        - rE_3
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532))
+                + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3)
+        + t_90b05 * (inv_sqrt_t_92daf * t_4fbbf - 0.5 * t_6e171 * t_9f9fd * t_fd013)
         + t_e9057 * t_f5326
         + inv_sqrt_t_92daf * t_4b05f * t_fd013
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
         + t_41ad2 * t_e4ede
-        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3;
     let w_cup_3 = t_56c64 + t_97837 + pre.minus_phi_d + t_e2170;
-    let w_ball_3 = t_56c64
+    let w_ball_3 = pre.sin_theta * sin_phi_bi * (theta_d * cos_phi_bi - t_39ba4)
+        + t_56c64
         + t_97837
         + t_e2170
-        + theta_d * pre.sin_theta * cos_phi_bi * sin_phi_bi
-        - t_39ba4 * pre.sin_theta * sin_phi_bi
         - pre.cos_theta * t_7921a;
     let w_ball_1 = t_003a8
         + t_b74b5
         + t_e04d9
         - t_39ba4 * cos_phi_bi
         - theta_d * sin_phi_bi_sq;
-    let t_f2fc0 = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+    let t_f2fc0 = t_289bf
+            * (sin_phi_i
+                    * (rE_3
+                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
+                        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0)
+                - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3)
+        + w_E_1 * (inv_sqrt_t_92daf * t_4fbbf - 0.5 * t_6e171 * t_9f9fd * t_fd013)
         + inv_sqrt_t_92daf * t_796d0 * t_fd013
         + t_b144c * t_f5326
-        + inv_sqrt_t_92daf * t_4fbbf * w_E_1
         + t_6373e * t_e4ede
-        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
-        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
-        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3;
     let w_ball_1_sq = w_ball_1.powi(2);
     let w_cup_1_sq = w_cup_1.powi(2);
     let w_ball_3_sq = w_ball_3.powi(2);
@@ -1802,27 +1769,29 @@ pub fn motion_i_reactions(
         + inv_sqrt_t_92daf * t_4810f * w_E_1
         + inv_sqrt_t_92daf * t_af2e9 * rE_3;
     let t_65cf7 = t_497b2 * inv_sqrt_t_63522 * t_a6898
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_733cb * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90ab3 * rE_3;
+        + rE_3
+            * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_733cb
+                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90ab3);
     let t_6ad97 = t_90ab3 * t_b144c + t_0270f * t_a6898 + t_733cb * t_e9057;
     let t_733a2 = t_4810f * t_b144c + t_7ea6a * t_e9057 + t_0270f * t_af2e9;
     let t_a2811 = inv_sqrt_t_92daf * t_90b05 * t_b7d86
         + inv_sqrt_t_92daf * t_f2fc0 * w_E_1
         + inv_sqrt_t_92daf * t_5836c * rE_3;
-    let t_f6a0b = t_497b2 * inv_sqrt_t_63522 * t_af2e9
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522 * rE_3;
+    let t_f6a0b = rE_3
+            * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a
+                - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522)
+        + t_497b2 * inv_sqrt_t_63522 * t_af2e9;
     let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
     let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
-    let t_2cc42 = (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b7d86 * rE_3
-                + t_497b2 * t_5836c * inv_sqrt_t_63522
-                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f2fc0)
-            * own.ICR11
-        + own.ICR11 * t_e4ede * t_fd013
+    let t_2cc42 = own.ICR11
+            * (rE_3
+                        * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b7d86
+                            - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f2fc0)
+                    + t_497b2 * t_5836c * inv_sqrt_t_63522
+                + t_e4ede * t_fd013)
         - own.ICR33 * t_e4ede * t_fd013;
-    let t_7cba9 = t_289bf * own.ICR33 * t_fd013
-        + own.ICR11 * (t_b144c * t_f2fc0 + t_b7d86 * t_e9057 + t_0270f * t_5836c)
-        - t_289bf * own.ICR11 * t_fd013;
+    let t_7cba9 = t_289bf * t_fd013 * (own.ICR33 - own.ICR11)
+        + own.ICR11 * (t_b144c * t_f2fc0 + t_b7d86 * t_e9057 + t_0270f * t_5836c);
     *out = crate::MotionIReactions {
         A_port,
         t_65bd2: -(pre.theta_d_sq * pre.cos_theta * own.rWP),
@@ -1836,8 +1805,10 @@ pub fn motion_i_reactions(
         t_08e7a,
         t_a1fa9,
         t_23ae9,
-        t_a5559: p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
-            + p.Ac * (t_b20ab + pre.t_dfafa) * pre.sin_theta * t_a1fa9,
+        t_a5559: p.Ac
+                * t_a1fa9
+                * ((pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta
+                    + (t_b20ab + pre.t_dfafa) * pre.sin_theta),
         t_b0c6a: cos_phi_bi,
         t_cfc17: sin_phi_bi,
         t_0e23b: pre.sin_theta * cos_phi_bi,
@@ -1850,7 +1821,7 @@ pub fn motion_i_reactions(
         t_dc3c8: pre.sin_theta * sin_phi_bi,
         t_1ea12: web_1 + pre.minus_rvpx,
         t_93dc9: port_1 + pre.minus_rvpx,
-        t_336b4: pre.cos_theta_sq * sin_phi_bi_sq + cos_phi_bi_sq + sin_phi_bi_sq * pre.sin_theta_sq,
+        t_336b4: sin_phi_bi_sq * (pre.cos_theta_sq + pre.sin_theta_sq) + cos_phi_bi_sq,
         t_52b73: web_1 + pre.t_c4f3a,
         t_61c14: port_1 + pre.e_barrel_1 + pre.t_c4f3a,
         t_887a2: pre.t_03c3c + pre.t_06523 + pre.t_438eb + t_58694 + pre.plate_2,
@@ -1859,32 +1830,34 @@ pub fn motion_i_reactions(
         t_ed66a: pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2,
         w_E_1,
         t_ff8b9: pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe,
-        t_05b70: pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
-            + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9,
+        t_05b70: t_b99f9
+                * (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47)
+                    + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta),
         t_a2066,
-        t_a94db: (t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
-            + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe),
+        t_a94db: t_23ae9
+                * A_port
+                * ((t_58694 + pre.t_80e05 + pre.plate_2) * pre.cos_theta
+                    + pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_a93fe)),
         t_cea7c,
         t_148d8,
         t_2f17c,
         t_43655,
         t_5dbd8,
-        t_b19b8: -((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
-            - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9,
+        t_b19b8: -(t_b99f9
+                * ((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta
+                    + (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta)),
         t_f00c0: pre.t_51e42 + t_5861a,
         t_0dc2b,
         t_766eb,
         t_7bcbc,
         t_d62a9: Q_port.powi(2),
-        t_3e8ab: -(pre.sin_theta * t_ae4f5 * cos_phi_bi * own.Ip11)
-            - t_58b02 * pre.sin_theta * own.Ip11 * sin_phi_bi
+        t_3e8ab: -(pre.sin_theta * own.Ip11 * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi))
             - t_28cb2 * pre.cos_theta * own.Ip33,
         t_5edac,
         t_7b345: t_28cb2 * pre.sin_theta * own.Ip33
-            - t_58b02 * pre.cos_theta * own.Ip11 * sin_phi_bi
-            - pre.cos_theta * t_ae4f5 * cos_phi_bi * own.Ip11,
+            - pre.cos_theta * own.Ip11 * (t_58b02 * sin_phi_bi + t_ae4f5 * cos_phi_bi),
         t_8e9ca,
-        t_c72c6: t_ae4f5 * own.Ip11 * sin_phi_bi - t_58b02 * cos_phi_bi * own.Ip11,
+        t_c72c6: own.Ip11 * (t_ae4f5 * sin_phi_bi - t_58b02 * cos_phi_bi),
         t_02439: pre.t_1a4ff
             + pre.t_456da
             + pre.t_60f7c
@@ -1903,12 +1876,8 @@ pub fn motion_i_reactions(
             + t_bb589,
         t_0718c: t_08e7a
                 * p.Ac
-                * pre.cos_theta
-                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
-            + t_08e7a
-                * p.Ac
-                * pre.sin_theta
-                * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027),
+                * (pre.cos_theta * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
+                    + pre.sin_theta * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027)),
         t_45222,
         t_4769d: pre.t_19089
             + t_340ea
@@ -1993,32 +1962,27 @@ pub fn motion_i_reactions(
             + pre.cos_theta * cos_phi_bi * p.r,
         t_21a0e: t_7ecf0
             + pre.t_af328
-            + t_17d3c * inv_sqrt_t_92daf * own.rCR
-            - 0.5 * own.rCR * t_74f9a * t_9f9fd * w_E_1,
+            + own.rCR * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1),
         t_60c66: pre.e_flange_1
             + t_50621
-            + inv_sqrt_t_92daf * own.rCR * t_84c2a
-            - 0.5 * own.rCR * t_74f9a * t_90b05 * t_9f9fd,
-        t_7d9ee: inv_sqrt_t_92daf * own.rCR * t_e0cd2
-            - 0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd,
-        t_a59d1: inv_sqrt_t_92daf * t_45222 * own.rCR
-            - 0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3,
-        t_f02bd: inv_sqrt_t_92daf * t_4097c * own.rCR
-            - 0.5 * t_57867 * own.rCR * t_9f9fd * rE_3,
-        t_fc233: t_2f17c * inv_sqrt_t_92daf * own.rCR
-            - 0.5 * t_57867 * own.rCR * t_9f9fd * w_E_1,
-        t_044f8: t_4833d * V * p.rho * t_ae4f5 * sin_phi_bi
-            - t_4833d * t_58b02 * V * p.rho * cos_phi_bi,
+            + own.rCR * (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd),
+        t_7d9ee: own.rCR * (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd),
+        t_a59d1: own.rCR * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3),
+        t_f02bd: own.rCR * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3),
+        t_fc233: own.rCR * (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1),
+        t_044f8: t_4833d * V * p.rho * (t_ae4f5 * sin_phi_bi - t_58b02 * cos_phi_bi),
         t_0ebc1: -(t_6e171 * own.rCR * t_9f9fd * t_cf1d0),
         t_3730e: -(t_4b05f * t_6e171 * own.rCR * t_9f9fd),
         t_3f3f1: -(t_6e171 * own.rCR * t_796d0 * t_9f9fd),
         t_4c617: inv_sqrt_t_92daf * own.rCR * t_f42e1,
-        t_5ee4c: -(t_4833d * V * pre.sin_theta * p.rho * t_ae4f5 * cos_phi_bi)
-            - t_4833d * t_58b02 * V * pre.sin_theta * p.rho * sin_phi_bi
-            - 0.5 * t_28cb2 * pre.cos_theta * V * p.rho * pre.rp_sq,
-        t_8466d: 0.5 * t_28cb2 * V * pre.sin_theta * p.rho * pre.rp_sq
-            - t_4833d * pre.cos_theta * V * p.rho * t_ae4f5 * cos_phi_bi
-            - t_4833d * t_58b02 * pre.cos_theta * V * p.rho * sin_phi_bi,
+        t_5ee4c: -(V
+                * p.rho
+                * (t_4833d * pre.sin_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)
+                    + 0.5 * t_28cb2 * pre.cos_theta * pre.rp_sq)),
+        t_8466d: V
+                * p.rho
+                * (0.5 * t_28cb2 * pre.sin_theta * pre.rp_sq
+                    - t_4833d * pre.cos_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)),
         t_e5b66: t_26242 * inv_sqrt_t_92daf * own.rCR,
         t_2072c: -(t_7f7af * pre.sin_theta * cos_phi_bi),
         t_2ce32: 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1,
@@ -2039,24 +2003,26 @@ pub fn motion_i_reactions(
         w_ball_3,
         w_ball_1,
         t_0832a: -(inv_sqrt_t_92daf * t_3bef0 * rE_3 * own.ICR33)
-            - t_0270f * t_6ad97 * own.ICR11
-            - t_497b2 * t_65cf7 * inv_sqrt_t_63522 * own.ICR11,
-        t_5a31f: sin_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3
-            - t_6ad97 * own.ICR11 * t_b144c
+            - own.ICR11 * (t_0270f * t_6ad97 + t_497b2 * t_65cf7 * inv_sqrt_t_63522),
+        t_5a31f: own.ICR11
+                * (sin_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * rE_3
+                    - t_6ad97 * t_b144c)
             - inv_sqrt_t_92daf * t_3bef0 * own.ICR33 * w_E_1,
         t_6cfa0: 1.0 / (w_ball_1_sq + pre.w_slip_sq + w_ball_3_sq + w_ball_2_sq).sqrt(),
-        t_72bac: -(t_497b2 * inv_sqrt_t_63522 * own.ICR11 * t_f6a0b)
-            - inv_sqrt_t_92daf * t_4d826 * rE_3 * own.ICR33
-            - t_0270f * t_733a2 * own.ICR11,
-        t_9a0d0: sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
-            - inv_sqrt_t_92daf * t_4d826 * own.ICR33 * w_E_1
-            - t_733a2 * own.ICR11 * t_b144c,
-        t_b34cc: -(cos_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3)
-            - t_6ad97 * own.ICR11 * t_e9057
+        t_72bac: -(own.ICR11 * (t_497b2 * inv_sqrt_t_63522 * t_f6a0b + t_0270f * t_733a2))
+            - inv_sqrt_t_92daf * t_4d826 * rE_3 * own.ICR33,
+        t_9a0d0: own.ICR11
+                * (sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f6a0b
+                    - t_733a2 * t_b144c)
+            - inv_sqrt_t_92daf * t_4d826 * own.ICR33 * w_E_1,
+        t_b34cc: -(own.ICR11
+                * (cos_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * rE_3
+                    + t_6ad97 * t_e9057))
             - inv_sqrt_t_92daf * t_3bef0 * t_90b05 * own.ICR33,
         t_d0eb9: 1.0 / (w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq + w_cup_2_sq).sqrt(),
-        t_f47d5: -(t_733a2 * own.ICR11 * t_e9057)
-            - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
+        t_f47d5: -(own.ICR11
+                * (t_733a2 * t_e9057
+                    + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f6a0b))
             - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33,
         t_11f2a: -(inv_sqrt_t_92daf * t_a2811 * own.ICR33 * w_E_1),
         t_a2a9d: -(inv_sqrt_t_92daf * t_a2811 * rE_3 * own.ICR33),
@@ -2084,7 +2050,7 @@ pub fn motion_i_reactions(
 /// What one member's reaction blocks, sums and friction share: computed once per member and
 /// instant, read by every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 153.
+/// From `family i / stage member_i_reactions`. Operations: 151.
 pub fn member_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2111,8 +2077,7 @@ pub fn member_i_reactions(
             + pre.t_c8dbd,
         t_8c3af: mot.t_5dbd8
             + mot.t_766eb
-            + pre.t_08f12 * phi_dd * mot.t_b0c6a * p.r
-            + pre.t_16ab9 * mot.t_b0c6a * p.r * theta_dd,
+            + mot.t_b0c6a * p.r * (pre.t_08f12 * phi_dd + pre.t_16ab9 * theta_dd),
         t_e250a: mot.t_0dc2b
             + mot.t_103d5
             + mot.t_43655
@@ -2199,7 +2164,7 @@ pub fn member_i_reactions(
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 740.
+/// From `family i / stage prelude_i_dynamics`. Operations: 655.
 pub fn prelude_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2248,7 +2213,7 @@ pub fn prelude_i_dynamics(
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let t_a5265 = t_4829c + t_05160.powi(2);
     let inv_t_a5265 = 1.0 / t_a5265;
@@ -2297,103 +2262,82 @@ pub fn prelude_i_dynamics(
     };
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let e_barrel_2 = p.ecc_barrel * (t_2d02e + t_3f639);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
     let t_09c26 = t_2d02e
         + t_3f639
-        + t_16ab9 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_16ab9 * sin_phi_b * sin_theta;
-    let t_0bf9e = t_16ab9 * sin_theta * cos_phi_b * t_c3f30
-        + cos_theta * sin_phi_b * t_c3f30
-        + cos_theta * cos_phi_b * t_e2edd
-        - t_16ab9 * sin_phi_b * sin_theta * t_e2edd;
-    let t_28d95 = t_08f12 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_08f12 * cos_theta * sin_phi_b;
+        + t_16ab9 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let t_0bf9e = t_16ab9 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+        + cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd);
+    let t_28d95 = t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_4407a = t_08f12 * sin_theta * cos_phi_b * t_c3f30
-        - t_08f12 * sin_phi_b * sin_theta * t_e2edd;
-    let t_5472c = -(sin_ecc_barrel_phase * t_16ab9 * cos_phi_b) - t_16ab9 * sin_phi_b * cos_ecc_barrel_phase;
-    let t_5e399 = -(t_08f12 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_08f12 * cos_phi_b;
-    let t_86185 = t_16ab9 * cos_theta * cos_phi_b * t_c3f30
-        - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
-        - sin_theta * cos_phi_b * t_e2edd
-        - sin_phi_b * sin_theta * t_c3f30;
-    let t_9fa20 = t_08f12 * cos_theta * cos_phi_b * t_c3f30
-        - t_08f12 * cos_theta * sin_phi_b * t_e2edd;
-    let t_d1548 = t_08f12 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_08f12 * sin_phi_b * sin_theta;
-    let t_d6f31 = t_16ab9 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * sin_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_16ab9 * cos_theta * sin_phi_b;
+    let t_4407a = t_08f12 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd);
+    let t_5472c = -(t_16ab9 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
+    let t_5e399 = -(t_08f12 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
+    let t_86185 = t_16ab9 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+        - sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30);
+    let t_9fa20 = t_08f12 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd);
+    let t_d1548 = t_08f12 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let t_d6f31 = cos_ecc_barrel_phase * (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta)
+        - sin_ecc_barrel_phase * (sin_theta * cos_phi_b + t_16ab9 * cos_theta * sin_phi_b);
     let t_34a92_sq = t_34a92.powi(2);
     let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
         - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
-    let t_e3b03 = sin_theta * cos_phi_b * (cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b)
-        + (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta) * cos_theta * cos_phi_b
+    let t_e3b03 = cos_phi_b
+            * (sin_theta * (cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b)
+                + (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta) * cos_theta)
         + t_16ab9 * sin_phi_b_sq;
     let t_f42f9 = if cv_exact > 0.0 {
         let t_5dec9 = if abs_cv_offset > 0.0 {
-            inv_t_a5265
-                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        - t_05160 * theta_d_sq * L_KI * sin_theta)
-                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
+                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
             0.0
         };
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-            - 2.0 * phi_d * sin_phi * cos_phi
+        let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_2b603 = (-(sin_beta1 * t_5dec9 * sin_phi)
-                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-                - cos_beta1 * sin_phi * t_93f5c.powi(2)
-                - phi_d_sq * cos_beta1 * sin_phi)
+        let t_2b603 = (-(sin_phi * (sin_beta1 * t_5dec9 + cos_beta1 * (t_93f5c.powi(2) + phi_d_sq)))
+                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi)
             * cos_phi;
         let t_63466_sq = t_63466.powi(2);
         let t_72833 = t_2b603
             + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * sin_phi * t_dd4df
-            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
+        let t_51c89 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1 * (t_5dec9 * cos_t_24c23 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
+        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        let t_850d1 = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
             - t_51c89 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
         t_0a063 + t_850d1 * inv_t_a6fc5
     } else {
         0.0
     };
-    let t_056ea = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-        + cos_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * cos_theta * sin_phi_b * t_f42f9;
-    let t_428d2 = sin_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
-        - sin_ecc_barrel_phase * sin_phi_b * sin_theta * t_f42f9
-        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase;
+    let t_056ea = cos_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (t_34a92_sq + theta_d_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
+        + theta_d
+            * t_34a92
+            * sin_theta
+            * (2.0 * sin_ecc_barrel_phase * sin_phi_b - 2.0 * cos_phi_b * cos_ecc_barrel_phase);
+    let t_428d2 = sin_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
+        + theta_d
+            * t_34a92
+            * cos_theta
+            * (2.0 * cos_phi_b * cos_ecc_barrel_phase - 2.0 * sin_ecc_barrel_phase * sin_phi_b);
     *out = crate::PreludeIDynamics {
         inv_N: 1.0 / p.N,
         inv_Mos,
@@ -2433,9 +2377,9 @@ pub fn prelude_i_dynamics(
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
         e_flange_1,
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_a05a0: (phi_d_sq * sin_phi * sin_ecc_flange_phase - phi_d_sq * cos_ecc_flange_phase * cos_phi) * p.ecc_flange,
+        t_a05a0: (phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi)) * p.ecc_flange,
         t_af328: t_b0940 * p.ecc_flange,
-        t_ba79e: (-(phi_d_sq * sin_ecc_flange_phase * cos_phi) - phi_d_sq * cos_ecc_flange_phase * sin_phi) * p.ecc_flange,
+        t_ba79e: (-(phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange,
         t_c5e6b: -(t_b0940 * p.ecc_flange),
         t_c999f: -(p.ecc_flange * t_e24f0),
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
@@ -2455,13 +2399,9 @@ pub fn prelude_i_dynamics(
         t_9fa20,
         t_1885b: -(p.ecc_barrel * t_5e399),
         t_19089: p.ecc_barrel * t_d6f31,
-        t_222cf: -(inv_Mos
-            * (-(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd)
-            * p.barrel_unbalance),
+        t_222cf: -(inv_Mos * (-(t_16ab9 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))) * p.barrel_unbalance),
         t_3752e: p.ecc_barrel * t_d1548,
-        t_412e2: -(inv_Mos
-            * (-(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd)
-            * p.barrel_unbalance),
+        t_412e2: -(inv_Mos * (-(t_08f12 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))) * p.barrel_unbalance),
         t_51e42: p.ecc_barrel * t_5e399,
         t_6f08e: -(t_09c26 * p.ecc_barrel),
         t_83803: -(t_0bf9e * inv_Mos * p.barrel_unbalance),
@@ -2483,19 +2423,13 @@ pub fn prelude_i_dynamics(
         t_ba84b: -(t_08643 * cos_theta * sin_phi_b),
         t_e0ffb: -(cos_theta * t_e3b03),
         t_6614c: sin_phi_b_sq + t_08643 * cos_phi_b,
-        t_88450: cos_theta * t_e3b03
-            + t_08643 * sin_phi_b * sin_theta
-            - sin_phi_b * sin_theta * cos_phi_b,
-        t_b681d: t_08643 * cos_theta * sin_phi_b
-            - sin_theta * t_e3b03
-            - cos_theta * sin_phi_b * cos_phi_b,
+        t_88450: cos_theta * t_e3b03 + sin_phi_b * sin_theta * (t_08643 - cos_phi_b),
+        t_b681d: cos_theta * sin_phi_b * (t_08643 - cos_phi_b) - sin_theta * t_e3b03,
         t_5503f: p.ecc_barrel * t_428d2,
         t_cb311: t_056ea * p.ecc_barrel,
         t_d8d6a: p.ecc_barrel
-            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-                - sin_phi_b * cos_ecc_barrel_phase * t_f42f9
-                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * cos_phi_b * t_f42f9),
+            * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - cos_phi_b * t_f42f9)
+                - cos_ecc_barrel_phase * (sin_phi_b * t_f42f9 + t_34a92_sq * cos_phi_b)),
     };
 }
 /// Stage `member_i_dynamics`, one of the family over `i`.
@@ -2503,7 +2437,7 @@ pub fn prelude_i_dynamics(
 /// What one member's dynamics compute before they read its reactions and accelerations: computed
 /// once per member and instant, read by every iterate of the accelerations.
 ///
-/// From `family i / stage member_i_dynamics`. Operations: 1304.
+/// From `family i / stage member_i_dynamics`. Operations: 1201.
 pub fn member_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2534,9 +2468,10 @@ pub fn member_i_dynamics(
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
     let rE_3_sq = mot.rE_3.powi(2);
     let t_5568b = pre.t_16ab9 * t_cfc17_sq
-        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * mot.t_b0c6a - pre.sin_theta * mot.t_cfc17) * mot.t_b0c6a
-        + pre.sin_theta * mot.t_b0c6a * (mot.t_4defa + pre.t_16ab9 * pre.sin_theta * mot.t_b0c6a);
-    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+        + mot.t_b0c6a
+            * (pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * mot.t_b0c6a - pre.sin_theta * mot.t_cfc17)
+                + pre.sin_theta * (mot.t_4defa + pre.t_16ab9 * pre.sin_theta * mot.t_b0c6a));
+    let phi_i = phi + pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
     let t_e4b3e = pre.cos_theta * (mot.t_cc771 - pre.t_16ab9 * pre.sin_theta * mot.t_cfc17)
         - (-(pre.sin_theta * mot.t_b0c6a) - pre.t_16ab9 * pre.cos_theta * mot.t_cfc17) * pre.sin_theta;
     let t_151c2 = t_5568b * pre.cos_theta;
@@ -2560,7 +2495,7 @@ pub fn member_i_dynamics(
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
         + pre.minus_r_sq
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let t_4983b = t_f021f.powi(2)
@@ -2580,24 +2515,19 @@ pub fn member_i_dynamics(
         let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
         let t_4f3dd = 2.0
                 * t_f021f
-                * (t_4818e * pre.cos_theta
-                    - w_E_3 * pre.sin_theta
-                    - pre.cos_theta * w_E_2
-                    - t_0315b * pre.sin_theta)
+                * (pre.cos_theta * (t_4818e - w_E_2) - pre.sin_theta * (w_E_3 + t_0315b))
             - 2.0 * t_4818e * w_E_3
             - 2.0 * mot.t_2f17c * mot.w_E_1
             - 2.0 * t_0315b * w_E_2;
-        0.5 * t_4f3dd * inv_sqrt_t_4983b
-            + pre.cos_theta * w_E_2
-            + w_E_3 * pre.sin_theta
-            + t_0315b * pre.sin_theta
-            - t_4818e * pre.cos_theta
+        pre.cos_theta * (w_E_2 - t_4818e)
+            + 0.5 * t_4f3dd * inv_sqrt_t_4983b
+            + pre.sin_theta * (w_E_3 + t_0315b)
     } else {
         let t_a769c = pre.t_29fdc
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
+            + cos_phi_i_sq
+                * (2.0 * pre.cos_theta * pre.sin_theta * pre.R_sq
+                    - 4.0 * p.R * pre.t_6e500 * pre.t_8d4ad * p.r)
+            + cos_phi_i * pre.t_3ae81 * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240);
         pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
     };
     let t_35016 = if pre.t_906eb > 0.0 {
@@ -2612,9 +2542,9 @@ pub fn member_i_dynamics(
         t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
     } else {
         0.5
-                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
-                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
-                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
+                * (sin_phi_i
+                        * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
+                            - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
                 * inv_sqrt_t_b2ff6
             - sin_phi_i * p.R * pre.sin_theta
     };
@@ -2648,22 +2578,23 @@ pub fn member_i_dynamics(
     let t_ebbab = -(0.5 * own.rCR * t_74f9a * t_9f9fd * mot.w_E_1);
     let t_f2064 = -(0.5 * t_57867 * own.rCR * mot.t_90b05 * t_9f9fd);
     let t_f5df6 = -(0.5 * own.rCR * t_74f9a * t_9f9fd * mot.rE_3);
-    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * mot.t_90b05 * t_9f9fd
-        + mot.t_2f17c * sin_phi_i * mot.t_3bcce
-        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * mot.w_E_1
-        - cos_phi_i * mot.t_3bcce * t_e0cd2;
+    let t_5dbaf = cos_phi_i * (0.5 * t_57867 * mot.t_90b05 * t_9f9fd - mot.t_3bcce * t_e0cd2)
+        + sin_phi_i * (mot.t_2f17c * mot.t_3bcce - 0.5 * t_57867 * t_9f9fd * mot.w_E_1);
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_df730 = cos_phi_i * mot.t_3bcce * mot.w_E_1
-        + 0.5 * cos_phi_i * t_74f9a * mot.t_90b05 * t_9f9fd
-        + sin_phi_i * mot.t_3bcce * mot.t_90b05
-        + t_17d3c * sin_phi_i * mot.t_3bcce
-        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * mot.w_E_1
-        - cos_phi_i * mot.t_3bcce * t_84c2a;
+    let t_df730 = sin_phi_i
+            * (mot.t_3bcce * mot.t_90b05
+                + t_17d3c * mot.t_3bcce
+                - 0.5 * t_74f9a * t_9f9fd * mot.w_E_1)
+        + cos_phi_i
+            * (mot.t_3bcce * mot.w_E_1
+                + 0.5 * t_74f9a * mot.t_90b05 * t_9f9fd
+                - mot.t_3bcce * t_84c2a);
     let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
     let n_rod_1 = -(sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1)
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3;
+    let t_0270f = -(mot.rE_3
+            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05));
     let t_98430 = 2.0 * inv_t_92daf * t_4097c * mot.rE_3
         + 2.0 * t_497b2 * t_5dbaf
         - rE_3_sq * inv_t_92daf_sq * t_57867;
@@ -2673,92 +2604,114 @@ pub fn member_i_dynamics(
         - rE_3_sq * inv_t_92daf_sq * t_74f9a;
     let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
         + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.w_E_1;
-    let t_1497d = mot.t_2f17c * mot.t_3bcce * t_497b2 * inv_sqrt_t_63522
+    let t_1497d = t_497b2
+            * (mot.t_2f17c * mot.t_3bcce * inv_sqrt_t_63522
+                - mot.w_E_1
+                    * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                        + 0.5 * mot.t_3bcce * t_98430 * t_d7532))
         + mot.t_3bcce * t_5dbaf * inv_sqrt_t_63522 * mot.w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * mot.rE_3
-        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * mot.w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
-        - 0.5 * mot.t_3bcce * t_497b2 * t_98430 * t_d7532 * mot.w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * mot.rE_3 * t_d7532 * mot.w_E_1
-        + 0.5 * inv_t_92daf * sin_phi_i * mot.t_90b05 * t_98430 * mot.rE_3 * t_d7532
-        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3
-        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.rE_3 * t_e0cd2
-        - cos_phi_i * inv_t_92daf * mot.t_2f17c * inv_sqrt_t_63522 * mot.rE_3
-        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * mot.t_90b05
-        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.w_E_1;
-    let t_18178 = 0.5 * sin_phi_i * mot.t_3bcce * mot.rE_3 * t_c52ea * t_d7532
-        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * mot.rE_3
-        - cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
-        - sin_phi_i * mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522;
-    let t_4bd34 = 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_98430 * t_d7532
-        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * mot.t_90b05 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.rE_3
-        - mot.t_3bcce * t_5dbaf * inv_sqrt_t_63522 * mot.t_90b05
-        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
+        + sin_phi_i
+            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.rE_3
+                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522));
+    let t_16b32 = mot.rE_3
+            * (cos_phi_i
+                    * (mot.w_E_1 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
+                        - inv_t_92daf * mot.t_2f17c * inv_sqrt_t_63522)
+                + sin_phi_i
+                    * (mot.t_90b05 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_e0cd2))
+        - t_4097c
+            * (inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05
+                + cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1);
+    let t_18178 = sin_phi_i
+            * (mot.rE_3
+                    * (0.5 * mot.t_3bcce * t_c52ea * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
+                - mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522)
+        - cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3;
+    let t_4bd34 = t_497b2
+            * (mot.t_90b05
+                    * (0.5 * mot.t_3bcce * t_98430 * t_d7532
+                        + 0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd)
+                - mot.t_3bcce * inv_sqrt_t_63522 * t_e0cd2)
+        + cos_phi_i
+            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.rE_3
+                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522))
+        - mot.t_3bcce * t_5dbaf * inv_sqrt_t_63522 * mot.t_90b05;
     let t_aa384 = (mot.t_3bcce * t_84c2a - 0.5 * t_74f9a * mot.t_90b05 * t_9f9fd) * t_e9057
         + t_0270f * (mot.t_3bcce * mot.t_45222 - 0.5 * t_74f9a * t_9f9fd * mot.rE_3)
         + t_b144c * (t_17d3c * mot.t_3bcce - 0.5 * t_74f9a * t_9f9fd * mot.w_E_1);
     let t_c339d = (mot.t_3bcce * t_e0cd2 - 0.5 * t_57867 * mot.t_90b05 * t_9f9fd) * t_e9057
         + t_0270f * (mot.t_3bcce * t_4097c - 0.5 * t_57867 * t_9f9fd * mot.rE_3)
         + (mot.t_2f17c * mot.t_3bcce - 0.5 * t_57867 * t_9f9fd * mot.w_E_1) * t_b144c;
-    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * mot.t_90b05 * mot.rE_3 * t_c52ea * t_d7532
-        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.rE_3 * mot.w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * mot.t_90b05 * mot.rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * mot.rE_3 * t_c52ea * t_d7532 * mot.w_E_1
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * mot.rE_3 * mot.w_E_1
-        - cos_phi_i * inv_t_92daf * mot.t_45222 * inv_sqrt_t_63522 * mot.w_E_1
-        - inv_t_92daf * sin_phi_i * mot.t_45222 * inv_sqrt_t_63522 * mot.t_90b05
-        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * mot.rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.t_90b05 * mot.rE_3;
+    let t_cdbd0 = mot.rE_3
+            * (sin_phi_i
+                    * (mot.t_90b05 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
+                        + inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+                        - inv_t_92daf * inv_sqrt_t_63522 * t_84c2a)
+                + cos_phi_i
+                    * (mot.w_E_1 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
+                        - t_17d3c * inv_t_92daf * inv_sqrt_t_63522
+                        - inv_t_92daf * inv_sqrt_t_63522 * mot.t_90b05))
+        - mot.t_45222
+            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05);
     let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * mot.t_45222 * inv_sqrt_t_63522 * mot.rE_3
-        + 0.5 * mot.t_3bcce * t_497b2 * mot.t_90b05 * t_c52ea * t_d7532
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * mot.t_90b05 * t_9f9fd
+        + t_497b2
+            * (mot.t_90b05
+                    * (0.5 * mot.t_3bcce * t_c52ea * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
+                - mot.t_3bcce * inv_sqrt_t_63522 * t_84c2a)
         - mot.t_3bcce * inv_sqrt_t_63522 * mot.t_90b05 * t_df730
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
-    let t_e5434 = t_17d3c * mot.t_3bcce * t_497b2 * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * mot.t_45222 * inv_sqrt_t_63522 * mot.rE_3
+        - rE_3_sq
+            * (cos_phi_i * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
+                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522);
+    let t_e5434 = t_497b2
+            * (t_17d3c * mot.t_3bcce * inv_sqrt_t_63522
+                - mot.w_E_1
+                    * (0.5 * mot.t_3bcce * t_c52ea * t_d7532
+                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd))
+        + sin_phi_i
+            * (2.0 * inv_t_92daf * mot.t_45222 * inv_sqrt_t_63522 * mot.rE_3
+                - rE_3_sq * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a))
         + t_5246b
-        + mot.t_3bcce * inv_sqrt_t_63522 * t_df730 * mot.w_E_1
-        - 0.5 * mot.t_3bcce * t_497b2 * t_c52ea * t_d7532 * mot.w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * mot.w_E_1;
+        + mot.t_3bcce * inv_sqrt_t_63522 * t_df730 * mot.w_E_1;
     let t_90ac4 = t_497b2 * inv_sqrt_t_63522 * t_aa384;
     let t_b2a37 = -(sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_c339d);
     let t_b743c = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_aa384 * mot.rE_3;
     let t_dc767 = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_c339d;
     let t_eba81 = t_497b2 * inv_sqrt_t_63522 * t_c339d;
     let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
-        + t_1497d * cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3
-        - sin_phi_i * mot.t_3bcce * t_4bd34 * inv_sqrt_t_63522 * mot.rE_3;
+        + mot.rE_3
+            * (t_1497d * cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522
+                - sin_phi_i * mot.t_3bcce * t_4bd34 * inv_sqrt_t_63522);
     let t_7e4ef = mot.t_3bcce
-            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
-                + 0.5 * sin_phi_i * mot.t_3bcce * t_98430 * mot.rE_3 * t_d7532
-                - sin_phi_i * mot.t_3bcce * t_4097c * inv_sqrt_t_63522)
+            * (sin_phi_i
+                    * (mot.rE_3
+                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                                + 0.5 * mot.t_3bcce * t_98430 * t_d7532)
+                        - mot.t_3bcce * t_4097c * inv_sqrt_t_63522))
             * mot.w_E_1
         + mot.t_3bcce
-            * (cos_phi_i * mot.t_3bcce * t_4097c * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * mot.rE_3
-                - 0.5 * cos_phi_i * mot.t_3bcce * t_98430 * mot.rE_3 * t_d7532)
+            * (cos_phi_i
+                    * (mot.t_3bcce * t_4097c * inv_sqrt_t_63522
+                        - mot.rE_3
+                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                                + 0.5 * mot.t_3bcce * t_98430 * t_d7532)))
             * mot.t_90b05
         + mot.t_3bcce * mot.rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
-    let t_953d9 = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_e5434
-        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
-        - sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_dc73d;
+    let t_953d9 = mot.rE_3
+            * (cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_e5434
+                - sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_dc73d)
+        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0;
     let t_e599a = t_18178 * mot.t_3bcce * mot.w_E_1
         + mot.t_3bcce * mot.rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
-        + (n_rod_1
-                + cos_phi_i * mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * mot.rE_3
-                - 0.5 * cos_phi_i * mot.t_3bcce * mot.rE_3 * t_c52ea * t_d7532)
+        + (cos_phi_i
+                    * (mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522
+                        - mot.rE_3
+                            * (0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd
+                                + 0.5 * mot.t_3bcce * t_c52ea * t_d7532))
+                + n_rod_1)
             * mot.t_3bcce
             * mot.t_90b05;
     let t_014ae = t_e599a * t_e9057;
@@ -2771,7 +2724,7 @@ pub fn member_i_dynamics(
     let t_84147 = t_7e4ef * t_b144c;
     let t_9a88f = mot.t_3bcce * mot.t_90b05 * t_953d9;
     let t_c4b41 = t_7e4ef * t_e9057;
-    let t_0812f = -1.0 + t_61b65 + t_83df2 + t_90ac4;
+    let t_0812f = t_61b65 + t_83df2 + t_90ac4 - 1.0;
     let t_4810f = t_0843e + t_84147 + t_b2a37;
     let t_733cb = t_014ae + t_9a88f + t_b743c;
     let t_7ea6a = t_6de69 + t_c4b41 + t_dc767;
@@ -2781,28 +2734,23 @@ pub fn member_i_dynamics(
     let t_a6898 = t_61b65 + t_83df2 + t_90ac4;
     let t_af2e9 = t_2d715 + t_760cd + t_eba81;
     let t_37000 = pre.t_6f08e
-        + pre.sin_theta * own.rWP
+        + pre.sin_theta
+            * (own.rWP + s_E - t_2f95b * own.rWP - pre.t_16ab9 * p.r * mot.t_cfc17)
         + t_91e73
         + pre.t_937ca
-        + pre.sin_theta * s_E
+        + pre.cos_theta * (mot.t_b0c6a * p.r - t_18177)
         + mot.t_2d4a0 * t_4810f
-        + pre.cos_theta * mot.t_b0c6a * p.r
         + t_f3218
-        - mot.t_2cc62 * t_7ea6a
-        - t_18177 * pre.cos_theta
-        - t_2f95b * pre.sin_theta * own.rWP
-        - pre.t_16ab9 * pre.sin_theta * p.r * mot.t_cfc17;
-    let t_868e5 = pre.t_60f7c
-        + pre.cos_theta * own.rWP
+        - mot.t_2cc62 * t_7ea6a;
+    let t_868e5 = pre.cos_theta
+            * (own.rWP + s_E - t_2f95b * own.rWP - pre.t_16ab9 * p.r * mot.t_cfc17)
+        + pre.t_60f7c
         + t_a93fe
         + mot.t_2cc62 * t_af2e9
         + pre.t_c433d
         + t_ca97a
-        + pre.cos_theta * s_E
         + t_f2064
         + t_18177 * pre.sin_theta
-        - t_2f95b * pre.cos_theta * own.rWP
-        - pre.t_16ab9 * pre.cos_theta * p.r * mot.t_cfc17
         - t_4810f * mot.t_713ba;
     *out = crate::MemberIDynamics {
         t_cfc17_sq,
@@ -2845,8 +2793,7 @@ pub fn member_i_dynamics(
         t_b8243: pre.t_412e2
             + pre.t_51e42
             + t_5861a
-            + mot.t_02439 * pre.t_08f12 * pre.sin_theta
-            + pre.t_08f12 * pre.cos_theta * mot.t_fea83,
+            + pre.t_08f12 * (mot.t_02439 * pre.sin_theta + pre.cos_theta * mot.t_fea83),
         t_bd6e5: pre.t_19089
             + t_340ea
             + pre.t_36533
@@ -2909,20 +2856,18 @@ pub fn member_i_dynamics(
         t_7ea6a,
         t_81e83: t_2d715
             + t_760cd
-            + pre.sin_theta * mot.t_b0c6a * mot.t_cfc17
+            + pre.sin_theta * mot.t_cfc17 * (mot.t_b0c6a - t_e4b3e)
             + t_eba81
-            - t_5568b * pre.cos_theta
-            - pre.sin_theta * mot.t_cfc17 * t_e4b3e,
+            - t_5568b * pre.cos_theta,
         t_90ab3,
         t_a6898,
         t_af2e9,
         t_b1f1b: pre.t_10ab8 + t_61b65 + t_83df2 + t_90ac4,
         t_ce4f1: t_5568b * pre.sin_theta
+            + pre.cos_theta * mot.t_cfc17 * (mot.t_b0c6a - t_e4b3e)
             + t_6de69
             + t_c4b41
-            + t_dc767
-            + pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
-            - pre.cos_theta * mot.t_cfc17 * t_e4b3e,
+            + t_dc767,
         t_ee959: t_0843e + t_84147 + t_b2a37 - t_cfc17_sq - mot.t_b0c6a * t_e4b3e,
         t_036ad: pre.e_flange_1
             + sin_phi_i * p.R
@@ -2941,10 +2886,9 @@ pub fn member_i_dynamics(
             + t_ebbab
             - pre.t_08f12 * mot.t_b0c6a * p.r
             - mot.t_2d4a0 * t_a6898,
-        t_16deb: mot.t_3bcce * own.rCR * t_90ab3 * mot.rE_3
+        t_16deb: own.rCR * (mot.t_3bcce * t_90ab3 * mot.rE_3 - mot.t_3bcce * t_a6898 * mot.w_E_1)
             + t_7572f
-            + t_98661
-            - mot.t_3bcce * own.rCR * t_a6898 * mot.w_E_1,
+            + t_98661,
         t_25c2a: mot.t_2d4a0 * t_90ab3
             + t_7e7a5
             + pre.t_d00f2
@@ -2953,45 +2897,39 @@ pub fn member_i_dynamics(
             - t_35016 * pre.cos_theta
             - pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17,
         t_37000,
-        t_4dcdc: mot.t_3bcce * own.rCR * t_7ea6a * mot.w_E_1
+        t_4dcdc: own.rCR * (mot.t_3bcce * t_7ea6a * mot.w_E_1 - mot.t_3bcce * t_4810f * mot.t_90b05)
             + t_91e73
-            + t_f3218
-            - mot.t_3bcce * t_4810f * own.rCR * mot.t_90b05,
+            + t_f3218,
         t_5bed7: t_7e7a5
-            + t_f5df6
-            + mot.t_3bcce * own.rCR * t_733cb * mot.w_E_1
-            - mot.t_3bcce * own.rCR * t_90ab3 * mot.t_90b05,
+            + own.rCR * (mot.t_3bcce * t_733cb * mot.w_E_1 - mot.t_3bcce * t_90ab3 * mot.t_90b05)
+            + t_f5df6,
         t_791c8: -(t_0812f * mot.t_3bcce * mot.rE_3)
             - mot.t_3bcce * t_90ab3 * mot.w_E_1
             - mot.t_3bcce * t_733cb * mot.t_90b05,
         t_868e5,
-        t_a65d9: t_5a72e * pre.sin_theta * own.rWP
+        t_a65d9: own.rWP * (t_5a72e * pre.sin_theta + t_377d0 * pre.cos_theta)
             + mot.t_713ba * t_7ea6a
             + t_3290b
             + t_baee9
-            + t_377d0 * pre.cos_theta * own.rWP
             + pre.t_e5484
             - pre.t_16ab9 * mot.t_b0c6a * p.r
             - mot.t_2d4a0 * t_af2e9,
         t_bf727: -(mot.t_3bcce * t_4810f * mot.w_E_1)
             - mot.t_3bcce * t_7ea6a * mot.t_90b05
             - mot.t_3bcce * t_af2e9 * mot.rE_3,
-        t_d173c: mot.t_3bcce * own.rCR * mot.t_90b05 * t_af2e9
+        t_d173c: own.rCR * (mot.t_3bcce * mot.t_90b05 * t_af2e9 - mot.t_3bcce * t_7ea6a * mot.rE_3)
             + t_3290b
-            + t_baee9
-            - mot.t_3bcce * own.rCR * t_7ea6a * mot.rE_3,
+            + t_baee9,
         t_e899f: pre.e_flange_2
             + pre.t_178d2
             + pre.t_2f70a
-            + mot.t_3bcce * own.rCR * mot.t_90b05 * t_a6898
+            + own.rCR * (mot.t_3bcce * mot.t_90b05 * t_a6898 - mot.t_3bcce * t_733cb * mot.rE_3)
             + pre.t_af328
             + t_b4f1f
-            + t_ebbab
-            - mot.t_3bcce * own.rCR * t_733cb * mot.rE_3,
-        t_ea096: mot.t_3bcce * t_4810f * own.rCR * mot.rE_3
+            + t_ebbab,
+        t_ea096: own.rCR * (mot.t_3bcce * t_4810f * mot.rE_3 - mot.t_3bcce * t_af2e9 * mot.w_E_1)
             + t_ca97a
-            + t_f2064
-            - mot.t_3bcce * own.rCR * t_af2e9 * mot.w_E_1,
+            + t_f2064,
         t_0dab2: mot.t_11f2a + mot.t_321bf + mot.t_405e2,
         t_7ff67: mot.t_38bb7 + mot.t_a2a9d + mot.t_da008,
         t_83ca3: mot.t_09bfe + mot.t_7dec4 + mot.t_a3b1b,
@@ -3001,7 +2939,7 @@ pub fn member_i_dynamics(
 ///
 /// What the members' frame share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_frame`. Operations: 616.
+/// From `family i / stage prelude_i_frame`. Operations: 541.
 pub fn prelude_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3043,20 +2981,16 @@ pub fn prelude_i_frame(
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_42b5e = -(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi;
-    let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
-        - phi_d_sq * sin_ecc_flange_phase * cos_phi
-        - phi_d_sq * cos_ecc_flange_phase * sin_phi
-        - phi_dd * sin_phi * sin_ecc_flange_phase;
-    let t_921d4 = phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase;
-    let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
-        - phi_dd * sin_ecc_flange_phase * cos_phi
-        - phi_d_sq * cos_ecc_flange_phase * cos_phi
-        - phi_dd * cos_ecc_flange_phase * sin_phi;
+    let t_42b5e = -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
+    let t_909da = phi_dd * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)
+        - phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_921d4 = phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase);
+    let t_c6d21 = phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi)
+        - phi_dd * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
@@ -3090,86 +3024,67 @@ pub fn prelude_i_frame(
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let t_34a92_sq = t_34a92.powi(2);
     let t_1ee57 = if cv_exact > 0.0 {
         let t_58484 = if abs_cv_offset > 0.0 {
             inv_t_a5265
-                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        + t_05160 * cos_theta * L_KI * theta_dd
-                        + sin_theta_sq * L_KI_sq * theta_dd
-                        - t_05160 * theta_d_sq * L_KI * sin_theta)
-                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
+                        + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
+                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
             0.5 * theta_dd
         };
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-            - 2.0 * phi_d * sin_phi * cos_phi
+        let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-            - cos_beta1 * sin_phi * t_93f5c.powi(2)
-            - sin_beta1 * t_58484 * sin_phi
-            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c.powi(2) + phi_d_sq))
+            - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
         let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
             + cos_phi * t_e54b6
-            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * sin_phi * t_dd4df
-            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
+        let t_1d716 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1
+                * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+                    - (theta_dd - t_58484) * cos_t_24c23);
+        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        let t_950b4 = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
             - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
         t_0a063 + t_950b4 * inv_t_a6fc5
     } else {
         phi_dd
     };
     let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
-    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
+    let t_67cb6 = cos_theta
+            * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (t_34a92_sq + theta_d_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
+        + sin_theta
+            * (sin_ecc_barrel_phase * (2.0 * theta_d * t_34a92 * sin_phi_b - cos_phi_b * theta_dd)
+                - cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
+    let t_e3b24 = sin_theta
+            * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
+        + cos_theta
+            * (sin_ecc_barrel_phase * (cos_phi_b * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_b)
+                + cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
     *out = crate::PreludeIFrame {
         inv_N,
         theta_d_sq,
@@ -3246,19 +3161,15 @@ pub fn prelude_i_frame(
         t_34a92_sq,
         t_1ee57,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
         t_f670a: p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
+            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
         t_5f9e5: p.ecc_barrel * t_67cb6,
         t_89106: p.ecc_barrel * t_e3b24,
         t_e9976: p.ecc_barrel
-            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
-                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase),
+            * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - t_1ee57 * cos_phi_b)
+                - cos_ecc_barrel_phase * (t_34a92_sq * cos_phi_b + t_1ee57 * sin_phi_b)),
     };
 }
 /// Stage `member_i_frame`, one of the family over `i`.
@@ -3266,7 +3177,7 @@ pub fn prelude_i_frame(
 /// What two or more of one member's bodies' motions, joints' geometry and loads share: computed
 /// once per member and instant, read by each of them.
 ///
-/// From `family i / stage member_i_frame`. Operations: 839.
+/// From `family i / stage member_i_frame`. Operations: 723.
 pub fn member_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3311,54 +3222,39 @@ pub fn member_i_frame(
     let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
     let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * mot.t_cfc17) - theta_d * pre.sin_theta * mot.t_b0c6a;
     let t_5c2bf = theta_d * pre.cos_theta * mot.t_b0c6a - pre.t_34a92 * pre.sin_theta * mot.t_cfc17;
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
     let w_E_1_sq = mot.w_E_1.powi(2);
     let t_ec421 = pre.t_34a92 * pre.cos_theta * mot.t_b0c6a - theta_d * pre.sin_theta * mot.t_cfc17;
-    let t_1ad8a = pre.cos_theta * mot.t_b0c6a * theta_dd
-        - pre.t_1ee57 * pre.sin_theta * mot.t_cfc17
-        - pre.theta_d_sq * pre.sin_theta * mot.t_b0c6a
-        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * mot.t_cfc17
-        - pre.t_34a92_sq * pre.sin_theta * mot.t_b0c6a;
+    let t_1ad8a = pre.cos_theta * (mot.t_b0c6a * theta_dd - 2.0 * theta_d * pre.t_34a92 * mot.t_cfc17)
+        - pre.sin_theta * (pre.t_1ee57 * mot.t_cfc17 + mot.t_b0c6a * (pre.theta_d_sq + pre.t_34a92_sq));
     let phi_i = phi + t_bf276;
     let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
-    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * mot.t_cfc17
-        - pre.t_34a92_sq * pre.cos_theta * mot.t_b0c6a
-        - pre.theta_d_sq * pre.cos_theta * mot.t_b0c6a
-        - pre.sin_theta * mot.t_b0c6a * theta_dd
-        - pre.t_1ee57 * pre.cos_theta * mot.t_cfc17;
-    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * mot.t_b0c6a
-        - pre.theta_d_sq * pre.cos_theta * mot.t_cfc17
-        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * mot.t_b0c6a
-        - pre.t_34a92_sq * pre.cos_theta * mot.t_cfc17
-        - pre.sin_theta * mot.t_cfc17 * theta_dd;
-    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * mot.t_b0c6a
-        + pre.cos_theta * mot.t_cfc17 * theta_dd
-        + pre.t_1ee57 * pre.sin_theta * mot.t_b0c6a
-        - pre.theta_d_sq * pre.sin_theta * mot.t_cfc17
-        - pre.t_34a92_sq * pre.sin_theta * mot.t_cfc17;
+    let t_a2a2d = pre.sin_theta * (2.0 * theta_d * pre.t_34a92 * mot.t_cfc17 - mot.t_b0c6a * theta_dd)
+        - pre.cos_theta * (mot.t_b0c6a * (pre.t_34a92_sq + pre.theta_d_sq) + pre.t_1ee57 * mot.t_cfc17);
+    let t_b80e0 = pre.cos_theta * (pre.t_1ee57 * mot.t_b0c6a - mot.t_cfc17 * (pre.theta_d_sq + pre.t_34a92_sq))
+        - pre.sin_theta * (2.0 * theta_d * pre.t_34a92 * mot.t_b0c6a + mot.t_cfc17 * theta_dd);
+    let t_fde8a = pre.cos_theta * (2.0 * theta_d * pre.t_34a92 * mot.t_b0c6a + mot.t_cfc17 * theta_dd)
+        + pre.sin_theta * (pre.t_1ee57 * mot.t_b0c6a - mot.t_cfc17 * (pre.theta_d_sq + pre.t_34a92_sq));
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
     let cos_t_91a70 = t_91a70.cos();
-    let t_7921a = t_15737 * pre.sin_theta * mot.t_b0c6a
-        + pre.t_34a92 * t_cfc17_sq
-        + pre.cos_theta * mot.t_b0c6a * t_ec421;
+    let t_7921a = mot.t_b0c6a * (t_15737 * pre.sin_theta + pre.cos_theta * t_ec421)
+        + pre.t_34a92 * t_cfc17_sq;
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
     let web_1 = pre.rm_port * t_91a70.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_58209 = t_1ad8a * pre.cos_theta
         - pre.sin_theta * t_a2a2d
-        - theta_d * t_5c2bf * pre.sin_theta
-        - theta_d * t_3ca1f * pre.cos_theta;
+        - theta_d * (t_5c2bf * pre.sin_theta + t_3ca1f * pre.cos_theta);
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
     let t_eb6aa = pre.t_1ee57 * t_cfc17_sq
-        + pre.cos_theta * mot.t_b0c6a * t_b80e0
-        + theta_d * t_15737 * pre.cos_theta * mot.t_b0c6a
-        + 2.0 * pre.t_34a92_sq * mot.t_b0c6a * mot.t_cfc17
-        + pre.sin_theta * mot.t_b0c6a * t_fde8a
-        - pre.t_34a92 * pre.cos_theta * mot.t_cfc17 * t_ec421
-        - theta_d * pre.sin_theta * mot.t_b0c6a * t_ec421
-        - t_15737 * pre.t_34a92 * pre.sin_theta * mot.t_cfc17;
+        + mot.t_b0c6a
+            * (pre.cos_theta * t_b80e0
+                + theta_d * (t_15737 * pre.cos_theta - pre.sin_theta * t_ec421)
+                + 2.0 * pre.t_34a92_sq * mot.t_cfc17
+                + pre.sin_theta * t_fde8a)
+        - pre.t_34a92 * mot.t_cfc17 * (pre.cos_theta * t_ec421 + t_15737 * pre.sin_theta);
     let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
     let web_2 = pre.plate_2 - pre.rm_port * cos_t_91a70 * pre.cos_theta;
     let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - cos_phi_i * phi_d * p.R;
@@ -3366,55 +3262,44 @@ pub fn member_i_frame(
     let w_E_2 = pre.e_barrel_2 + t_58694 + cos_phi_i * p.R + pre.rI_2 + pre.t_c999f;
     let t_e72ad = t_10aec
         + mot.t_5dbd8
+        + p.R * (pre.phi_d_sq * sin_phi_i - cos_phi_i * phi_dd)
         + pre.t_e9976
-        + pre.phi_d_sq * sin_phi_i * p.R
-        + pre.t_f7dbb
-        - cos_phi_i * p.R * phi_dd;
+        + pre.t_f7dbb;
     let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
     let t_796d0_sq = t_796d0.powi(2);
     let t_5f68a = t_cfc17_sq * theta_dd
         + t_58209 * mot.t_b0c6a
-        + 2.0 * theta_d * pre.t_34a92 * mot.t_b0c6a * mot.t_cfc17
-        - pre.t_34a92 * t_39ba4 * mot.t_cfc17;
-    let t_bb3e1 = t_58209 * pre.sin_theta * mot.t_cfc17
-        + theta_d * t_39ba4 * pre.cos_theta * mot.t_cfc17
-        + theta_d * pre.t_34a92 * t_cfc17_sq * pre.sin_theta
-        + pre.cos_theta * t_eb6aa
-        + pre.t_34a92 * t_39ba4 * pre.sin_theta * mot.t_b0c6a
-        - pre.theta_d_sq * pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
-        - theta_d * t_7921a * pre.sin_theta
-        - pre.sin_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd
-        - theta_d * pre.t_34a92 * t_b0c6a_sq * pre.sin_theta;
-    let t_cfb99 = t_58209 * pre.cos_theta * mot.t_cfc17
-        + theta_d * pre.t_34a92 * t_cfc17_sq * pre.cos_theta
-        + pre.theta_d_sq * pre.sin_theta * mot.t_b0c6a * mot.t_cfc17
-        + pre.t_34a92 * t_39ba4 * pre.cos_theta * mot.t_b0c6a
-        - pre.sin_theta * t_eb6aa
-        - theta_d * pre.t_34a92 * t_b0c6a_sq * pre.cos_theta
-        - pre.cos_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd
-        - theta_d * t_39ba4 * pre.sin_theta * mot.t_cfc17
-        - theta_d * pre.cos_theta * t_7921a;
+        + pre.t_34a92 * mot.t_cfc17 * (2.0 * theta_d * mot.t_b0c6a - t_39ba4);
+    let t_bb3e1 = pre.sin_theta
+            * (t_58209 * mot.t_cfc17
+                + theta_d * (pre.t_34a92 * (t_cfc17_sq - t_b0c6a_sq) - t_7921a)
+                + mot.t_b0c6a * (pre.t_34a92 * t_39ba4 - mot.t_cfc17 * theta_dd))
+        + pre.cos_theta * (mot.t_cfc17 * (theta_d * t_39ba4 - pre.theta_d_sq * mot.t_b0c6a) + t_eb6aa);
+    let t_cfb99 = pre.sin_theta * (mot.t_cfc17 * (pre.theta_d_sq * mot.t_b0c6a - theta_d * t_39ba4) - t_eb6aa)
+        + pre.cos_theta
+            * (t_58209 * mot.t_cfc17
+                + theta_d * (pre.t_34a92 * (t_cfc17_sq - t_b0c6a_sq) - t_7921a)
+                + mot.t_b0c6a * (pre.t_34a92 * t_39ba4 - mot.t_cfc17 * theta_dd));
     let t_5faad = t_32537 * pre.cos_theta
         - pre.sin_theta * t_e8005
-        - theta_d * w_E_3 * pre.sin_theta
-        - theta_d * pre.cos_theta * w_E_2;
+        - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2);
     let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_81a0f = 2.0
             * p.R
             * p.r
             * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                 - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + pre.t_3ae81
+            * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
+                - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
         + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                 - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
             * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+        + pre.t_e69ad;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let t_4983b = t_f021f.powi(2)
@@ -3434,16 +3319,14 @@ pub fn member_i_frame(
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
     let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * w_E_3 * pre.sin_theta
+        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
             + 0.5 * inv_sqrt_t_4983b * t_b6cce
             + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
             - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
     let t_bb589 = -(pre.sin_theta * s_E);
     let t_ef027 = pre.cos_theta * s_E;
@@ -3467,14 +3350,16 @@ pub fn member_i_frame(
             + mot.t_bef76
             + t_c9f9e
             + t_f252b;
-        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
-            + pre.cos_theta * t_bcbd4
-            - w_E_3 * pre.sin_theta * theta_dd
-            - pre.cos_theta * w_E_2 * theta_dd
-            - pre.theta_d_sq * w_E_3 * pre.cos_theta
-            - 2.0 * theta_d * t_32537 * pre.sin_theta
-            - t_26672 * pre.sin_theta
-            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_2d8b0 = pre.sin_theta
+                * (pre.theta_d_sq * w_E_2
+                    - w_E_3 * theta_dd
+                    - 2.0 * theta_d * t_32537
+                    - t_26672)
+            + pre.cos_theta
+                * (t_bcbd4
+                    - w_E_2 * theta_dd
+                    - pre.theta_d_sq * w_E_3
+                    - 2.0 * theta_d * t_e8005);
         let t_29d69 = 2.0 * t_5faad.powi(2)
             + 2.0 * t_2d8b0 * t_f021f
             - 2.0 * t_e72ad * mot.w_E_1
@@ -3483,54 +3368,55 @@ pub fn member_i_frame(
             - 2.0 * t_e8005.powi(2)
             - 2.0 * t_796d0_sq
             - 2.0 * w_E_3 * t_bcbd4;
-        pre.cos_theta * w_E_2 * theta_dd
-            + pre.theta_d_sq * w_E_3 * pre.cos_theta
-            + w_E_3 * pre.sin_theta * theta_dd
-            + 2.0 * theta_d * t_32537 * pre.sin_theta
-            + t_26672 * pre.sin_theta
-            + 2.0 * theta_d * pre.cos_theta * t_e8005
+        pre.sin_theta
+                * (w_E_3 * theta_dd
+                    + 2.0 * theta_d * t_32537
+                    + t_26672
+                    - pre.theta_d_sq * w_E_2)
+            + pre.cos_theta
+                * (w_E_2 * theta_dd
+                    + pre.theta_d_sq * w_E_3
+                    + 2.0 * theta_d * t_e8005
+                    - t_bcbd4)
             + 0.5 * t_29d69 * inv_sqrt_t_4983b
-            - pre.theta_d_sq * pre.sin_theta * w_E_2
             - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-            - pre.cos_theta * t_bcbd4
     } else {
         let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
-            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
-            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+        let t_90fb9 = cos_phi_i_sq
+                * (4.0 * pre.phi_d_sq * pre.t_6e500_sq
+                    + pre.theta_d_sq * (pre.t_6e500_sq - pre.t_8d4ad_sq)
+                    - 2.0 * pre.t_6e500 * pre.t_8d4ad * theta_dd)
+            + cos_phi_i
+                * sin_phi_i
+                * (4.0 * phi_dd * pre.t_6e500_sq + 8.0 * theta_d * phi_d * pre.t_6e500 * pre.t_8d4ad)
             - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
+        let t_97796 = cos_phi_i_sq
+                * (pre.theta_d_sq * (2.0 * pre.cos_theta_sq - 2.0 * pre.sin_theta_sq)
+                    + 2.0 * pre.cos_theta * pre.sin_theta * theta_dd
+                    - 2.0 * pre.phi_d_sq * pre.sin_theta_sq)
             + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
+            - cos_phi_i
+                * sin_phi_i
+                * (8.0 * theta_d * phi_d * pre.cos_theta * pre.sin_theta + 2.0 * phi_dd * pre.sin_theta_sq);
         let t_8beeb = t_97796 * pre.R_sq
             + pre.t_45584
+            + pre.t_3ae81
+                * (cos_phi_i
+                        * (pre.sin_theta * (pre.theta_d_sq * (3.0 * p.R * pre.cos_theta - pre.t_a8240) - pre.phi_d_sq * pre.t_a8240)
+                            + theta_dd * (pre.cos_theta * pre.t_a8240 + p.R * pre.sin_theta_sq))
+                    - sin_phi_i
+                        * (theta_d * phi_d * (2.0 * pre.cos_theta * pre.t_a8240 + 2.0 * p.R * pre.sin_theta_sq)
+                            + phi_dd * pre.sin_theta * pre.t_a8240))
             + 2.0 * p.R * t_90fb9 * p.r
-            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
             + pre.t_d35e1
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
-            + pre.t_e4e39
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
-        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + pre.t_e4e39;
+        p.R
+                * (cos_phi_i * (pre.cos_theta * theta_dd - pre.sin_theta * (pre.phi_d_sq + pre.theta_d_sq))
+                    - sin_phi_i * (2.0 * theta_d * phi_d * pre.cos_theta + phi_dd * pre.sin_theta))
+            + 0.5 * t_8beeb * inv_sqrt_t_b2ff6
             + pre.t_75c8b
             + pre.t_c183b
-            + cos_phi_i * p.R * pre.cos_theta * theta_dd
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
             - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-            - sin_phi_i * p.R * phi_dd * pre.sin_theta
-            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
     };
     let rE_3_sq = mot.rE_3.powi(2);
     *out = crate::MemberIFrame {
@@ -3568,12 +3454,10 @@ pub fn member_i_frame(
         t_7921a,
         t_796d0,
         t_796d0_sq,
-        t_1225b: t_39ba4 * pre.cos_theta * mot.t_cfc17
-            - theta_d * pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
+        t_1225b: pre.cos_theta * mot.t_cfc17 * (t_39ba4 - theta_d * mot.t_b0c6a)
             - t_7921a * pre.sin_theta,
-        t_292ed: t_39ba4 * pre.sin_theta * mot.t_cfc17
-            + pre.cos_theta * t_7921a
-            - theta_d * pre.sin_theta * mot.t_b0c6a * mot.t_cfc17,
+        t_292ed: pre.sin_theta * mot.t_cfc17 * (t_39ba4 - theta_d * mot.t_b0c6a)
+            + pre.cos_theta * t_7921a,
         t_e72ad,
         t_fbc76: theta_d * t_cfc17_sq + t_39ba4 * mot.t_b0c6a,
         t_06729: -(theta_d * pre.sin_theta * s_E),
@@ -3597,10 +3481,8 @@ pub fn member_i_frame(
         t_0ea6b: pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99,
         rE_3_sq,
         t_21597: t_5f68a * mot.t_b0c6a
-            + pre.cos_theta * t_cfb99 * mot.t_cfc17
-            + pre.sin_theta * t_bb3e1 * mot.t_cfc17,
-        t_3f519: pre.cos_theta * mot.t_b0c6a * t_cfb99
-            + pre.sin_theta * mot.t_b0c6a * t_bb3e1
+            + mot.t_cfc17 * (pre.cos_theta * t_cfb99 + pre.sin_theta * t_bb3e1),
+        t_3f519: mot.t_b0c6a * (pre.cos_theta * t_cfb99 + pre.sin_theta * t_bb3e1)
             - t_5f68a * mot.t_cfc17,
         t_92daf: rE_3_sq + mot.t_90b05.powi(2) + w_E_1_sq,
         t_38a06: -(t_3f4f3 * pre.sin_theta),
@@ -3615,7 +3497,7 @@ pub fn member_i_frame(
 /// and velocities, read by the global stage, every block of every solve and the global generalized
 /// forces.
 ///
-/// From `stage motion_global_reactions`. Operations: 4626.
+/// From `stage motion_global_reactions`. Operations: 3954.
 pub fn motion_global_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3732,7 +3614,7 @@ pub fn motion_global_reactions(
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let t_483f0 = if t_27cd4 >= 2000.0 {
         1e-7 * t_27cd4.powf(0.6666666666666666)
@@ -3791,8 +3673,9 @@ pub fn motion_global_reactions(
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_d66cf = if abs_cv_offset > 0.0 {
-        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
-            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
+        -(theta_d_sq
+                * (sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())
+                    + p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc))
     } else {
         -(0.5 * theta_d_sq * p.Ry * cos_half_theta)
     };
@@ -3805,11 +3688,8 @@ pub fn motion_global_reactions(
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
     let t_5dec9 = if abs_cv_offset > 0.0 {
-        inv_t_a5265
-                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    - t_05160 * theta_d_sq * L_KI * sin_theta)
-            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+        inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
+            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -3831,8 +3711,7 @@ pub fn motion_global_reactions(
     let t_59495 = -(t_75ba8 * sin_t_9ec79);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
+    let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let cos_delta_sq = cos_delta.powi(2);
     let sin_t_24c23 = t_24c23.sin();
@@ -3847,16 +3726,14 @@ pub fn motion_global_reactions(
         * t_9d81d
         * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
         / (t_b072f + 5.0 * t_9899c * t_e8342);
-    let F_film = 0.08333333333333333 * zeta_k * t_93963 * t_9d81d
-        + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
-        + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
-        + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
+    let F_film = zeta_k
+            * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
+                + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
     let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
-    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
-    let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
-        - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
-        - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
-        - 0.08333333333333333 * zeta_k * t_93963 * t_9d81d;
+    let t_726e8 = phi_d * (cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi);
+    let t_8333a = -(zeta_k
+            * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
+                + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
     let t_83e5f = -(0.08333333333333333
         * t_6382c
         * zeta_k
@@ -3881,41 +3758,39 @@ pub fn motion_global_reactions(
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * inv_t_b8a82
-        + cos_beta1 * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * cos_delta_sq * sin_beta1_sq * inv_t_b8a82;
-    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-        - sin_beta1 * cos_delta * t_e6321;
-    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
-        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
+        + cos_beta1 * (sin_delta_sq * inv_t_b8a82 + cos_delta_sq * sin_beta1_sq * inv_t_b8a82);
+    let t_c6c2f = sin_beta1
+            * t_e6321
+            * (cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 - cos_delta);
+    let t_cf7f9 = t_e6321
+            * (cos_beta1 * cos_delta
+                + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82);
     let t_63466_sq = t_63466.powi(2);
     let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let t_72833 = (-(sin_beta1 * t_5dec9 * sin_phi)
-                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-                - cos_beta1 * sin_phi * t_93f5c_sq
-                - phi_d_sq * cos_beta1 * sin_phi)
-            * cos_phi
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_72833 = cos_phi
+            * (-(sin_phi * (sin_beta1 * t_5dec9 + cos_beta1 * (t_93f5c_sq + phi_d_sq)))
+                    - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+                + 2.0 * phi_d_sq * cos_beta1 * sin_phi)
+        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
-        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * inv_t_b8a82
-        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * inv_t_b8a82;
+    let t_bd5ba = sin_beta1
+            * (sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
+                - cos_beta1 * (t_69026 * sin_delta * inv_t_b8a82 + cos_delta_sq * sin_phi * inv_t_b8a82));
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
         - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_07d6f = t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        + phi_d * sin_delta * cos_phi
-        - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * cos_delta * t_93f5c * cos_phi;
-    let t_11809 = phi_d_sq * sin_delta * cos_phi
-        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
+    let t_07d6f = cos_delta
+            * (sin_phi * (t_63466 * inv_t_b8a82 - phi_d * cos_beta1)
+                - sin_beta1 * t_93f5c * cos_phi)
+        + sin_delta * cos_phi * (phi_d - t_63466 * cos_beta1 * inv_t_b8a82);
+    let t_11809 = phi_d
+            * (t_63466
+                    * (sin_phi * cos_delta * inv_t_b8a82
+                        - cos_beta1 * sin_delta * cos_phi * inv_t_b8a82)
+                - sin_beta1 * cos_delta * t_93f5c * cos_phi)
+        + phi_d_sq * (sin_delta * cos_phi - cos_beta1 * sin_phi * cos_delta);
     let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
         + cos_beta1 * sin_delta * t_93f5c;
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
@@ -3926,23 +3801,27 @@ pub fn motion_global_reactions(
     let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
         - sin_beta1 * sin_delta * t_93f5c;
     let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1 * phi_d * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_5e13f = sin_beta1 * phi_d * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        + sin_beta1
+            * (phi_d * cos_delta * cos_phi
+                - t_63466 * sin_delta * sin_phi * inv_t_b8a82);
+    let t_5e13f = sin_beta1
+            * (phi_d * sin_phi * cos_delta
+                + t_63466 * sin_delta * cos_phi * inv_t_b8a82)
         - cos_beta1 * cos_delta * t_93f5c * cos_phi;
     let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
         - sin_beta1 * cos_t_24c23 * t_93f5c;
     let sin_phi_b = phi_b.sin();
     let t_96d1d = sin_beta1
-            * (cos_beta1 * sin_delta * t_e6321
-                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
-            * cos_delta
-        + (-(sin_beta1 * sin_delta * t_e6321)
-                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
+            * ((t_e6321
+                            * (cos_beta1 * sin_delta
+                                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * inv_t_b8a82))
+                    * cos_delta
+                - sin_phi * sin_delta_sq * cos_phi * inv_t_b8a82 * t_e6321)
+        + (-(sin_beta1
+                    * t_e6321
+                    * (sin_delta + cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82)))
             * cos_beta1
-            * cos_delta
-        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * inv_t_b8a82 * t_e6321;
+            * cos_delta;
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
@@ -3950,77 +3829,68 @@ pub fn motion_global_reactions(
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
     let t_b582f = t_69026 * t_cf7f9
-        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321
-        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
+        + cos_phi
+            * (cos_delta_sq * sin_beta1_sq * sin_phi_sq * inv_t_b8a82 * t_e6321
+                - sin_beta1 * cos_delta * t_c6c2f);
     let t_f9f94 = sin_phi
-            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
-                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82 * t_e6321)
-        + (cos_beta1 * sin_phi * cos_delta * t_e6321
-                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321)
+            * (-(t_e6321
+                    * (cos_beta1 * cos_delta * cos_phi
+                        + cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82)))
+        + (t_e6321
+                    * (cos_beta1 * sin_phi * cos_delta
+                        + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82))
             * cos_phi;
-    let t_22e93 = t_5dec9 * cos_beta1 * sin_delta
-        + sin_beta1 * t_72833 * cos_delta * inv_t_b8a82
-        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
-        - sin_beta1 * sin_delta * t_93f5c_sq
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
+    let t_22e93 = sin_beta1
+            * (cos_delta * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (t_5dec9 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
     let t_45379 = -(theta_d * sin_phi_b * sin_theta * cos_phi_b);
     let t_62b51 = -(theta_d * cos_theta * sin_phi_b * cos_phi_b);
-    let t_6dcaa = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
-        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
-        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
-        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
-        + sin_beta1 * t_72833 * sin_delta * cos_phi * inv_t_b8a82
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
-        - t_5dec9 * cos_beta1 * cos_delta * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_72341 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
-        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * cos_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
-        - cos_beta1 * t_72833 * sin_delta * inv_t_b8a82
-        - sin_beta1 * t_5dec9 * cos_delta;
-    let t_76dcc = t_5dec9 * cos_beta1 * cos_t_24c23
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        - sin_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
-        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
+    let t_6dcaa = phi_d
+            * sin_phi
+            * (2.0 * cos_beta1 * cos_delta * t_93f5c
+                - 2.0 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82)
+        + cos_phi
+            * (sin_beta1
+                    * (cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq)
+                        + sin_delta * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898))
+                + cos_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_5dec9 * cos_delta));
+    let t_72341 = cos_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_5dec9 * cos_delta);
+    let t_76dcc = sin_beta1
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                - cos_t_24c23 * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + cos_beta1 * (t_5dec9 * cos_t_24c23 - 2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82);
     let cos_phi_b_sq = cos_phi_b.powi(2);
     let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_ab832 = cos_beta1 * t_72833 * cos_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
-        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_5dec9 * sin_delta
-        - cos_beta1 * sin_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_ab832 = cos_beta1
+            * (cos_delta * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        - sin_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + t_5dec9 * sin_delta);
     let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
     let t_ad515 = cos_theta * sin_phi_b;
     let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
-    let t_bbab5 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
-        - cos_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * t_5dec9 * cos_t_24c23;
+    let t_bbab5 = cos_beta1
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82 - t_5dec9 * cos_t_24c23);
     let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
     let t_d864d = -(cos_theta * sin_phi_b * sin_t_24c23);
-    let t_d997e = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
-        + t_5dec9 * cos_beta1 * sin_phi * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
-        - sin_beta1 * t_72833 * sin_delta * sin_phi * inv_t_b8a82
-        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
-        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
-    let t_dbe6f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
-        + t_5dec9 * cos_beta1 * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
-        - sin_beta1 * cos_delta * t_93f5c_sq
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_72833 * sin_delta * inv_t_b8a82;
+    let t_d997e = phi_d
+            * cos_phi
+            * (2.0 * cos_beta1 * cos_delta * t_93f5c
+                - 2.0 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82)
+        + sin_phi
+            * (sin_beta1
+                    * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                        - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq))
+                + cos_beta1 * (t_5dec9 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82));
+    let t_dbe6f = sin_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (t_5dec9 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
     let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
     let t_16ab9 = if cv_exact > 0.0 {
@@ -4035,18 +3905,14 @@ pub fn motion_global_reactions(
     let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
     let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
     let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
-    let t_47912 = t_434cb * cos_beta1 * cos_delta
-        + t_63466 * sin_delta_sq * inv_t_b8a82
-        + t_21661 * sin_beta1 * cos_delta;
-    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_47912 = cos_delta * (t_434cb * cos_beta1 + t_21661 * sin_beta1)
+        + t_63466 * sin_delta_sq * inv_t_b8a82;
+    let t_56769 = cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
     let t_80fe4 = cos_beta1 * t_96d1d
-        + t_3c0af * sin_beta1 * sin_delta
-        - sin_beta1 * sin_delta * cos_delta * t_e6321;
+        + sin_beta1 * sin_delta * (t_3c0af - cos_delta * t_e6321);
     let t_821b2 = t_69026.powi(2) + t_3f00e * sin_beta1 * cos_delta;
-    let t_965d8 = t_3c0af * cos_beta1 * sin_delta
-        - sin_beta1 * t_96d1d
-        - cos_beta1 * sin_delta * cos_delta * t_e6321;
+    let t_965d8 = cos_beta1 * sin_delta * (t_3c0af - cos_delta * t_e6321)
+        - sin_beta1 * t_96d1d;
     let t_ae1e6 = cos_phi * t_bd5ba
         + sin_beta1 * t_69026 * sin_phi * cos_delta
         - t_3f00e * sin_delta;
@@ -4054,137 +3920,113 @@ pub fn motion_global_reactions(
     let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
     let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
     let t_d1c18 = sin_phi * t_bd5ba
-        + t_3f00e * cos_beta1 * cos_delta
-        - sin_beta1 * t_69026 * cos_delta * cos_phi;
+        + cos_delta * (t_3f00e * cos_beta1 - sin_beta1 * t_69026 * cos_phi);
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_e38a7 = t_69026 * t_b1141
-        - t_2d953 * sin_beta1 * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
+        - sin_beta1
+            * (t_2d953 * cos_delta * cos_phi
+                + t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82);
     let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
     let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
     let t_12024 = -(t_3ef71 * inv_Mos * cos_theta * sin_phi_b * p.barrel_unbalance);
-    let t_456da = -(inv_Mos
-        * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
-        * p.barrel_unbalance);
+    let t_456da = -(inv_Mos * (sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30)) * p.barrel_unbalance);
     let t_8471d = t_07d6f * t_b1141
-        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
-        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
-        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
+        + sin_beta1
+            * (cos_phi
+                    * (t_63466 * (t_2d953 * sin_delta * inv_t_b8a82 - phi_d * cos_delta_sq * inv_t_b8a82)
+                        - t_72341 * cos_delta)
+                + sin_phi
+                    * (cos_delta * (t_2d953 * phi_d + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
+                        + cos_delta_sq * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)))
         + t_69026 * t_dbe6f
-        - sin_beta1 * t_72341 * cos_delta * cos_phi
-        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_72833 * cos_delta_sq * sin_phi * inv_t_b8a82
-        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
-        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
+        - cos_beta1
+            * t_93f5c
+            * (t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82
+                + t_2d953 * cos_delta * cos_phi);
     let t_932de = t_3ef71 * inv_Mos * sin_theta * cos_phi_b * p.barrel_unbalance;
     let t_b0ec6 = -(t_3ef71 * inv_Mos * cos_theta * cos_phi_b * p.barrel_unbalance);
     let t_c1365 = t_3ef71 * inv_Mos * sin_phi_b * sin_theta * p.barrel_unbalance;
-    let t_ccc4f = t_22e93 * sin_beta1 * cos_delta
-        + t_21661 * cos_beta1 * cos_delta * t_93f5c
+    let t_ccc4f = cos_delta
+            * (sin_beta1 * (t_22e93 - t_434cb * t_93f5c)
+                + cos_beta1 * (t_21661 * t_93f5c + t_ab832)
+                + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
         + t_72833 * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * cos_delta * t_ab832
-        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
-        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
-        - t_434cb * sin_beta1 * cos_delta * t_93f5c
-        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+        - t_63466
+            * (sin_delta * (t_434cb * cos_beta1 * inv_t_b8a82 + t_21661 * sin_beta1 * inv_t_b8a82)
+                + inv_t_b8a82_sq * t_6f898 * sin_delta_sq);
     let t_d505b = t_6dcaa * sin_phi
         + cos_phi * t_d997e
-        + phi_d * t_5e13f * cos_phi
-        - phi_d * t_5ab77 * sin_phi;
-    let t_e94bb = cos_beta1 * t_dbe6f
-        - t_2d953 * cos_beta1 * t_93f5c
-        - sin_beta1 * t_72341
-        - sin_beta1 * t_93f5c * t_b1141;
-    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82;
-    let t_08519 = sin_beta1 * t_69026 * cos_delta * t_f9f94
-        + t_3b6cd * sin_beta1 * sin_phi * cos_delta
-        - sin_beta1 * cos_delta * cos_phi * t_ea6df;
+        + phi_d * (t_5e13f * cos_phi - t_5ab77 * sin_phi);
+    let t_e94bb = cos_beta1 * (t_dbe6f - t_2d953 * t_93f5c)
+        - sin_beta1 * (t_72341 + t_93f5c * t_b1141);
+    let t_03c80 = t_08f12 * (sin_beta1 * cos_t_24c23 * sin_phi_b - sin_t_24c23 * sin_theta * cos_phi_b)
+        + cos_beta1
+            * (sin_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+                - cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82);
+    let t_08519 = sin_beta1
+            * cos_delta
+            * (t_69026 * t_f9f94 + t_3b6cd * sin_phi - cos_phi * t_ea6df);
     let t_09714 = cos_delta_sq * sin_beta1_sq * t_f9f94
         + cos_beta1 * cos_delta * t_ea6df
         - t_3b6cd * sin_delta;
-    let t_0a61a = cos_beta1 * sin_delta * t_965d8
-        + sin_beta1 * sin_delta * t_80fe4
+    let t_0a61a = sin_delta * (cos_beta1 * t_965d8 + sin_beta1 * t_80fe4)
         + t_371af * cos_delta;
     let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
-    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1
-            * cos_t_24c23
-            * sin_phi_b
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * inv_t_b8a82
-            * t_e6321
+    let t_24e5c = cos_t_24c23
+            * (sin_beta1
+                    * sin_phi_b
+                    * (t_16ab9 + sin_phi * sin_theta * cos_phi * inv_t_b8a82 * t_e6321)
+                - cos_beta1 * cos_phi_b * t_e6321)
         + t_d864d
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
-        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82 * t_e6321
-        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b;
+        - sin_t_24c23
+            * cos_phi_b
+            * (sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                + t_16ab9 * sin_theta);
     let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
     let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_3fde0 = cos_beta1 * cos_delta * t_d1c18
-        + sin_beta1 * t_821b2 * cos_delta
+    let t_3fde0 = cos_delta * (cos_beta1 * t_d1c18 + sin_beta1 * t_821b2)
         - sin_delta * t_ae1e6;
     let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
-    let t_50c78 = sin_beta1 * t_726e8 * cos_delta * cos_phi
-        + cos_beta1 * sin_delta * t_c0f6a
-        - sin_phi * t_e38a7
-        - cos_beta1 * sin_delta * cos_delta * t_93f5c
-        - cos_beta1 * cos_delta * t_ceee7
-        - t_47912 * sin_beta1;
+    let t_50c78 = sin_beta1 * (t_726e8 * cos_delta * cos_phi - t_47912)
+        + cos_beta1 * (sin_delta * (t_c0f6a - cos_delta * t_93f5c) - cos_delta * t_ceee7)
+        - sin_phi * t_e38a7;
     let t_533ce = t_3b6cd * cos_phi + sin_phi * t_ea6df;
-    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
-        - sin_t_24c23 * inv_t_b8a82 * t_bd797 * cos_beta1_sq
-        - t_56769 * cos_beta1 * cos_t_24c23 * inv_t_b8a82;
+    let t_5662f = -(cos_beta1
+            * (t_16a23 * sin_beta1 * sin_t_24c23 * inv_t_b8a82
+                + t_56769 * cos_t_24c23 * inv_t_b8a82))
+        - sin_t_24c23 * inv_t_b8a82 * t_bd797 * cos_beta1_sq;
     let t_654d8 = cos_beta1 * t_80fe4 - sin_beta1 * t_965d8;
-    let t_66b63 = sin_beta1 * sin_phi * cos_delta * t_ae1e6
-        + t_69026 * t_821b2
-        - sin_beta1 * cos_delta * cos_phi * t_d1c18;
-    let t_71f44 = sin_beta1 * t_80fe4 * cos_delta
-        + cos_beta1 * cos_delta * t_965d8
+    let t_66b63 = sin_beta1 * cos_delta * (sin_phi * t_ae1e6 - cos_phi * t_d1c18)
+        + t_69026 * t_821b2;
+    let t_71f44 = cos_delta * (sin_beta1 * t_80fe4 + cos_beta1 * t_965d8)
         - t_371af * sin_delta;
-    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
+    let t_a0bbf = t_16ab9 * (cos_theta * sin_t_24c23 * cos_phi_b - cos_beta1 * cos_t_24c23 * sin_phi_b)
         + sin_beta1
-            * cos_beta1
-            * sin_t_24c23
-            * sin_phi
-            * cos_phi_b
-            * cos_phi
-            * inv_t_b8a82
             * t_e6321
-        + t_b4edf
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1
-            * cos_t_24c23
-            * cos_theta
-            * sin_phi_b
-            * sin_phi
-            * cos_phi
-            * inv_t_b8a82
-            * t_e6321
-        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
-    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
-        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+            * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82
+                - cos_t_24c23 * (cos_theta * sin_phi_b * sin_phi * cos_phi * inv_t_b8a82 + cos_phi_b))
+        + t_b4edf;
+    let t_b15f3 = t_08f12
+            * (sin_phi_b * sin_t_24c23
+                + cos_t_24c23 * cos_phi_b * (cos_beta1 * cos_theta + sin_beta1 * sin_theta));
     let t_b9ea9 = t_ae1e6 * cos_phi + sin_phi * t_d1c18;
     let t_c00f7 = t_16a23
-            * (cos_beta1 * cos_t_24c23 * t_e6321
-                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321)
-        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                - sin_beta1 * cos_t_24c23 * t_e6321)
+            * (t_e6321
+                    * (cos_beta1 * cos_t_24c23
+                        + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82))
+        + (sin_beta1
+                    * t_e6321
+                    * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 - cos_t_24c23))
             * t_bd797
         + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
     let t_d28ae = t_ad515 + t_16ab9 * sin_theta * cos_phi_b;
     let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
-    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82 * cos_beta1_sq
-        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_d6ac3 = sin_phi_b
+            * sin_t_24c23
+            * (sin_theta * inv_t_b8a82 * cos_beta1_sq
+                - sin_beta1 * cos_beta1 * cos_theta * inv_t_b8a82)
+        + t_08f12 * cos_t_24c23 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
     let t_ddce7 = t_03c3c + t_066cc + t_438eb;
     let t_e0cea = t_03c3c + t_438eb + t_bdc7d;
     let t_ecda2 = p.Iim113 * t_c0f6a + t_47912 * p.Iim133;
@@ -4192,113 +4034,93 @@ pub fn motion_global_reactions(
         + t_01351 * t_16a23
         - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
     let t_f8aff = t_47912 * p.Iim113 + p.Iim111 * t_c0f6a;
-    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
-        + cos_theta
-            * sin_phi_b
-            * sin_beta1_sq
+    let t_ff47e = cos_t_24c23
+            * (t_16ab9 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta)
+                + sin_phi_b
+                    * (cos_beta1 * cos_theta * (t_e6321 - 1.0)
+                        + sin_beta1 * sin_theta * (t_e6321 - 1.0)))
+        + sin_phi_b
             * sin_t_24c23
             * sin_phi
             * cos_phi
-            * inv_t_b8a82
             * t_e6321
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1
-            * cos_beta1
-            * sin_phi_b
-            * sin_t_24c23
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * inv_t_b8a82
-            * t_e6321
-        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+            * (cos_theta * sin_beta1_sq * inv_t_b8a82
+                - sin_beta1 * cos_beta1 * sin_theta * inv_t_b8a82);
     let t_34a92_sq = t_34a92.powi(2);
-    let t_3f9d2 = sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
+    let t_3f9d2 = t_63466
+            * sin_delta
+            * (sin_beta1 * t_726e8 * cos_phi * inv_t_b8a82
+                - cos_beta1 * inv_t_b8a82 * t_ceee7)
+        + cos_delta
+            * (cos_beta1 * (t_d505b - t_726e8 * t_93f5c * cos_phi)
+                + sin_beta1
+                    * (phi_d * t_726e8 * sin_phi
+                        - t_93f5c * t_ceee7
+                        - t_11809 * cos_phi))
         + phi_d * cos_phi * t_e38a7
-        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
-        + cos_beta1 * cos_delta * t_d505b
-        + t_8471d * sin_phi
-        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
-        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
-        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
-        - t_11809 * sin_beta1 * cos_delta * cos_phi;
-    let t_410d4 = sin_beta1 * cos_delta * t_d505b
+        + t_8471d * sin_phi;
+    let t_410d4 = sin_beta1 * (cos_delta * t_d505b - t_63466 * sin_delta * inv_t_b8a82 * t_ceee7)
         + t_11809 * t_69026
         + cos_beta1 * cos_delta * t_93f5c * t_ceee7
-        + t_07d6f * t_726e8
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
+        + t_07d6f * t_726e8;
     let t_7470f = inv_Mos
-        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
-            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
-            - sin_theta * cos_phi_b * t_e2edd
-            - sin_phi_b * sin_theta * t_c3f30)
+        * (t_16ab9 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+            - sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30))
         * p.barrel_unbalance;
     let t_74e44 = sin_beta1
         * (t_47912 * cos_beta1
-            + sin_beta1 * sin_delta * t_c0f6a
-            - sin_beta1 * cos_delta * t_ceee7
-            - t_69026 * t_726e8
-            - sin_beta1 * sin_delta * cos_delta * t_93f5c)
+            + sin_beta1 * (sin_delta * (t_c0f6a - cos_delta * t_93f5c) - cos_delta * t_ceee7)
+            - t_69026 * t_726e8)
         * cos_delta;
-    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
+    let t_83733 = (t_08f12 * (cos_theta * sin_t_24c23 * cos_phi_b - cos_beta1 * cos_t_24c23 * sin_phi_b)
             + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
             - sin_t_24c23 * cos_phi_b * inv_t_b8a82 * cos_beta1_sq)
         * sin_phi_b
         * sin_theta;
-    let t_99576 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
-        + t_11809 * sin_beta1 * sin_phi * cos_delta
-        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+    let t_99576 = cos_delta
+            * (sin_beta1 * phi_d * t_726e8 * cos_phi
+                - t_63466 * inv_t_b8a82 * t_ceee7)
+        + sin_phi
+            * (sin_beta1 * (t_11809 * cos_delta - t_63466 * t_726e8 * sin_delta * inv_t_b8a82)
+                + cos_beta1 * t_726e8 * cos_delta * t_93f5c
+                - phi_d * t_e38a7)
         + t_8471d * cos_phi
-        - sin_delta * t_d505b
-        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
-        - phi_d * sin_phi * t_e38a7
-        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7;
-    let t_cd9d8 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
-        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
-        + cos_beta1 * t_ccc4f
-        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + sin_beta1 * sin_delta * t_e94bb
-        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        - sin_beta1 * t_5dec9 * sin_delta * cos_delta
-        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
-        - t_47912 * sin_beta1 * t_93f5c;
-    let t_ebceb = cos_beta1 * sin_delta * t_e94bb
-        + sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
-        - t_5dec9 * cos_beta1 * sin_delta * cos_delta
-        - sin_beta1 * t_ccc4f
-        - t_47912 * cos_beta1 * t_93f5c
-        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
-        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
-    let t_f3eda = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        - sin_delta * t_d505b;
+    let t_cd9d8 = cos_beta1 * (sin_delta * (t_93f5c * t_c0f6a - cos_delta * t_93f5c_sq) + t_ccc4f)
+        + sin_beta1
+            * (t_63466
+                    * (cos_delta * inv_t_b8a82 * t_c0f6a
+                        + t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
+                + sin_delta * (t_e94bb - t_5dec9 * cos_delta)
+                - t_47912 * t_93f5c);
+    let t_ebceb = cos_beta1
+            * (sin_delta * (t_e94bb - t_5dec9 * cos_delta)
+                + t_63466
+                    * (t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82)
+                        + cos_delta * inv_t_b8a82 * t_c0f6a)
+                - t_47912 * t_93f5c)
+        + sin_beta1 * (sin_delta * (cos_delta * t_93f5c_sq - t_93f5c * t_c0f6a) - t_ccc4f);
+    let t_f3eda = t_63466 * sin_delta * (2.0 * cos_delta * t_93f5c * inv_t_b8a82 - inv_t_b8a82 * t_c0f6a)
         + cos_delta * t_e94bb
-        + t_5dec9 * sin_delta_sq
-        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
-    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
-        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
+        + t_5dec9 * sin_delta_sq;
+    let t_005c6 = sin_t_24c23
+            * (cos_phi_b * (t_34a92 * cos_theta - t_63466 * cos_beta1 * inv_t_b8a82)
+                - theta_d * sin_phi_b * sin_theta)
+        + cos_t_24c23
+            * (sin_phi_b * (t_63466 * cos_theta * inv_t_b8a82 - t_34a92 * cos_beta1)
+                - sin_beta1 * t_93f5c * cos_phi_b);
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
     let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
         - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
     let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
     let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
-        + t_30bfb * cos_beta1 * cos_t_24c23
-        + sin_beta1 * cos_t_24c23 * t_d28ae;
+        + cos_t_24c23 * (t_30bfb * cos_beta1 + sin_beta1 * t_d28ae);
     let t_3358d = (sin_beta1 * t_726e8 * sin_phi * cos_delta
                 + cos_phi * t_e38a7
                 - sin_delta * t_ceee7)
             * cos_phi
-        + (cos_beta1 * cos_delta * t_ceee7
-                + sin_phi * t_e38a7
-                - sin_beta1 * t_726e8 * cos_delta * cos_phi)
+        + (cos_delta * (cos_beta1 * t_ceee7 - sin_beta1 * t_726e8 * cos_phi)
+                + sin_phi * t_e38a7)
             * sin_phi;
     let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
     let t_5d3d8 = t_0a61a * p.Iim113 + t_654d8 * p.Iim133;
@@ -4309,400 +4131,351 @@ pub fn motion_global_reactions(
         + t_74e44
         - sin_delta
             * (t_93f5c * sin_delta_sq
-                + cos_delta * t_c0f6a
+                + cos_delta * (t_c0f6a - sin_beta1 * t_726e8 * sin_phi)
                 + sin_delta * t_ceee7
-                - cos_phi * t_e38a7
-                - sin_beta1 * t_726e8 * sin_phi * cos_delta);
-    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
-        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
-        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
-    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+                - cos_phi * t_e38a7);
+    let t_76ad6 = sin_t_24c23
+            * (cos_phi_b * (sin_beta1 * t_63466 * inv_t_b8a82 - t_34a92 * sin_theta)
+                - theta_d * cos_theta * sin_phi_b)
+        + cos_t_24c23
+            * (sin_phi_b * (t_34a92 * sin_beta1 - t_63466 * sin_theta * inv_t_b8a82)
+                - cos_beta1 * t_93f5c * cos_phi_b);
+    let t_97769 = cos_t_24c23
+            * (sin_phi_b
+                    * (t_93f5c * (cos_beta1 * cos_theta + sin_beta1 * sin_theta)
+                        - theta_d * (sin_beta1 * sin_theta + cos_beta1 * cos_theta))
+                + t_34a92 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta))
+        + t_63466
+            * sin_phi_b
+            * sin_t_24c23
+            * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82);
     let t_affdb = t_654d8 * p.Iim113 + t_0a61a * p.Iim111;
-    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
-        + sin_phi_b * sin_theta * t_a0bbf
+    let t_b8966 = sin_phi_b * (t_24e5c * cos_theta + sin_theta * t_a0bbf)
         + cos_phi_b * t_ff47e;
     let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
-        + t_30bfb * cos_theta * cos_phi_b
+    let t_e3b03 = cos_phi_b * (sin_theta * t_d28ae + t_30bfb * cos_theta)
         + t_16ab9 * sin_phi_b_sq;
     let t_f42f9 = if cv_exact > 0.0 {
-        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        let t_51c89 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1 * (t_5dec9 * cos_t_24c23 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
+        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        let t_850d1 = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
             - t_51c89 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
         t_0a063 + t_850d1 * inv_t_a6fc5
     } else {
         0.0
     };
-    let t_1eca1 = cos_beta1 * sin_delta * t_ebceb
-        + sin_beta1 * sin_delta * t_cd9d8
+    let t_1eca1 = sin_delta * (cos_beta1 * t_ebceb + sin_beta1 * t_cd9d8)
         + cos_delta * t_f3eda;
-    let t_94c8e = cos_beta1 * cos_delta * t_ebceb
-        + sin_beta1 * cos_delta * t_cd9d8
+    let t_94c8e = cos_delta * (cos_beta1 * t_ebceb + sin_beta1 * t_cd9d8)
         - sin_delta * t_f3eda;
     let t_d3fee = cos_beta1 * t_cd9d8 - sin_beta1 * t_ebceb;
-    let t_0259b = sin_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
-        + t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
-        + sin_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
-        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
-        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
-        - t_5dec9 * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        - cos_t_24c23 * t_72833 * sin_phi_b * sin_theta * inv_t_b8a82
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        - sin_t_24c23 * sin_theta * cos_phi_b * t_f42f9;
-    let t_346c0 = (sin_theta * cos_phi_b * t_e0cea - t_4cf00 * cos_theta * cos_phi_b) * cos_phi_b
-        + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_e0cea)
-        + cos_theta * sin_phi_b * (t_932de - t_4cf00 * sin_phi_b);
+    let t_0259b = cos_t_24c23
+            * (sin_phi_b
+                    * (sin_beta1 * t_f42f9
+                        + t_63466 * (inv_t_b8a82_sq * t_6f898 * sin_theta - 2.0 * theta_d * cos_theta * inv_t_b8a82)
+                        + 2.0 * t_34a92 * cos_beta1 * t_93f5c
+                        - t_72833 * sin_theta * inv_t_b8a82)
+                + cos_phi_b
+                    * (sin_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
+                        - t_5dec9 * cos_beta1
+                        - 2.0 * t_34a92 * t_63466 * sin_theta * inv_t_b8a82))
+        + sin_t_24c23
+            * (cos_phi_b
+                    * (sin_beta1 * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                        + 2.0 * t_63466 * cos_beta1 * t_93f5c * inv_t_b8a82
+                        - 2.0 * theta_d * t_34a92 * cos_theta
+                        - sin_theta * t_f42f9)
+                + sin_phi_b
+                    * (sin_theta * (t_34a92_sq + t_63466_sq * inv_t_b8a82_sq + theta_d_sq)
+                        - 2.0 * t_34a92 * sin_beta1 * t_63466 * inv_t_b8a82));
+    let t_346c0 = (cos_phi_b * (sin_theta * t_e0cea - t_4cf00 * cos_theta)) * cos_phi_b
+        + sin_phi_b
+            * (sin_theta * (t_b0ec6 + sin_phi_b * t_e0cea)
+                + cos_theta * (t_932de - t_4cf00 * sin_phi_b));
     let t_359e9 = t_16a23 * t_76dcc
         + t_005c6 * t_01351
-        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
+        + t_56769
+            * (cos_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+                + t_63466_sq * inv_t_b8a82_sq * sin_t_24c23)
         + t_687c4 * t_76ad6
         + t_bbab5 * t_bd797
-        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
-        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82
-        - t_56769 * cos_t_24c23 * t_72833 * inv_t_b8a82;
-    let t_381bd = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + cos_theta * sin_t_24c23 * cos_phi_b * t_f42f9
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
-        + cos_t_24c23 * t_72833 * cos_theta * sin_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        - cos_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
-        - sin_beta1 * t_5dec9 * cos_t_24c23 * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
-        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23;
+        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
+    let t_381bd = sin_t_24c23
+            * (cos_phi_b
+                    * (t_63466 * (2.0 * sin_beta1 * t_93f5c * inv_t_b8a82 + inv_t_b8a82_sq * cos_beta1 * t_6f898)
+                        + cos_theta * t_f42f9
+                        - 2.0 * theta_d * t_34a92 * sin_theta
+                        - cos_beta1 * t_72833 * inv_t_b8a82)
+                + sin_phi_b
+                    * (2.0 * t_34a92 * t_63466 * cos_beta1 * inv_t_b8a82
+                        - cos_theta * (t_63466_sq * inv_t_b8a82_sq + theta_d_sq + t_34a92_sq)))
+        + cos_t_24c23
+            * (sin_phi_b
+                    * (2.0 * t_34a92 * sin_beta1 * t_93f5c
+                        + t_72833 * cos_theta * inv_t_b8a82
+                        - t_63466 * (2.0 * theta_d * sin_theta * inv_t_b8a82 + inv_t_b8a82_sq * t_6f898 * cos_theta)
+                        - cos_beta1 * t_f42f9)
+                + cos_phi_b
+                    * (2.0 * t_34a92 * t_63466 * cos_theta * inv_t_b8a82
+                        - cos_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
+                        - sin_beta1 * t_5dec9));
     let t_3c3a5 = t_5662f * cos_theta * sin_phi_b
         + t_086b4 * cos_beta1 * cos_t_24c23
         + t_b15f3 * t_bd797;
-    let t_3c7d1 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
-        + cos_theta * cos_phi_b * t_c3f30 * t_f42f9
-        - cos_theta * sin_phi_b * t_e2edd * t_f42f9
-        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
-        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
-        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
-        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
-    let t_435e2 = cos_theta * cos_phi_b * t_f42f9
-        - theta_d_sq * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b;
+    let t_3c7d1 = theta_d
+            * t_34a92
+            * sin_theta
+            * (2.0 * sin_phi_b * t_e2edd - 2.0 * cos_phi_b * t_c3f30)
+        + cos_theta
+            * (cos_phi_b * (t_c3f30 * t_f42f9 - t_e2edd * (t_34a92_sq + theta_d_sq))
+                - sin_phi_b * (t_e2edd * t_f42f9 + t_c3f30 * (theta_d_sq + t_34a92_sq)));
+    let t_435e2 = cos_theta * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq))
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b;
     let t_475f5 = t_5662f * sin_phi_b * sin_theta
         + t_16a23 * t_b15f3
         + t_086b4 * sin_beta1 * cos_t_24c23;
     let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
-    let t_61335 = sin_theta * cos_phi_b * (t_12024 - cos_phi_b * t_ddce7)
-        + (t_29ea4 * cos_phi_b + t_c1365) * cos_theta * cos_phi_b
-        - sin_phi_b * (sin_phi_b * sin_theta * t_ddce7 - t_29ea4 * cos_theta * sin_phi_b);
+    let t_61335 = cos_phi_b
+            * (sin_theta * (t_12024 - cos_phi_b * t_ddce7)
+                + (t_29ea4 * cos_phi_b + t_c1365) * cos_theta)
+        - sin_phi_b * (sin_phi_b * (sin_theta * t_ddce7 - t_29ea4 * cos_theta));
     let t_639d0 = t_97769 * cos_phi_b
-        + cos_theta * t_76ad6 * sin_phi_b
-        + t_005c6 * sin_phi_b * sin_theta;
+        + sin_phi_b * (cos_theta * t_76ad6 + t_005c6 * sin_theta);
     let t_642c9 = t_274bc * t_56769 + cos_phi_b * t_c00f7 - sin_t_24c23 * t_b8966;
     let t_6614c = sin_phi_b_sq + t_08643 * cos_phi_b;
     let t_7dcce = t_34a92 * sin_phi_b_sq
-        + t_04e05 * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_dce6b;
-    let t_80a65 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
-        + sin_theta * cos_phi_b * t_c3f30 * t_f42f9
-        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
-        - sin_phi_b * sin_theta * t_e2edd * t_f42f9
-        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
-        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
+        + cos_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
+    let t_80a65 = sin_theta
+            * (cos_phi_b * (t_c3f30 * t_f42f9 - t_e2edd * (theta_d_sq + t_34a92_sq))
+                - sin_phi_b * (t_c3f30 * (theta_d_sq + t_34a92_sq) + t_e2edd * t_f42f9))
+        + theta_d
+            * t_34a92
+            * cos_theta
+            * (2.0 * cos_phi_b * t_c3f30 - 2.0 * sin_phi_b * t_e2edd);
     let t_86a5d = sin_beta1 * cos_t_24c23 * t_b8966
         + t_16a23 * t_274bc
         + sin_phi_b * sin_theta * t_c00f7;
-    let t_88450 = cos_theta * t_e3b03
-        + t_08643 * sin_phi_b * sin_theta
-        - sin_phi_b * sin_theta * cos_phi_b;
+    let t_88450 = cos_theta * t_e3b03 + sin_phi_b * sin_theta * (t_08643 - cos_phi_b);
     let t_8a238 = t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23;
-    let t_9afb9 = (t_c1365 + t_4cf00 * cos_phi_b) * cos_theta * cos_phi_b
-        + sin_theta * cos_phi_b * (t_12024 - cos_phi_b * t_e0cea)
-        - sin_phi_b * (sin_phi_b * sin_theta * t_e0cea - t_4cf00 * cos_theta * sin_phi_b);
-    let t_9e9d7 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        + sin_beta1 * t_5dec9 * cos_t_24c23 * sin_phi_b * sin_theta
-        + t_5dec9 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        + sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b * t_f42f9
-        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
-        + cos_beta1 * t_72833 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
-        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b * t_f42f9
-        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
-        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_72833 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_9afb9 = cos_phi_b
+            * ((t_c1365 + t_4cf00 * cos_phi_b) * cos_theta
+                + sin_theta * (t_12024 - cos_phi_b * t_e0cea))
+        - sin_phi_b * (sin_phi_b * (sin_theta * t_e0cea - t_4cf00 * cos_theta));
+    let t_9e9d7 = sin_phi_b
+            * (cos_t_24c23
+                    * (sin_beta1
+                            * (cos_theta
+                                    * (2.0 * theta_d * t_93f5c
+                                        - t_93f5c_sq
+                                        - theta_d_sq
+                                        - t_34a92_sq
+                                        - t_63466_sq * inv_t_b8a82_sq)
+                                + t_5dec9 * sin_theta)
+                        + cos_beta1
+                            * (sin_theta
+                                    * (t_63466_sq * inv_t_b8a82_sq
+                                        + theta_d_sq
+                                        + t_34a92_sq
+                                        + t_93f5c_sq
+                                        - 2.0 * theta_d * t_93f5c)
+                                + t_5dec9 * cos_theta))
+                + sin_t_24c23
+                    * (t_63466
+                            * (cos_beta1
+                                    * (cos_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)
+                                        - inv_t_b8a82_sq * t_6f898 * sin_theta)
+                                + sin_beta1
+                                    * (inv_t_b8a82_sq * t_6f898 * cos_theta
+                                        + sin_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)))
+                        + t_72833 * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82)))
+        + cos_phi_b
+            * (t_34a92
+                    * (t_63466
+                            * sin_t_24c23
+                            * (2.0 * cos_beta1 * sin_theta * inv_t_b8a82
+                                - 2.0 * sin_beta1 * cos_theta * inv_t_b8a82)
+                        + cos_t_24c23
+                            * (t_93f5c * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)
+                                - theta_d * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)))
+                + cos_t_24c23 * t_f42f9 * (sin_beta1 * cos_theta - cos_beta1 * sin_theta));
     let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
-        + cos_beta1 * cos_t_24c23 * t_dce6b
-        + t_04e05 * sin_beta1 * cos_t_24c23;
-    let t_b681d = t_08643 * cos_theta * sin_phi_b
-        - sin_theta * t_e3b03
-        - cos_theta * sin_phi_b * cos_phi_b;
+        + cos_t_24c23 * (cos_beta1 * t_dce6b + t_04e05 * sin_beta1);
+    let t_b681d = cos_theta * sin_phi_b * (t_08643 - cos_phi_b) - sin_theta * t_e3b03;
     let t_d2301 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
-        + sin_theta * cos_phi_b * t_f42f9
-        - theta_d_sq * sin_phi_b * sin_theta
-        - t_34a92_sq * sin_phi_b * sin_theta;
-    let t_f646f = (sin_theta * cos_phi_b * t_ddce7 - t_29ea4 * cos_theta * cos_phi_b) * cos_phi_b
-        + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_ddce7)
-        + cos_theta * sin_phi_b * (t_932de - t_29ea4 * sin_phi_b);
+        + sin_theta * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq));
+    let t_f646f = (cos_phi_b * (sin_theta * t_ddce7 - t_29ea4 * cos_theta)) * cos_phi_b
+        + sin_phi_b
+            * (sin_theta * (t_b0ec6 + sin_phi_b * t_ddce7)
+                + cos_theta * (t_932de - t_29ea4 * sin_phi_b));
     let t_feaf0 = t_274bc * t_bd797
         + cos_theta * sin_phi_b * t_c00f7
         + cos_beta1 * cos_t_24c23 * t_b8966;
     let t_10160 = p.Ic13
-            * (sin_beta1 * sin_phi * cos_delta * t_99576
-                + t_410d4 * t_69026
-                - t_3f9d2 * sin_beta1 * cos_delta * cos_phi)
-        + p.Ic12 * t_ceee7 * t_e38a7
-        - p.Ic11 * t_ceee7 * t_e38a7;
-    let t_27bfa = t_1eca1 * p.Iim213
-        + p.Iim233 * t_d3fee
-        + t_19d76 * sin_delta * t_93f5c
-        - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
-    let t_2c7c6 = p.Ic11 * (t_3f9d2 * sin_phi + t_99576 * cos_phi)
-        + p.Ic13 * t_726e8 * t_ceee7
-        - p.Ic12 * t_726e8 * t_ceee7;
-    let t_31e5c = p.Ic11 * t_726e8 * t_e38a7
+            * (sin_beta1 * cos_delta * (sin_phi * t_99576 - t_3f9d2 * cos_phi)
+                + t_410d4 * t_69026)
+        + t_ceee7 * t_e38a7 * (p.Ic12 - p.Ic11);
+    let t_27bfa = sin_delta * t_93f5c * (t_19d76 - p.Iim222 * t_c0f6a)
+        + t_1eca1 * p.Iim213
+        + p.Iim233 * t_d3fee;
+    let t_2c7c6 = t_726e8 * t_ceee7 * (p.Ic13 - p.Ic12)
+        + p.Ic11 * (t_3f9d2 * sin_phi + t_99576 * cos_phi);
+    let t_31e5c = t_726e8 * t_e38a7 * (p.Ic11 - p.Ic13)
         + p.Ic12
-            * (t_3f9d2 * cos_beta1 * cos_delta
-                + t_410d4 * sin_beta1 * cos_delta
-                - sin_delta * t_99576)
-        - p.Ic13 * t_726e8 * t_e38a7;
+            * (cos_delta * (t_3f9d2 * cos_beta1 + t_410d4 * sin_beta1)
+                - sin_delta * t_99576);
     let t_3dbe0 = p.Iim222 * t_94c8e + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
-    let t_64aae = sin_delta * t_93f5c * t_f8aff
+    let t_64aae = sin_delta * t_93f5c * (t_f8aff - p.Iim122 * t_c0f6a)
         + t_1eca1 * p.Iim113
-        + p.Iim133 * t_d3fee
-        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
+        + p.Iim133 * t_d3fee;
     let t_7a7c8 = t_5d015 * cos_theta * sin_phi_b;
     let t_7ff63 = -(t_7dcce * sin_theta);
-    let t_ae47c = t_1eca1 * p.Iim111
-        + p.Iim122 * t_47912 * sin_delta * t_93f5c
-        + p.Iim113 * t_d3fee
-        - sin_delta * t_93f5c * t_ecda2;
+    let t_ae47c = sin_delta * t_93f5c * (p.Iim122 * t_47912 - t_ecda2)
+        + t_1eca1 * p.Iim111
+        + p.Iim113 * t_d3fee;
     let t_c339e = p.Iim211 * t_1eca1
-        + t_47912 * sin_delta * p.Iim222 * t_93f5c
-        + p.Iim213 * t_d3fee
-        - sin_delta * t_93f5c * t_d57fe;
+        + sin_delta * t_93f5c * (t_47912 * p.Iim222 - t_d57fe)
+        + p.Iim213 * t_d3fee;
     let t_c9f54 = cos_theta * t_7dcce;
     let t_d2443 = -((2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
-            - cos_theta * sin_phi_b * t_f42f9
-            - t_34a92_sq * cos_theta * cos_phi_b
-            - theta_d_sq * cos_theta * cos_phi_b)
+            - cos_theta * (sin_phi_b * t_f42f9 + cos_phi_b * (t_34a92_sq + theta_d_sq)))
         * sin_theta);
     let t_d320d = t_5d015 * sin_phi_b * sin_theta;
     let t_d415f = p.Iim122 * t_94c8e + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
     let t_11531 = cos_theta * t_88450 - sin_theta * t_b681d;
     let t_2a5d3 = t_bd797 * t_feaf0 + t_16a23 * t_86a5d + t_56769 * t_642c9;
-    let t_31e21 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
-        + t_381bd * sin_phi_b * sin_theta
-        + t_005c6 * theta_d * cos_theta * sin_phi_b
-        + t_0259b * cos_theta * sin_phi_b
-        + t_9e9d7 * cos_phi_b
-        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
-        - theta_d * t_76ad6 * sin_phi_b * sin_theta
-        - t_34a92 * sin_phi_b * t_97769;
+    let t_31e21 = cos_phi_b * (t_34a92 * (t_005c6 * sin_theta + cos_theta * t_76ad6) + t_9e9d7)
+        + sin_phi_b
+            * (t_381bd * sin_theta
+                + theta_d * (t_005c6 * cos_theta - t_76ad6 * sin_theta)
+                + t_0259b * cos_theta
+                - t_34a92 * t_97769);
     let t_32e43 = t_d2443
         + cos_theta
-            * (-(sin_phi_b * sin_theta * t_f42f9)
-                - t_34a92_sq * sin_theta * cos_phi_b
-                - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
-                - theta_d_sq * sin_theta * cos_phi_b)
-        - theta_d * t_40159 * sin_theta
-        - theta_d * t_61e55 * cos_theta;
-    let t_55db1 = sin_beta1 * cos_t_24c23 * t_86a5d
-        + cos_beta1 * cos_t_24c23 * t_feaf0
+            * (-(sin_theta * (sin_phi_b * t_f42f9 + cos_phi_b * (t_34a92_sq + theta_d_sq)))
+                - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b)
+        - theta_d * (t_40159 * sin_theta + t_61e55 * cos_theta);
+    let t_55db1 = cos_t_24c23 * (sin_beta1 * t_86a5d + cos_beta1 * t_feaf0)
         - t_642c9 * sin_t_24c23;
-    let t_612e7 = t_475f5 * sin_phi_b * sin_theta
-        + t_8a238 * cos_phi_b
-        + t_3c3a5 * cos_theta * sin_phi_b;
-    let t_61e8b = 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
-        + t_04e05 * theta_d * cos_theta * cos_phi_b
-        + t_435e2 * cos_theta * cos_phi_b
-        + sin_theta * cos_phi_b * t_d2301
+    let t_612e7 = sin_phi_b * (t_475f5 * sin_theta + t_3c3a5 * cos_theta)
+        + t_8a238 * cos_phi_b;
+    let t_61e8b = cos_phi_b
+            * (2.0 * t_34a92_sq * sin_phi_b
+                + theta_d * (t_04e05 * cos_theta - sin_theta * t_dce6b)
+                + t_435e2 * cos_theta
+                + sin_theta * t_d2301)
         + sin_phi_b_sq * t_f42f9
-        - theta_d * sin_theta * cos_phi_b * t_dce6b
-        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
-        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
-    let t_64a38 = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + sin_beta1 * cos_t_24c23 * t_d2301
-        + t_435e2 * cos_beta1 * cos_t_24c23
-        + sin_phi_b * sin_t_24c23 * t_f42f9
-        + t_34a92_sq * sin_t_24c23 * cos_phi_b
-        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
-        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
-        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_7c043 = t_88450 * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_b681d
+        - t_34a92 * sin_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
+    let t_64a38 = sin_t_24c23
+            * (sin_phi_b * t_f42f9
+                + t_34a92_sq * cos_phi_b
+                - t_63466 * (cos_beta1 * inv_t_b8a82 * t_dce6b + t_04e05 * sin_beta1 * inv_t_b8a82))
+        + cos_t_24c23
+            * (sin_beta1 * (t_d2301 - t_93f5c * t_dce6b)
+                + cos_beta1 * (t_04e05 * t_93f5c + t_435e2)
+                + t_34a92 * t_63466 * sin_phi_b * inv_t_b8a82);
+    let t_7c043 = cos_phi_b * (t_88450 * sin_theta + cos_theta * t_b681d)
         - t_6614c * sin_phi_b;
     let t_8542c = t_16a23 * t_475f5 + t_56769 * t_8a238 + t_3c3a5 * t_bd797;
     let t_8842d = t_47912 * sin_beta1
         + t_af908 * t_bd797
-        + cos_beta1 * sin_delta * cos_delta * t_93f5c
-        + t_639d0 * cos_beta1 * cos_t_24c23
-        + cos_theta * sin_phi_b * t_ef642
-        - cos_beta1 * sin_delta * t_c0f6a;
+        + cos_beta1 * (sin_delta * (cos_delta * t_93f5c - t_c0f6a) + t_639d0 * cos_t_24c23)
+        + cos_theta * sin_phi_b * t_ef642;
     let t_9bffc = t_642c9 * cos_phi_b
-        + sin_phi_b * t_86a5d * sin_theta
-        + cos_theta * sin_phi_b * t_feaf0;
+        + sin_phi_b * (t_86a5d * sin_theta + cos_theta * t_feaf0);
     let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
-    let t_b0090 = sin_beta1 * t_639d0 * cos_t_24c23
+    let t_b0090 = sin_beta1 * (t_639d0 * cos_t_24c23 + sin_delta * (cos_delta * t_93f5c - t_c0f6a))
         + t_16a23 * t_af908
-        + sin_beta1 * sin_delta * cos_delta * t_93f5c
         + sin_phi_b * sin_theta * t_ef642
-        - t_47912 * cos_beta1
-        - sin_beta1 * sin_delta * t_c0f6a;
+        - t_47912 * cos_beta1;
     let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
-    let t_b5f8a = cos_theta * sin_phi_b * t_b681d
-        + sin_phi_b * t_88450 * sin_theta
+    let t_b5f8a = sin_phi_b * (cos_theta * t_b681d + t_88450 * sin_theta)
         + t_6614c * cos_phi_b;
-    let t_c0ef9 = t_3c3a5 * cos_beta1 * cos_t_24c23
-        + t_475f5 * sin_beta1 * cos_t_24c23
+    let t_c0ef9 = cos_t_24c23 * (t_3c3a5 * cos_beta1 + t_475f5 * sin_beta1)
         - t_8a238 * sin_t_24c23;
     let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
-    let t_24438 = t_34a92 * sin_theta * cos_phi_b * t_ef642
-        + theta_d * cos_theta * sin_phi_b * t_ef642
-        + t_359e9 * sin_phi_b * sin_theta
+    let t_24438 = sin_beta1 * (t_31e21 * cos_t_24c23 - t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82)
+        + t_34a92 * sin_theta * cos_phi_b * t_ef642
+        + sin_phi_b * (theta_d * cos_theta * t_ef642 + t_359e9 * sin_theta)
         + t_16a23 * t_64a38
         + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_31e21 * sin_beta1 * cos_t_24c23
-        + t_005c6 * t_af908
-        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
+        + t_005c6 * t_af908;
     let t_2ce81 = t_359e9 * cos_phi_b
         + t_97769 * t_af908
         + t_56769 * t_64a38
         - t_31e21 * sin_t_24c23
         - t_34a92 * sin_phi_b * t_ef642
         - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
-    let t_613f3 = cos_beta1 * cos_t_24c23 * t_8842d
-        + sin_beta1 * cos_t_24c23 * t_b0090
+    let t_613f3 = cos_t_24c23 * (cos_beta1 * t_8842d + sin_beta1 * t_b0090)
         - (t_56769 * t_af908
                 + cos_phi_b * t_ef642
                 - t_639d0 * sin_t_24c23
                 - cos_delta * t_c0f6a
                 - t_93f5c * sin_delta_sq)
             * sin_t_24c23;
-    let t_616ea = 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
-        + t_32e43 * cos_phi_b
-        - t_34a92 * t_5d015 * sin_phi_b;
+    let t_616ea = t_34a92 * sin_phi_b * (2.0 * theta_d * cos_phi_b - t_5d015)
+        + t_32e43 * cos_phi_b;
     let t_6774f = p.Ios23 * t_11531 + t_b5f8a * p.Ios12 + p.Ios22 * t_7c043;
     let t_722b0 = p.Ios23 * t_7c043 + p.Ios13 * t_b5f8a + t_11531 * p.Ios33;
-    let t_8f15c = t_61e8b * cos_theta
-        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
-        + theta_d * t_5d015 * cos_theta * sin_phi_b
-        + t_32e43 * sin_phi_b * sin_theta
-        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
-        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
-        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
-        - theta_d * t_7dcce * sin_theta;
+    let t_8f15c = cos_theta * (t_61e8b + sin_phi_b * (theta_d * t_5d015 - theta_d_sq * cos_phi_b))
+        + sin_theta
+            * (theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
+                + t_32e43 * sin_phi_b
+                + t_34a92 * t_5d015 * cos_phi_b);
     let w_barrel = cos_theta * (t_45379 + t_c9f54 + t_d320d)
         - (t_62b51 + t_7a7c8 + t_7ff63) * sin_theta;
     let t_9998e = cos_phi_b
-            * (t_5d015 * cos_phi_b
+            * (cos_phi_b * (t_5d015 - t_ef642)
                 + t_639d0 * sin_t_24c23
                 + theta_d * sin_phi_b_sq
-                - cos_phi_b * t_ef642
                 - t_56769 * t_af908)
-        + (t_62b51
-                + t_7a7c8
-                + t_7ff63
-                - cos_theta * sin_phi_b * t_ef642
-                - t_639d0 * cos_beta1 * cos_t_24c23
-                - t_af908 * t_bd797)
-            * cos_theta
-            * sin_phi_b
         + sin_phi_b
-            * sin_theta
-            * (t_45379
-                + t_c9f54
-                + t_d320d
-                - sin_phi_b * sin_theta * t_ef642
-                - t_16a23 * t_af908
-                - sin_beta1 * t_639d0 * cos_t_24c23);
-    let t_9a8a0 = t_359e9 * cos_theta * sin_phi_b
+            * ((t_62b51
+                        + t_7a7c8
+                        + t_7ff63
+                        - cos_theta * sin_phi_b * t_ef642
+                        - t_639d0 * cos_beta1 * cos_t_24c23
+                        - t_af908 * t_bd797)
+                    * cos_theta
+                + sin_theta
+                    * (t_45379
+                        + t_c9f54
+                        + t_d320d
+                        - sin_phi_b * sin_theta * t_ef642
+                        - t_16a23 * t_af908
+                        - sin_beta1 * t_639d0 * cos_t_24c23));
+    let t_9a8a0 = cos_theta * (t_359e9 * sin_phi_b + t_34a92 * cos_phi_b * t_ef642)
         + t_64a38 * t_bd797
         + t_76ad6 * t_af908
-        + t_34a92 * cos_theta * cos_phi_b * t_ef642
         + t_31e21 * cos_beta1 * cos_t_24c23
-        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
+        - t_639d0
+            * (t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
+                + sin_beta1 * cos_t_24c23 * t_93f5c)
         - theta_d * sin_phi_b * sin_theta * t_ef642;
-    let t_bf472 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
-        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
-        + t_32e43 * cos_theta * sin_phi_b
-        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
-        - t_61e8b * sin_theta
-        - theta_d * t_5d015 * sin_phi_b * sin_theta
-        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
-        - theta_d * cos_theta * t_7dcce;
+    let t_bf472 = sin_theta * (sin_phi_b * (theta_d_sq * cos_phi_b - theta_d * t_5d015) - t_61e8b)
+        + cos_theta
+            * (theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
+                + t_32e43 * sin_phi_b
+                + t_34a92 * t_5d015 * cos_phi_b);
     let t_eccae = t_b5f8a * p.Ios11 + t_7c043 * p.Ios12 + t_11531 * p.Ios13;
     let t_0c98b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
-    let t_1726f = t_8f15c * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_bf472
+    let t_1726f = cos_phi_b * (t_8f15c * sin_theta + cos_theta * t_bf472)
         - t_616ea * sin_phi_b;
-    let t_23e71 = cos_theta * sin_phi_b * t_bf472
-        + sin_phi_b * t_8f15c * sin_theta
+    let t_23e71 = sin_phi_b * (cos_theta * t_bf472 + t_8f15c * sin_theta)
         + t_616ea * cos_phi_b;
     let t_591cb = cos_theta * t_8f15c - sin_theta * t_bf472;
     let t_09809 = p.Ic13 * (t_16a23 * t_24438 + t_2ce81 * t_56769 + t_9a8a0 * t_bd797)
-        + t_639d0 * p.Ic12 * t_ef642
-        - p.Ic11 * t_639d0 * t_ef642;
+        + t_639d0 * t_ef642 * (p.Ic12 - p.Ic11);
     let t_16cc1 = p.Ios23 * t_591cb
         + t_23e71 * p.Ios12
         + t_7dcce * t_b137b
@@ -4713,23 +4486,19 @@ pub fn motion_global_reactions(
         + t_591cb * p.Ios13
         - theta_d * sin_phi_b * t_a14b9
         - t_7dcce * t_c285e;
-    let t_538a6 = p.Ic13 * t_639d0 * t_af908
+    let t_538a6 = t_639d0 * t_af908 * (p.Ic13 - p.Ic12)
         + p.Ic11
-            * (t_24438 * sin_phi_b * sin_theta
-                + t_2ce81 * cos_phi_b
-                + cos_theta * sin_phi_b * t_9a8a0)
-        - t_639d0 * p.Ic12 * t_af908;
+            * (sin_phi_b * (t_24438 * sin_theta + cos_theta * t_9a8a0)
+                + t_2ce81 * cos_phi_b);
     let t_bc9c3 = t_591cb * p.Ios33
         + theta_d * sin_phi_b * t_b137b
         + p.Ios23 * t_1726f
         + t_23e71 * p.Ios13
         + t_5d015 * t_c285e;
-    let t_e7a07 = p.Ic11 * t_af908 * t_ef642
+    let t_e7a07 = t_af908 * t_ef642 * (p.Ic11 - p.Ic13)
         + p.Ic12
-            * (cos_beta1 * cos_t_24c23 * t_9a8a0
-                + t_24438 * sin_beta1 * cos_t_24c23
-                - t_2ce81 * sin_t_24c23)
-        - p.Ic13 * t_af908 * t_ef642;
+            * (cos_t_24c23 * (cos_beta1 * t_9a8a0 + t_24438 * sin_beta1)
+                - t_2ce81 * sin_t_24c23);
     let t_4ac11 = if t_0c98b >= 2000.0 {
         1e-7 * t_0c98b.powf(0.6666666666666666)
     } else {
@@ -4796,11 +4565,9 @@ pub fn motion_global_reactions(
         t_4bce6: p.Ivp13 * sin_theta - p.Ivp12 * cos_theta,
         t_5b1b9: 1.0 / (theta_d_sq + w_slip_sq).sqrt(),
         t_7ab9b: t_425c4 + t_b3e99,
-        t_896cc: t_425c4 + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5,
+        t_896cc: t_425c4 + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5),
         t_97edb: t_80e05 + t_bdc7d,
-        t_a1d95: sin_theta * p.L3 * cos_gamma5
-            + cos_theta * p.L3 * sin_gamma5
-            - sin_theta * p.rvpz,
+        t_a1d95: sin_theta * (p.L3 * cos_gamma5 - p.rvpz) + cos_theta * p.L3 * sin_gamma5,
         t_a8c0b: t_78ff9 * sin_phi + t_97fa5 * cos_phi,
         t_b5017: t_78ff9 * cos_phi - sin_phi * t_97fa5,
         t_b82b0: t_80e05 + t_93a58,
@@ -4824,10 +4591,8 @@ pub fn motion_global_reactions(
         t_1e2d9: t_59555 + rI_2,
         t_37594: t_937ca - t_17c41 * sin_beta1,
         t_48cda: inv_sqrt_t_7bcf5,
-        t_7ba66: p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
-            - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz,
-        t_9a137: PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
-            - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz,
+        t_7ba66: p.A_hose * PSg * p.rvpz * (sin_theta * cos_theta_L - cos_theta * sin_theta_L),
+        t_9a137: PDg * p.A_hose * p.rvpz * (sin_theta * cos_theta_L - cos_theta * sin_theta_L),
         t_ccf08: t_17c41 * cos_beta1 - cos_theta * L_KI - p.Ry,
         t_de4c4: p.Ry + t_60f7c + t_63e01,
         t_e6321,
@@ -4902,7 +4667,7 @@ pub fn motion_global_reactions(
         t_f7ee6: -(t_57055 * sin_delta),
         t_fde78: -(t_1de52 * cos_delta),
         t_08e42: t_59495 + sin_t_9ec79 * p.Lac,
-        t_222bf: t_1de52 * sin_beta1 * cos_delta - t_2295f * cos_beta1 * cos_delta,
+        t_222bf: cos_delta * (t_1de52 * sin_beta1 - t_2295f * cos_beta1),
         t_4738f: -(sin_beta1 * cos_t_24c23),
         t_4f855: t_8c8ed
             + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
@@ -4910,36 +4675,32 @@ pub fn motion_global_reactions(
         F_film,
         t_69026,
         t_8333a,
-        t_87b52: cos_beta1 * cos_delta * t_f45f2 - sin_beta1 * t_57055 * cos_delta,
+        t_87b52: cos_delta * (cos_beta1 * t_f45f2 - sin_beta1 * t_57055),
         t_92e9d: -(sin_delta * sin_phi) - cos_beta1 * cos_delta * cos_phi,
         t_950c9: inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b,
         t_9d64f: t_a6e0f
             + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
             + t_db46b,
-        t_9f21d: cos_beta1 * sin_delta * t_f45f2 - sin_beta1 * t_57055 * sin_delta,
+        t_9f21d: sin_delta * (cos_beta1 * t_f45f2 - sin_beta1 * t_57055),
         t_a6797: -(cos_beta1 * cos_t_24c23),
         t_a6e8d: p.Lac * cos_t_9ec79 + t_4da41,
-        t_be849: t_1de52 * sin_beta1 * sin_delta - t_2295f * cos_beta1 * sin_delta,
+        t_be849: sin_delta * (t_1de52 * sin_beta1 - t_2295f * cos_beta1),
         t_db6a5: inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760,
-        t_a691b: sin_beta1 * cos_t_24c23 * cos_theta - cos_beta1 * cos_t_24c23 * sin_theta,
+        t_a691b: cos_t_24c23 * (sin_beta1 * cos_theta - cos_beta1 * sin_theta),
         t_b09c8,
-        t_3cfb7: sin_beta1 * p.Iim133 * t_b09c8 - cos_beta1 * sin_delta * t_b09c8 * p.Iim113,
-        t_55695: -(sin_beta1 * sin_delta * p.Iim213 * t_b09c8)
-            - cos_beta1 * p.Iim233 * t_b09c8,
+        t_3cfb7: t_b09c8 * (sin_beta1 * p.Iim133 - cos_beta1 * sin_delta * p.Iim113),
+        t_55695: -(t_b09c8 * (sin_beta1 * sin_delta * p.Iim213 + cos_beta1 * p.Iim233)),
         t_82e3f: sin_phi_b,
-        t_8de79: sin_beta1 * p.Iim233 * t_b09c8 - cos_beta1 * sin_delta * p.Iim213 * t_b09c8,
+        t_8de79: t_b09c8 * (sin_beta1 * p.Iim233 - cos_beta1 * sin_delta * p.Iim213),
         t_a1dec: cos_phi_b,
-        t_a9cc2: F_film * sin_theta * (t_425c4 + t_92304)
-            + M_film_1
-            + F_film * cos_theta * (t_80e05 + plate_2),
-        t_e28f2: -(cos_beta1 * p.Iim133 * t_b09c8)
-            - sin_beta1 * sin_delta * t_b09c8 * p.Iim113,
+        t_a9cc2: F_film * (sin_theta * (t_425c4 + t_92304) + cos_theta * (t_80e05 + plate_2))
+            + M_film_1,
+        t_e28f2: -(t_b09c8 * (cos_beta1 * p.Iim133 + sin_beta1 * sin_delta * p.Iim113)),
         t_ad515,
         t_ee579: sin_phi_b * sin_theta,
         t_16a23,
         t_3ef71,
-        t_41554: cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-            - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b,
+        t_41554: cos_t_24c23 * sin_phi_b * (cos_beta1 * sin_theta - sin_beta1 * cos_theta),
         t_56769,
         t_bd797,
         t_f3289: t_d864d - cos_beta1 * cos_t_24c23 * cos_phi_b,
@@ -4948,30 +4709,26 @@ pub fn motion_global_reactions(
         t_29ea4,
         t_37bf3: t_1a4ff + t_456da + t_993cb,
         t_3cdb7: t_16a23 * cos_theta - sin_theta * t_bd797,
-        t_4407a: t_08f12 * sin_theta * cos_phi_b * t_c3f30
-            - t_08f12 * sin_phi_b * sin_theta * t_e2edd,
-        t_48fd9: -(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd,
-        t_49a87: -(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd,
+        t_4407a: t_08f12 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd),
+        t_48fd9: -(t_16ab9 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)),
+        t_49a87: -(t_08f12 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)),
         t_4cf00,
         t_7e429: t_1a4ff + t_456da + t_60f7c,
         t_833e6: t_03c3c + t_438eb + t_93a58,
-        t_9fa20: t_08f12 * cos_theta * cos_phi_b * t_c3f30
-            - t_08f12 * cos_theta * sin_phi_b * t_e2edd,
-        t_a18b2: -(t_08f12 * sin_phi_b * p.Ios13 * sin_theta)
-            - t_08f12 * cos_theta * p.Ios33
-            - t_08f12 * p.Ios23 * sin_theta * cos_phi_b,
-        t_a7e0e: t_08f12 * sin_theta * p.Ios33
-            - t_08f12 * p.Ios23 * cos_theta * cos_phi_b
-            - t_08f12 * cos_theta * sin_phi_b * p.Ios13,
-        t_d9f4d: t_08f12 * p.Ios23 * sin_phi_b - t_08f12 * p.Ios13 * cos_phi_b,
+        t_9fa20: t_08f12 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd),
+        t_a18b2: -(t_08f12
+                * (sin_theta * (sin_phi_b * p.Ios13 + p.Ios23 * cos_phi_b) + cos_theta * p.Ios33)),
+        t_a7e0e: t_08f12
+                * (sin_theta * p.Ios33 - cos_theta * (p.Ios23 * cos_phi_b + sin_phi_b * p.Ios13)),
+        t_d9f4d: t_08f12 * (p.Ios23 * sin_phi_b - p.Ios13 * cos_phi_b),
         t_ddce7,
         t_e0cea,
         t_13065: t_3fde0 * p.Ic12 * sin_delta
             - p.Ic13 * sin_beta1 * t_66b63 * sin_phi * cos_delta
             - p.Ic11 * cos_phi * t_b9ea9,
         t_3358d,
-        t_348e5: p.Ic13 * sin_beta1 * t_66b63 * cos_delta * cos_phi
-            - t_3fde0 * cos_beta1 * p.Ic12 * cos_delta
+        t_348e5: cos_delta
+                * (p.Ic13 * sin_beta1 * t_66b63 * cos_phi - t_3fde0 * cos_beta1 * p.Ic12)
             - p.Ic11 * sin_phi * t_b9ea9,
         t_3d87d: t_34a92_sq * sin_phi_b * t_e2edd,
         t_54f07: t_09714 * p.Ic12 * sin_delta
@@ -4979,43 +4736,39 @@ pub fn motion_global_reactions(
             - p.Ic11 * t_533ce * cos_phi,
         t_6addb,
         t_9996f: -(t_34a92_sq * cos_phi_b * t_c3f30),
-        t_a1553: cos_theta * t_8333a * (t_03c3c + t_438eb + plate_2)
-            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
-            + (t_1a4ff + t_456da + t_92304) * t_8333a * sin_theta,
+        t_a1553: t_8333a
+                * (cos_theta * (t_03c3c + t_438eb + plate_2)
+                    + (t_1a4ff + t_456da + t_92304) * sin_theta)
+            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
         t_aa088: -(t_08519 * p.Ic13 * t_69026)
             - t_09714 * sin_beta1 * p.Ic12 * cos_delta,
         t_b94d3: t_1a4ff + t_7470f,
         t_c468b: -(t_3fde0 * sin_beta1 * p.Ic12 * cos_delta)
             - p.Ic13 * t_66b63 * t_69026,
-        t_c551c: (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
+        t_c551c: (t_16ab9 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
                     + t_abe37
-                    + t_d2f74
-                    - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
+                    + t_d2f74)
                 * inv_Mos
                 * p.barrel_unbalance
             - p.rOSz * sin_theta,
-        t_ca15d: t_08519 * p.Ic13 * sin_beta1 * cos_delta * cos_phi
-            - t_09714 * cos_beta1 * p.Ic12 * cos_delta
+        t_ca15d: cos_delta
+                * (t_08519 * p.Ic13 * sin_beta1 * cos_phi - t_09714 * cos_beta1 * p.Ic12)
             - p.Ic11 * t_533ce * sin_phi,
         t_c69d5: -(cos_phi_b * t_e2edd * t_f42f9),
         t_f5536: -(sin_phi_b * t_c3f30 * t_f42f9),
         t_19d07: t_71f44 * sin_delta * p.Iim222 - t_5e6cd * cos_delta,
         t_346c0,
         t_3ddcd: sin_beta1 * t_5e060
-            - t_5e6cd * cos_beta1 * sin_delta
-            - cos_beta1 * t_71f44 * p.Iim222 * cos_delta,
+            - cos_beta1 * (t_5e6cd * sin_delta + t_71f44 * p.Iim222 * cos_delta),
         t_5b58a: -(t_5e060 * cos_beta1)
-            - sin_beta1 * t_5e6cd * sin_delta
-            - sin_beta1 * t_71f44 * p.Iim222 * cos_delta,
+            - sin_beta1 * (t_5e6cd * sin_delta + t_71f44 * p.Iim222 * cos_delta),
         t_61335,
         t_9afb9,
         t_a7c6d: sin_beta1 * t_5d3d8
-            - p.Iim122 * cos_beta1 * t_71f44 * cos_delta
-            - cos_beta1 * sin_delta * t_affdb,
+            - cos_beta1 * (p.Iim122 * t_71f44 * cos_delta + sin_delta * t_affdb),
         t_dbca2: p.Iim122 * t_71f44 * sin_delta - cos_delta * t_affdb,
         t_f4474: -(t_5d3d8 * cos_beta1)
-            - sin_beta1 * sin_delta * t_affdb
-            - p.Iim122 * sin_beta1 * t_71f44 * cos_delta,
+            - sin_beta1 * (sin_delta * t_affdb + p.Iim122 * t_71f44 * cos_delta),
         t_f646f,
         t_17161: 1.0 / (t_6addb.powi(2) + w_slip_sq).sqrt(),
         t_20dea: 1.0 / (t_3358d.powi(2) + w_slip_sq).sqrt(),
@@ -5066,21 +4819,21 @@ pub fn motion_global_reactions(
         t_ed6ce: -(t_55db1 * cos_beta1 * p.Ic12 * cos_t_24c23)
             - p.Ic13 * t_2a5d3 * t_bd797
             - p.Ic11 * cos_theta * sin_phi_b * t_9bffc,
-        t_0a6e2: t_3ef71 * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
-            + inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+        t_0a6e2: sin_theta
+                * (t_3ef71 * inv_Mos * t_8333a * p.barrel_unbalance
+                    + inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
             - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
         t_37ee7: t_722b0 * sin_theta
-            - cos_theta * sin_phi_b * t_eccae
-            - t_6774f * cos_theta * cos_phi_b,
-        t_75c28: t_3ef71 * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
-            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
+            - cos_theta * (sin_phi_b * t_eccae + t_6774f * cos_phi_b),
+        t_75c28: cos_theta
+                * (t_3ef71 * inv_Mos * t_8333a * p.barrel_unbalance
+                    + inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
             + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
         t_abf16: t_6774f * sin_phi_b - cos_phi_b * t_eccae,
         t_b47f3: M_film_3
             + F_film * p.rvpx * sin_theta
             + 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
-        t_bc4fd: -(t_6774f * sin_theta * cos_phi_b)
-            - sin_phi_b * sin_theta * t_eccae
+        t_bc4fd: -(sin_theta * (t_6774f * cos_phi_b + sin_phi_b * t_eccae))
             - t_722b0 * cos_theta,
         t_be6dc: M_film_2
             + F_film * cos_theta * p.rvpx

@@ -2,6 +2,7 @@
 //! inserted from operator precedence, so the printed code cannot mean anything other
 //! than the tree.
 
+use super::factor::{self, Part};
 use super::layout::Doc;
 use super::schedule::Branch;
 use crate::naming::coord_binding;
@@ -252,27 +253,34 @@ impl RustRenderer<'_> {
         }
     }
 
-    /// Positive terms first, then `- term` for each negative one.
+    /// The sum with its common factors taken out ([`factor`]): positive parts
+    /// first, then `- part` for each negative one.
     fn sum(&self, terms: &[NodeId]) -> (Doc, Prec) {
+        let parts = factor::factored(self.g, terms, |t| !self.names.contains_key(&t));
+        self.parts(&parts, false)
+    }
+
+    /// `parts` added, each with its sign flipped if `flip`.
+    fn parts(&self, parts: &[Part], flip: bool) -> (Doc, Prec) {
         let mut pos = Vec::new();
         let mut neg = Vec::new();
-        for &t in terms {
-            match self.negated(t) {
-                Some(factors) => neg.push(factors),
-                None => pos.push(t),
+        for p in parts {
+            let (doc, negative) = self.part(p, flip);
+            if negative {
+                neg.push(doc);
+            } else {
+                pos.push(doc);
             }
         }
         let mut first: Option<Doc> = None;
         let mut rest = Vec::new();
-        for t in pos {
-            let term = self.operand(t);
+        for term in pos {
             match first {
                 None => first = Some(at_least(term, Prec::Add)),
                 Some(_) => rest.push((" + ", at_least(term, Prec::Mul))),
             }
         }
-        for factors in neg {
-            let term = self.product(&factors, true);
+        for term in neg {
             match first {
                 None => {
                     let e = at_least(term, Prec::Unary);
@@ -292,18 +300,59 @@ impl RustRenderer<'_> {
         )
     }
 
-    /// For a term `c·rest` with `c < 0` that is not bound to a name, its factors
-    /// (rendered with the sign flipped by the caller).
-    fn negated(&self, t: NodeId) -> Option<Vec<NodeId>> {
-        if self.names.contains_key(&t) {
-            return None;
+    /// A part of a sum, with its sign flipped if `flip`: its magnitude, and whether
+    /// it is subtracted. A group whose terms are all subtracted is subtracted
+    /// itself, its sum written with the signs flipped.
+    fn part(&self, p: &Part, flip: bool) -> ((Doc, Prec), bool) {
+        match p {
+            Part::Term(fs) => {
+                // Written as its magnitude: a negative coefficient is the part's sign.
+                let negative = self.subtracted(p);
+                let doc = if fs.len() == 1 && !negative {
+                    self.operand(fs[0])
+                } else {
+                    self.product(fs, negative)
+                };
+                (doc, negative != flip)
+            }
+            Part::Group(f, inner) => {
+                let negative = self.subtracted(p) != flip;
+                // Factors taken out of factors taken out: one product, `a * b * (…)`.
+                let mut factors = vec![*f];
+                let mut inner = inner;
+                while let [Part::Group(g, deeper)] = inner.as_slice() {
+                    factors.push(*g);
+                    inner = deeper;
+                }
+                let sum = self.parts(inner, self.subtracted(p));
+                let mut docs = factors.iter().map(|f| self.operand(*f));
+                let first = at_least(docs.next().expect("a factor"), Prec::Mul);
+                let mut rest: Vec<(&'static str, Doc)> =
+                    docs.map(|d| (" * ", at_least(d, Prec::Unary))).collect();
+                rest.push((" * ", Doc::paren(sum.0)));
+                (
+                    (
+                        Doc::Chain {
+                            first: Box::new(first),
+                            rest,
+                            product: true,
+                        },
+                        Prec::Mul,
+                    ),
+                    negative,
+                )
+            }
         }
-        match self.g.node(t) {
-            Node::Mul(fs) => match self.g.as_const(fs[0]) {
-                Some(c) if c < 0.0 => Some(fs.clone()),
-                _ => None,
-            },
-            _ => None,
+    }
+
+    /// Whether a part is written subtracted in its sum.
+    fn subtracted(&self, p: &Part) -> bool {
+        match p {
+            Part::Term(fs) => fs
+                .first()
+                .and_then(|&f| self.g.as_const(f))
+                .is_some_and(|c| c < 0.0),
+            Part::Group(_, inner) => inner.iter().all(|q| self.subtracted(q)),
         }
     }
 

@@ -2,6 +2,7 @@
 
 mod calls;
 mod expr;
+mod factor;
 mod layout;
 mod listing;
 mod model_json;

@@ -13,6 +13,7 @@
 //! costs nothing to the pump whose imperfections are zero, which takes the other
 //! branch.
 
+use super::factor;
 use crate::naming::{Namer, heights};
 use crate::sym::{Graph, Node, NodeId, Sym};
 use std::collections::{BTreeSet, HashMap};
@@ -105,6 +106,15 @@ impl Schedule {
         }
         if inline_single_root && roots.len() == 1 && uses[&roots[0]] == 1 {
             bind.remove(&roots[0]);
+        }
+        // A sum is written with its common factors taken out: the operations are
+        // the ones written, not the graph's flat form's.
+        let inline = |t: NodeId| !bind.contains(&t) && !given.contains_key(&t);
+        for &n in &order {
+            if let (false, Node::Add(terms)) = (given.contains_key(&n), g.node(n)) {
+                ops -= factor::flat_ops(g, terms, inline)
+                    - factor::ops(&factor::factored(g, terms, inline));
+            }
         }
         let height = heights(g, &order);
         let mut bound: Vec<NodeId> = bind.into_iter().collect();
