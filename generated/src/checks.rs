@@ -276,15 +276,15 @@ pub fn closure_ram_travel(p: &crate::Params, q: &crate::Coords) -> crate::Residu
     let t_9ec79 = gamma8 - p.eps;
     let t_7b413 = theta_d * cos_alpha_y * p.L3 * t_f360f / (p.Lac.powi(2) - t_f360f_sq).sqrt();
     let t_31618 = theta_d
-            * p.L3
-            * (sin_theta * sin_gamma5
-                + t_48cda * cos_alpha_y * t_9ec79.cos()
-                - cos_theta * cos_gamma5);
+        * p.L3
+        * (sin_theta * sin_gamma5
+            + t_48cda * cos_alpha_y * t_9ec79.cos()
+            - cos_theta * cos_gamma5);
     let t_480bc = theta_d
-            * p.L3
-            * (t_48cda * cos_alpha_y * t_9ec79.sin()
-                - cos_theta * sin_gamma5
-                - sin_theta * cos_gamma5);
+        * p.L3
+        * (t_48cda * cos_alpha_y * t_9ec79.sin()
+            - cos_theta * sin_gamma5
+            - sin_theta * cos_gamma5);
     crate::Residual {
         error: (t_70f92 + t_7b413 + t_480bc * cos_eps + t_31618 * sin_eps).abs(),
         scale: (t_70f92 + t_7b413).abs().max((-(t_31618 * sin_eps) - t_480bc * cos_eps).abs()),

@@ -291,28 +291,28 @@ pub fn generalized_global(
                 + gmo.t_56769 * gmo.t_6c290 * t_b785a))
         - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
     let t_bd5ba = gmo.t_488ea
-            * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-                - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
+        * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+            - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
     let t_c6c2f = gmo.t_488ea
-            * gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
+        * gmo.t_e6321
+        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
     let t_cf7f9 = gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_9387e
-                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
+        * (gmo.t_67896 * gmo.t_9387e
+            + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
     let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
     let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
         + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * ((gmo.t_e6321
-                            * (gmo.t_67896 * gmo.t_748d1
-                                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
+            * (gmo.t_e6321
+                        * (gmo.t_67896 * gmo.t_748d1
+                            - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)
                     * gmo.t_9387e
                 - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
-        + (-(gmo.t_488ea
-                    * gmo.t_e6321
-                    * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)))
+        + -(gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
             * gmo.t_67896
             * gmo.t_9387e;
     let t_b582f = gmo.t_69026 * t_cf7f9
@@ -321,20 +321,20 @@ pub fn generalized_global(
                 - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
     let t_c00f7 = gmo.t_16a23
             * (gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_6c290
-                        + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
-        + (gmo.t_488ea
-                    * gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290))
+                * (gmo.t_67896 * gmo.t_6c290
+                    + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
             * gmo.t_bd797
         + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
-                        + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a)))
-        + (gmo.t_e6321
-                    * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-                        + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a))
+            * -(gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
+                    + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a))
+        + gmo.t_e6321
+                * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+                    + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a)
             * gmo.cos_phi;
     let t_371af = t_748d1_sq * gmo.t_e6321 + t_3c0af * gmo.t_9387e;
     let t_80fe4 = gmo.t_67896 * t_96d1d
@@ -374,8 +374,8 @@ pub fn generalized_global(
                 - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
     let t_b15f3 = t_08f12
-            * (gmo.t_82e3f * gmo.t_8b23c
-                + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
+        * (gmo.t_82e3f * gmo.t_8b23c
+            + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
     let t_d6ac3 = gmo.t_82e3f
             * gmo.t_8b23c
@@ -454,7 +454,7 @@ pub fn generalized_global(
         + gmo.cos_theta
             * (gmo.L_KI
                     * (p.Mc2 * (w[7] * p.g - theta_d_sq * gmo.L_KI * gmo.sin_theta * w[3]))
-                + (p.Mvp * (w[7] * p.g - theta_d_sq * gmo.sin_theta * w[6] * p.rvpz)) * p.rvpz)
+                + p.Mvp * (w[7] * p.g - theta_d_sq * gmo.sin_theta * w[6] * p.rvpz) * p.rvpz)
         + w[3]
             * (theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI.powi(2)
                 + (gmo.t_2fee4 + gmo.t_4d67e + gmo.t_c3abb + gmo.t_f66ea) * gmo.t_757fc * p.Mim2
@@ -487,7 +487,7 @@ pub fn generalized_global(
                 + p.IAC11 * gmo.t_48cda * gmo.t_ad507 * gmo.inv_Lac * (gmo.t_2390d + gmo.t_2bc8e) * p.L3
                 + theta_d_sq * p.Mvp * gmo.cos_theta * gmo.sin_theta * p.rvpz.powi(2)
                 + (gmo.t_086dc + gmo.t_31449 + gmo.t_6aad2 + gmo.t_96388 + gmo.t_ff658) * gmo.t_9d64f * p.MAC)
-        + (p.Mim1 * (w[7] * p.g - w[3] * (gmo.t_08e8a + gmo.t_b4182)))
+        + p.Mim1 * (w[7] * p.g - w[3] * (gmo.t_08e8a + gmo.t_b4182))
             * p.rim1z
             * gmo.t_67896
             * gmo.t_e6321
@@ -498,16 +498,16 @@ pub fn generalized_global(
                 - gmo.t_a9cc2
                 - t_6614c * gmo.t_a1553)
         - gmo.t_b94d3 * t_be062
-        - (p.Mim2
-                    * (w[7] * p.g - (gmo.t_08e3a + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6) * w[3]))
+        - p.Mim2
+                * (w[7] * p.g - (gmo.t_08e3a + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6) * w[3])
             * gmo.t_e8352
         - gmo.t_4f855
             * (p.MAC
-                    * (w[7] * p.g
-                        - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6]))
-        - (p.MRAM
-                    * (w[7] * p.g
-                        - (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6]))
+                * (w[7] * p.g
+                    - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6]))
+        - p.MRAM
+                * (w[7] * p.g
+                    - (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6])
             * gmo.t_db6a5;
     [t_870b6, t_b60c2]
 }
@@ -558,28 +558,28 @@ pub fn generalized_inertia_global(
                 + gmo.t_56769 * gmo.t_6c290 * t_b785a))
         - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
     let t_bd5ba = gmo.t_488ea
-            * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-                - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
+        * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+            - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
     let t_c6c2f = gmo.t_488ea
-            * gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
+        * gmo.t_e6321
+        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
     let t_cf7f9 = gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_9387e
-                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
+        * (gmo.t_67896 * gmo.t_9387e
+            + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
     let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
     let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
         + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * ((gmo.t_e6321
-                            * (gmo.t_67896 * gmo.t_748d1
-                                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
+            * (gmo.t_e6321
+                        * (gmo.t_67896 * gmo.t_748d1
+                            - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)
                     * gmo.t_9387e
                 - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
-        + (-(gmo.t_488ea
-                    * gmo.t_e6321
-                    * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)))
+        + -(gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
             * gmo.t_67896
             * gmo.t_9387e;
     let t_b582f = gmo.t_69026 * t_cf7f9
@@ -588,20 +588,20 @@ pub fn generalized_inertia_global(
                 - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
     let t_c00f7 = gmo.t_16a23
             * (gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_6c290
-                        + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
-        + (gmo.t_488ea
-                    * gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290))
+                * (gmo.t_67896 * gmo.t_6c290
+                    + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
             * gmo.t_bd797
         + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
-                        + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a)))
-        + (gmo.t_e6321
-                    * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-                        + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a))
+            * -(gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
+                    + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a))
+        + gmo.t_e6321
+                * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+                    + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a)
             * gmo.cos_phi;
     let t_9a5cd = p.IAC11
         * p.L3.powi(2)
@@ -655,8 +655,8 @@ pub fn generalized_inertia_global(
                 - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
     let t_b15f3 = t_08f12
-            * (gmo.t_82e3f * gmo.t_8b23c
-                + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
+        * (gmo.t_82e3f * gmo.t_8b23c
+            + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
     let t_d6ac3 = gmo.t_82e3f
             * gmo.t_8b23c
@@ -839,28 +839,28 @@ pub fn generalized_slots_global(
         -(p.Ry * half_theta.sin())
     };
     let t_bd5ba = gmo.t_488ea
-            * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-                - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
+        * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
+            - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
     let t_c6c2f = gmo.t_488ea
-            * gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
+        * gmo.t_e6321
+        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
     let t_cf7f9 = gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_9387e
-                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
+        * (gmo.t_67896 * gmo.t_9387e
+            + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
     let t_6bfe1 = theta - beta1;
     let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
     let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
         + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_96d1d = gmo.t_488ea
-            * ((gmo.t_e6321
-                            * (gmo.t_67896 * gmo.t_748d1
-                                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
+            * (gmo.t_e6321
+                        * (gmo.t_67896 * gmo.t_748d1
+                            - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)
                     * gmo.t_9387e
                 - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
-        + (-(gmo.t_488ea
-                    * gmo.t_e6321
-                    * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)))
+        + -(gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
             * gmo.t_67896
             * gmo.t_9387e;
     let t_b582f = gmo.t_69026 * t_cf7f9
@@ -869,20 +869,20 @@ pub fn generalized_slots_global(
                 - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
     let t_c00f7 = gmo.t_16a23
             * (gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_6c290
-                        + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
-        + (gmo.t_488ea
-                    * gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290))
+                * (gmo.t_67896 * gmo.t_6c290
+                    + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
             * gmo.t_bd797
         + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_f9f94 = gmo.sin_phi
-            * (-(gmo.t_e6321
-                    * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
-                        + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a)))
-        + (gmo.t_e6321
-                    * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-                        + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a))
+            * -(gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
+                    + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a))
+        + gmo.t_e6321
+                * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+                    + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a)
             * gmo.cos_phi;
     let t_0509e = gmo.t_67896 * t_96d1d;
     let t_31a56 = t_3c0af * gmo.t_9387e;
@@ -927,8 +927,8 @@ pub fn generalized_slots_global(
                 - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
         - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
     let t_b15f3 = t_08f12
-            * (gmo.t_82e3f * gmo.t_8b23c
-                + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
+        * (gmo.t_82e3f * gmo.t_8b23c
+            + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
     let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
     let t_d6ac3 = gmo.t_82e3f
             * gmo.t_8b23c
@@ -1000,7 +1000,7 @@ pub fn generalized_slots_global(
         [t_9a889, 0.0],
         [t_ebaa1, 0.0],
         [
-            -(w[8] * (-(p.shaft_unbalance * (gmo.inv_MMS * gmo.t_c3c8c + gmo.inv_MMS * gmo.t_a8c0b)))),
+            -(w[8] * -(p.shaft_unbalance * (gmo.inv_MMS * gmo.t_c3c8c + gmo.inv_MMS * gmo.t_a8c0b))),
             0.0,
         ],
         [
@@ -1022,7 +1022,7 @@ pub fn generalized_slots_global(
         ],
         [
             0.0,
-            -((-(p.rim1z * (gmo.t_67896 * t_965d8 + gmo.t_488ea * t_80fe4))) * w[8]),
+            -(-(p.rim1z * (gmo.t_67896 * t_965d8 + gmo.t_488ea * t_80fe4)) * w[8]),
         ],
         [0.0, -(w[8] * (p.rim1z * gmo.t_67896 * (t_371af - gmo.t_e6321)))],
         [0.0, -(w[8] * (gmo.t_488ea * p.rim1z * (t_371af - gmo.t_e6321)))],
@@ -1241,15 +1241,15 @@ pub fn drive_factors(p: &crate::Params, q: &crate::Coords) -> [[f64; 2]; 2] {
     let gamma8 = -(t_f360f / p.Lac).asin();
     let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
     let t_9ec79 = gamma8 - p.eps;
-    let t_99e60 = -((p.L3
-                    * (t_48cda * cos_alpha_y * t_9ec79.sin()
-                        - sin_theta * cos_gamma5
-                        - cos_theta * sin_gamma5))
+    let t_99e60 = -(p.L3
+                * (t_48cda * cos_alpha_y * t_9ec79.sin()
+                    - sin_theta * cos_gamma5
+                    - cos_theta * sin_gamma5)
             * p.eps.cos())
         - p.eps.sin()
             * (p.L3
-                    * (t_48cda * cos_alpha_y * t_9ec79.cos()
-                        + sin_theta * sin_gamma5
-                        - cos_theta * cos_gamma5));
+                * (t_48cda * cos_alpha_y * t_9ec79.cos()
+                    + sin_theta * sin_gamma5
+                    - cos_theta * cos_gamma5));
     [[1.0, 0.0], [0.0, t_99e60]]
 }

@@ -60,8 +60,8 @@ pub fn family_i_rates(
     let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
     let Q_D = uf[1] * pre.t_45daf * t_679bd * p.Cd;
     let P_throttling = pre.t_45daf
-            * p.Cd
-            * (t_3c2f9 * uf[0] * t_c94f0 + t_1f790 * uf[1] * t_679bd);
+        * p.Cd
+        * (t_3c2f9 * uf[0] * t_c94f0 + t_1f790 * uf[1] * t_679bd);
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -439,14 +439,14 @@ pub fn family_i_jacobian(
     let sign_t_7cd43 = crate::sign(t_7cd43);
     let sign_t_3a736 = crate::sign(t_3a736);
     let Q_bore = p.rp
-            * (std::f64::consts::PI * own.h_bore * t_c3293
-                + 0.5235987755982988
-                    * (t_6cf15 + p.p_vap + pre.minus_p_case)
-                    * pre.inv_L_bore
-                    * pre.inv_nu_oil
-                    * pre.t_b9144
-                    * pre.inv_rho
-                    * h_bore_cube);
+        * (std::f64::consts::PI * own.h_bore * t_c3293
+            + 0.5235987755982988
+                * (t_6cf15 + p.p_vap + pre.minus_p_case)
+                * pre.inv_L_bore
+                * pre.inv_nu_oil
+                * pre.t_b9144
+                * pre.inv_rho
+                * h_bore_cube);
     let t_67b75 = (-(p.eta_b0 * t_b290a.abs())).exp();
     let inv_V = 1.0 / V;
     let t_f7b5c = (-t_80ad2.abs()).exp();
@@ -487,10 +487,10 @@ pub fn family_i_jacobian(
     let inv_t_c2b9b = 1.0 / t_c2b9b;
     let inv_t_e7c45 = 1.0 / t_e7c45;
     let t_7e6a0 = pre.t_45daf
-            * p.Cd
-            * (t_1f790 * uf[1] * t_bea0f
-                + t_340b9 * uf[0] * t_c94f0
-                - t_2b16f * p.dp_vap * (uf[1] * t_679bd + t_3c2f9 * uf[0]));
+        * p.Cd
+        * (t_1f790 * uf[1] * t_bea0f
+            + t_340b9 * uf[0] * t_c94f0
+            - t_2b16f * p.dp_vap * (uf[1] * t_679bd + t_3c2f9 * uf[0]));
     let t_5d596 = 1.0 - eta_v;
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
@@ -748,29 +748,29 @@ pub fn family_i_jacobian(
             * (if t_f948e > 0.0 {
                 let t_32da9 = if p_ >= p.p_case { t_d014e } else { 0.0 };
                 t_3e76a
-                        * ((if p.air_content > 0.0 {
-                                let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-                                let t_652cf = if t_bd965 > 40.0 {
-                                    t_12e49
-                                } else {
-                                    if t_bd965 < -40.0 {
-                                        0.0
-                                    } else {
-                                        (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
-                                            + t_32da9
-                                                * crate::sign(t_bd965)
-                                                * t_97efe
-                                                * p.air_solubility
-                                                * pre.inv_dX_air
-                                                * pre.inv_p_atm
-                                                / t_ff41f
-                                    }
-                                };
-                                t_652cf * p.dX_air
+                    * ((if p.air_content > 0.0 {
+                            let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                            let t_652cf = if t_bd965 > 40.0 {
+                                t_12e49
                             } else {
-                                0.0
-                            })
-                            - t_32da9 * inv_t_c87ed * pre.inv_n_air * t_f948e)
+                                if t_bd965 < -40.0 {
+                                    0.0
+                                } else {
+                                    (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
+                                        + t_32da9
+                                            * crate::sign(t_bd965)
+                                            * t_97efe
+                                            * p.air_solubility
+                                            * pre.inv_dX_air
+                                            * pre.inv_p_atm
+                                            / t_ff41f
+                                }
+                            };
+                            t_652cf * p.dX_air
+                        } else {
+                            0.0
+                        })
+                        - t_32da9 * inv_t_c87ed * pre.inv_n_air * t_f948e)
             } else {
                 0.0
             })
@@ -926,8 +926,8 @@ pub fn family_i_jacobian(
             [
                 t_1abd9 * t_8c602 * pre.inv_rho * t_c1258 * inv_t_afc0b,
                 t_c1258
-                        * (t_1abd9 * pre.inv_rho * inv_t_afc0b * t_e1239
-                            - pre.t_a96a6 * pre.inv_rho * m_leak * inv_t_afc0b),
+                    * (t_1abd9 * pre.inv_rho * inv_t_afc0b * t_e1239
+                        - pre.t_a96a6 * pre.inv_rho * m_leak * inv_t_afc0b),
             ],
             [t_87af0, 0.0],
             [0.0, t_b7dc2],
@@ -1368,28 +1368,28 @@ pub fn global_jacobian(
     let inv_t_568fa = 1.0 / t_568fa;
     let t_75e3c = if t_aa596 > 0.0 {
         t_3882d
-                * ((if p.air_content > 0.0 {
-                        let t_cc258 = if t_23636 > 40.0 {
-                            t_e987c
-                        } else {
-                            if t_23636 < -40.0 {
-                                0.0
-                            } else {
-                                (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
-                                    + t_733f7
-                                        * crate::sign(t_23636)
-                                        * t_d7181
-                                        * p.air_solubility
-                                        * inv_dX_air
-                                        * inv_p_atm
-                                        / t_27b9d
-                            }
-                        };
-                        p.dX_air * t_cc258
+            * ((if p.air_content > 0.0 {
+                    let t_cc258 = if t_23636 > 40.0 {
+                        t_e987c
                     } else {
-                        0.0
-                    })
-                    - inv_n_air * t_733f7 * t_aa596 * inv_PD)
+                        if t_23636 < -40.0 {
+                            0.0
+                        } else {
+                            (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
+                                + t_733f7
+                                    * crate::sign(t_23636)
+                                    * t_d7181
+                                    * p.air_solubility
+                                    * inv_dX_air
+                                    * inv_p_atm
+                                    / t_27b9d
+                        }
+                    };
+                    p.dX_air * t_cc258
+                } else {
+                    0.0
+                })
+                - inv_n_air * t_733f7 * t_aa596 * inv_PD)
     } else {
         0.0
     };
@@ -1399,29 +1399,29 @@ pub fn global_jacobian(
     let t_1295b = t_6d12c
         * (if t_76515 > 0.0 {
             t_1334f
-                    * ((if p.air_content > 0.0 {
-                            let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
-                            let t_d02c6 = if t_cb904 > 40.0 {
-                                t_b3602
-                            } else {
-                                if t_cb904 < -40.0 {
-                                    0.0
-                                } else {
-                                    crate::sign(t_cb904)
-                                            * t_a96a6
-                                            * t_c3e86
-                                            * p.air_solubility
-                                            * inv_dX_air
-                                            * inv_p_atm
-                                            / t_26531
-                                        + (if t_cb904 >= 0.0 { t_b3602 } else { 0.0 })
-                                }
-                            };
-                            p.dX_air * t_d02c6
+                * ((if p.air_content > 0.0 {
+                        let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
+                        let t_d02c6 = if t_cb904 > 40.0 {
+                            t_b3602
                         } else {
-                            0.0
-                        })
-                        - inv_n_air * t_76515 * inv_P_L * t_a96a6)
+                            if t_cb904 < -40.0 {
+                                0.0
+                            } else {
+                                crate::sign(t_cb904)
+                                        * t_a96a6
+                                        * t_c3e86
+                                        * p.air_solubility
+                                        * inv_dX_air
+                                        * inv_p_atm
+                                        / t_26531
+                                    + (if t_cb904 >= 0.0 { t_b3602 } else { 0.0 })
+                            }
+                        };
+                        p.dX_air * t_d02c6
+                    } else {
+                        0.0
+                    })
+                    - inv_n_air * t_76515 * inv_P_L * t_a96a6)
         } else {
             0.0
         })
@@ -1432,35 +1432,35 @@ pub fn global_jacobian(
         * inv_rho
         * (if t_2b7b8 > 0.0 {
             t_169a8
-                    * ((if p.air_content > 0.0 {
-                            let t_bbc02 = if t_a093d > 40.0 {
-                                t_e987c
-                            } else {
-                                if t_a093d < -40.0 {
-                                    0.0
-                                } else {
-                                    crate::sign(t_a093d)
-                                            * t_733f7
-                                            * t_9d258
-                                            * p.air_solubility
-                                            * inv_dX_air
-                                            * inv_p_atm
-                                            / t_13e9c
-                                        + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
-                                }
-                            };
-                            t_bbc02 * p.dX_air
+                * ((if p.air_content > 0.0 {
+                        let t_bbc02 = if t_a093d > 40.0 {
+                            t_e987c
                         } else {
-                            0.0
-                        })
-                        - t_2b7b8 * inv_P_H * inv_n_air * t_733f7)
+                            if t_a093d < -40.0 {
+                                0.0
+                            } else {
+                                crate::sign(t_a093d)
+                                        * t_733f7
+                                        * t_9d258
+                                        * p.air_solubility
+                                        * inv_dX_air
+                                        * inv_p_atm
+                                        / t_13e9c
+                                    + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
+                            }
+                        };
+                        t_bbc02 * p.dX_air
+                    } else {
+                        0.0
+                    })
+                    - t_2b7b8 * inv_P_H * inv_n_air * t_733f7)
         } else {
             0.0
         });
-    let t_42035 = (t_65d4f
-                * p.rho
-                * (t_f7d33 * (t_75e3c * inv_t_568fa_sq - inv_t_568fa * t_733f7 * inv_B)
-                    - inv_t_568fa * t_8fa75))
+    let t_42035 = t_65d4f
+            * p.rho
+            * (t_f7d33 * (t_75e3c * inv_t_568fa_sq - inv_t_568fa * t_733f7 * inv_B)
+                - inv_t_568fa * t_8fa75)
         * t_6d12c
         * t_b4036
         * inv_rho;
@@ -1468,9 +1468,9 @@ pub fn global_jacobian(
         + t_846bc
             * (t_224b6
                     * (t_65d4f
-                            * p.rho
-                            * (t_f7d33 * (inv_t_568fa * t_733f7 * inv_B - t_75e3c * inv_t_568fa_sq)
-                                + inv_t_568fa * t_8fa75))
+                        * p.rho
+                        * (t_f7d33 * (inv_t_568fa * t_733f7 * inv_B - t_75e3c * inv_t_568fa_sq)
+                            + inv_t_568fa * t_8fa75))
                     * inv_rho
                 - t_224b6 * t_3e519 * t_733f7 * inv_B * inv_rho);
     (

@@ -99,7 +99,7 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -301,7 +301,7 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -618,7 +618,7 @@ pub fn body_intermediate_shaft_1(
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -809,7 +809,7 @@ pub fn body_intermediate_shaft_2(
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -1015,7 +1015,7 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             inv_t_a5265
                     * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                         + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
@@ -1394,8 +1394,8 @@ pub fn body_conrod(
     let n_rod_1 = -(mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
     let t_0270f = -(mot.rE_3
-            * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-                + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05));
+        * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+            + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05));
     let t_d4ea7_sq = t_d4ea7.powi(2);
     let t_b144c = mem.rE_3_sq * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522
         - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05;
@@ -1704,9 +1704,9 @@ pub fn body_conrod(
                 + t_9a642 * t_b144c
                 + t_0270f * mot.t_3bcce * own.rCR * mot.rE_3,
             mot.rE_3
-                    * (mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_e5477
-                        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * own.rCR
-                        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_9a642),
+                * (mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_e5477
+                    + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * own.rCR
+                    - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_9a642),
             mot.t_3bcce * t_9a642 * mot.w_E_1
                 + mem.rE_3_sq * inv_t_92daf * own.rCR
                 + mot.t_3bcce * mot.t_90b05 * t_e5477,
@@ -1806,10 +1806,10 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
     let sin_t_9ec79 = t_9ec79.sin();
     let cos_t_9ec79 = t_9ec79.cos();
     let t_0186c = theta_d
-            * p.L3
-            * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79
-                - cos_theta * sin_gamma5
-                - sin_theta * cos_gamma5);
+        * p.L3
+        * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79
+            - cos_theta * sin_gamma5
+            - sin_theta * cos_gamma5);
     let t_46017 = p.L3
             * (theta_dd
                     * (sin_theta * sin_gamma5
@@ -1832,10 +1832,10 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
         + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
         - t_75ba8 * cos_t_9ec79;
     let t_aafcf = theta_d
-            * p.L3
-            * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * cos_t_9ec79
-                + sin_theta * sin_gamma5
-                - cos_theta * cos_gamma5);
+        * p.L3
+        * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * cos_t_9ec79
+            + sin_theta * sin_gamma5
+            - cos_theta * cos_gamma5);
     let t_ce2c3 = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
         - theta_d_sq
             * (inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
@@ -1931,15 +1931,15 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             * (inv_t_7bcf5 * inv_Lac * sin_t_9ec79
                 + t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq);
     let t_31618 = theta_d
-            * p.L3
-            * (sin_theta * sin_gamma5
-                + inv_sqrt_t_7bcf5 * cos_alpha_y * cos_t_9ec79
-                - cos_theta * cos_gamma5);
+        * p.L3
+        * (sin_theta * sin_gamma5
+            + inv_sqrt_t_7bcf5 * cos_alpha_y * cos_t_9ec79
+            - cos_theta * cos_gamma5);
     let t_480bc = theta_d
-            * p.L3
-            * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79
-                - cos_theta * sin_gamma5
-                - sin_theta * cos_gamma5);
+        * p.L3
+        * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79
+            - cos_theta * sin_gamma5
+            - sin_theta * cos_gamma5);
     let t_824ef = p.L3
             * (theta_dd
                     * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79
@@ -2035,9 +2035,9 @@ pub fn body_oil(
             mot.t_cfc17 * (t_054b7 * pre.sin_theta + pre.cos_theta * t_83a09)
                 + pre.t_34a92 * mem.t_b0c6a_sq * p.r,
             mot.t_b0c6a
-                    * (t_054b7 * pre.sin_theta
-                        + pre.cos_theta * t_83a09
-                        - pre.t_34a92 * p.r * mot.t_cfc17),
+                * (t_054b7 * pre.sin_theta
+                    + pre.cos_theta * t_83a09
+                    - pre.t_34a92 * p.r * mot.t_cfc17),
             t_054b7 * pre.cos_theta - t_83a09 * pre.sin_theta,
         ],
         a_cg_body: [
@@ -2226,7 +2226,7 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
             let sin_phi_sq = sin_phi.powi(2);
             let t_93f5c = if abs_cv_offset > 0.0 {
                 let L_KI_sq = L_KI.powi(2);
-                (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+                theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                     / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
             } else {
                 0.5 * theta_d
@@ -2262,15 +2262,15 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
                 * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
                     + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
             - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
-        let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
+        let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
             + t_34a92 * cos_phi_bi * p.r
-            - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
+            - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
             - cos_phi_i * phi_d * p.R;
         let t_e8005 = t_269b7
             + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
             + t_34a92 * cos_theta * p.r * sin_phi_bi
             - sin_phi_i * phi_d * p.R
-            - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
+            - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
         let t_b6cce = 2.0
                 * (t_32537 * cos_theta
                     - sin_theta * t_e8005
@@ -2459,7 +2459,7 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
                     inv_t_a5265
                             * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                                 + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-                        - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+                        - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                             * t_316c8
                             / t_a5265.powi(2)
                 } else {
@@ -2515,9 +2515,9 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
                 + sin_theta
                     * (sin_ecc_barrel_phase * (2.0 * theta_d * t_34a92 * sin_phi_b - cos_phi_b * theta_dd)
                         - cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
-            let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
+            let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
                 + t_34a92 * cos_phi_bi * p.r
-                - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
+                - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
                 - cos_phi_i * phi_d * p.R;
             let t_e3b24 = sin_theta
                     * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
@@ -2529,7 +2529,7 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
                 + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
                 + t_34a92 * cos_theta * p.r * sin_phi_bi
                 - sin_phi_i * phi_d * p.R
-                - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
+                - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
             let t_26672 = p.r
                     * (cos_theta * (cos_phi_bi * (t_34a92_sq + theta_d_sq) + t_1ee57 * sin_phi_bi)
                         + sin_theta * (cos_phi_bi * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_bi))
@@ -2732,7 +2732,7 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
             let sin_phi_sq = sin_phi.powi(2);
             let t_93f5c = if abs_cv_offset > 0.0 {
                 let L_KI_sq = L_KI.powi(2);
-                (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+                theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                     / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
             } else {
                 0.5 * theta_d
@@ -2768,15 +2768,15 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
                 * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
                     + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
             - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
-        let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
+        let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
             + t_34a92 * cos_phi_bi * p.r
-            - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
+            - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
             - cos_phi_i * phi_d * p.R;
         let t_e8005 = t_269b7
             + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
             + t_34a92 * cos_theta * p.r * sin_phi_bi
             - sin_phi_i * phi_d * p.R
-            - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
+            - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
         let t_b6cce = 2.0
                 * (t_32537 * cos_theta
                     - sin_theta * t_e8005
@@ -2849,9 +2849,9 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
     let sin_alpha_y = alpha_y.sin();
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
     theta_d
-            * p.L3
-            * (sin_alpha_y
-                + alpha_y.cos() * t_f360f / (p.Lac.powi(2) - t_f360f.powi(2)).sqrt())
+        * p.L3
+        * (sin_alpha_y
+            + alpha_y.cos() * t_f360f / (p.Lac.powi(2) - t_f360f.powi(2)).sqrt())
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
@@ -3218,7 +3218,7 @@ pub fn output_q_cyl(
                 let sin_phi_sq = sin_phi.powi(2);
                 let t_93f5c = if abs_cv_offset > 0.0 {
                     let L_KI_sq = L_KI.powi(2);
-                    (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+                    theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                         / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
                 } else {
                     0.5 * theta_d
@@ -3254,15 +3254,15 @@ pub fn output_q_cyl(
                     * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
                         + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
                 - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
-            let t_796d0 = p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)))
+            let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
                 + t_34a92 * cos_phi_bi * p.r
-                - (-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange
+                - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
                 - cos_phi_i * phi_d * p.R;
             let t_e8005 = t_269b7
                 + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
                 + t_34a92 * cos_theta * p.r * sin_phi_bi
                 - sin_phi_i * phi_d * p.R
-                - (phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange;
+                - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
             let t_b6cce = 2.0
                     * (t_32537 * cos_theta
                         - sin_theta * t_e8005
@@ -3804,7 +3804,7 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
-            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+            theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -4118,19 +4118,19 @@ pub fn output_power_ram(
     let gamma8 = -(t_f360f / p.Lac).asin();
     let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
     let t_9ec79 = gamma8 - p.eps;
-    let t_46f12 = -((theta_d
-                * p.L3
-                * (t_48cda * cos_alpha_y * t_9ec79.sin()
-                    - cos_theta * sin_gamma5
-                    - sin_theta * cos_gamma5))
+    let t_46f12 = -(theta_d
+            * p.L3
+            * (t_48cda * cos_alpha_y * t_9ec79.sin()
+                - cos_theta * sin_gamma5
+                - sin_theta * cos_gamma5)
         * lg[47]
         * p.eps.cos());
     t_46f12
-        - (theta_d
-                    * p.L3
-                    * (sin_theta * sin_gamma5
-                        + t_48cda * cos_alpha_y * t_9ec79.cos()
-                        - cos_theta * cos_gamma5))
+        - theta_d
+                * p.L3
+                * (sin_theta * sin_gamma5
+                    + t_48cda * cos_alpha_y * t_9ec79.cos()
+                    - cos_theta * cos_gamma5)
             * lg[47]
             * p.eps.sin()
 }

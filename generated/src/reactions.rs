@@ -1029,8 +1029,8 @@ pub fn load_film_on_barrel(
         * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
         / (t_b072f + 5.0 * t_9899c * t_e8342);
     let t_8333a = -(zeta_k
-            * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
-                + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
+        * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
+            + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
     let t_83e5f = -(0.08333333333333333
         * t_6382c
         * zeta_k
@@ -1060,7 +1060,7 @@ pub fn load_film_on_barrel(
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
-            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+            theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -1202,8 +1202,8 @@ pub fn load_film_on_plate(
         * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
         / (t_b072f + 5.0 * t_9899c * t_e8342);
     let F_film = zeta_k
-            * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
-                + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
+        * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
+            + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
     let t_83e5f = -(0.08333333333333333
         * t_6382c
         * zeta_k
@@ -1236,7 +1236,7 @@ pub fn load_film_on_plate(
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
-            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+            theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d

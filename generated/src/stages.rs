@@ -92,7 +92,7 @@ pub fn prelude_i_rates(
         let sin_phi_sq = sin_phi.powi(2);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let L_KI_sq = L_KI.powi(2);
-            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+            theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -155,9 +155,9 @@ pub fn prelude_i_rates(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
-        t_3c8eb: -((phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange),
+        t_3c8eb: -(phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        t_940ce: -((-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange),
+        t_940ce: -(-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange),
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         t_bee27: sqrt_t_e6b40,
@@ -171,7 +171,7 @@ pub fn prelude_i_rates(
         e_barrel_3,
         t_34a92,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
+        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
         t_f670a: p.ecc_barrel
             * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
                 + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
@@ -421,7 +421,7 @@ pub fn prelude_i_jacobian(
         let sin_phi_sq = sin_phi.powi(2);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let L_KI_sq = L_KI.powi(2);
-            (theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq))
+            theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq)
                 / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
         } else {
             0.5 * theta_d
@@ -484,9 +484,9 @@ pub fn prelude_i_jacobian(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
-        t_3c8eb: -((phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange),
+        t_3c8eb: -(phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        t_940ce: -((-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange),
+        t_940ce: -(-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange),
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
         P_L,
         t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
@@ -507,7 +507,7 @@ pub fn prelude_i_jacobian(
         e_barrel_3,
         t_34a92,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
+        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
         t_f670a: p.ecc_barrel
             * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
                 + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
@@ -673,7 +673,7 @@ pub fn prelude_i_reactions(
     let t_f42f9 = if cv_exact > 0.0 {
         let t_5dec9 = if abs_cv_offset > 0.0 {
             inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
-                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
@@ -800,10 +800,10 @@ pub fn prelude_i_reactions(
         t_0f737: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5)),
         e_flange_2,
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
-        t_3c8eb: -((phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)) * p.ecc_flange),
+        t_3c8eb: -(phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         e_flange_1,
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_940ce: -((-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange),
+        t_940ce: -(-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange),
         t_a05a0: t_4e955 * p.ecc_flange,
         t_af328: t_b0940 * p.ecc_flange,
         t_ba328: -(t_b64d9 * p.ecc_flange),
@@ -840,16 +840,16 @@ pub fn prelude_i_reactions(
             * (cos_ecc_barrel_phase * (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta)
                 - sin_ecc_barrel_phase * (sin_theta * cos_phi_b + t_16ab9 * cos_theta * sin_phi_b)),
         t_3752e: p.ecc_barrel * (t_08f12 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)),
-        t_51e42: p.ecc_barrel * (-(t_08f12 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
+        t_51e42: p.ecc_barrel * -(t_08f12 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
         t_9438f: (t_2d02e
                 + t_3f639
                 + t_16ab9 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b))
             * p.ecc_barrel,
-        t_9e130: p.ecc_barrel * (-(t_16ab9 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase))),
-        t_baa6d: (t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)) * p.ecc_barrel,
+        t_9e130: p.ecc_barrel * -(t_16ab9 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase)),
+        t_baa6d: t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b) * p.ecc_barrel,
         t_f42f9,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
+        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
         t_f670a: p.ecc_barrel
             * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
                 + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
@@ -1102,8 +1102,8 @@ pub fn motion_i_reactions(
     } else {
         0.5
                 * (sin_phi_i
-                        * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
-                            - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
+                    * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
+                        - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
                 * inv_sqrt_t_b2ff6
             - sin_phi_i * p.R * pre.sin_theta
     };
@@ -1315,12 +1315,12 @@ pub fn motion_i_reactions(
                 - inv_sqrt_t_92daf * t_84c2a);
     let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
     let t_7d374 = V
-            * p.rho
-            * (theta_d * t_7921a * sin_phi_bi * (t_4833d - 0.5 * pre.rp_sq)
-                + t_4833d * t_5e0f0);
+        * p.rho
+        * (theta_d * t_7921a * sin_phi_bi * (t_4833d - 0.5 * pre.rp_sq)
+            + t_4833d * t_5e0f0);
     let t_7f7af = V
-            * p.rho
-            * (t_39ba4 * t_7921a * (t_4833d - 0.5 * pre.rp_sq) + t_4833d * t_fc7e6);
+        * p.rho
+        * (t_39ba4 * t_7921a * (t_4833d - 0.5 * pre.rp_sq) + t_4833d * t_fc7e6);
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
     let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
         + 2.0 * t_497b2 * t_5dbaf
@@ -1342,8 +1342,8 @@ pub fn motion_i_reactions(
     let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
     let t_0270f = -(rE_3
-            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
-                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05));
+        * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
+            + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05));
     let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
     let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
         + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
@@ -1618,17 +1618,17 @@ pub fn motion_i_reactions(
         + t_2beed * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532);
     let t_7e4ef = inv_sqrt_t_92daf
             * (sin_phi_i
-                    * (rE_3
-                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                                + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)
-                        - inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522))
+                * (rE_3
+                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                            + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)
+                    - inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522))
             * w_E_1
         + inv_sqrt_t_92daf
             * (cos_phi_i
-                    * (inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
-                        - rE_3
-                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                                + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)))
+                * (inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
+                    - rE_3
+                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                            + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)))
             * t_90b05
         + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
     let t_953d9 = rE_3
@@ -1806,9 +1806,9 @@ pub fn motion_i_reactions(
         t_a1fa9,
         t_23ae9,
         t_a5559: p.Ac
-                * t_a1fa9
-                * ((pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta
-                    + (t_b20ab + pre.t_dfafa) * pre.sin_theta),
+            * t_a1fa9
+            * ((pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta
+                + (t_b20ab + pre.t_dfafa) * pre.sin_theta),
         t_b0c6a: cos_phi_bi,
         t_cfc17: sin_phi_bi,
         t_0e23b: pre.sin_theta * cos_phi_bi,
@@ -1831,21 +1831,21 @@ pub fn motion_i_reactions(
         w_E_1,
         t_ff8b9: pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe,
         t_05b70: t_b99f9
-                * (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47)
-                    + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta),
+            * (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47)
+                + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta),
         t_a2066,
         t_a94db: t_23ae9
-                * A_port
-                * ((t_58694 + pre.t_80e05 + pre.plate_2) * pre.cos_theta
-                    + pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_a93fe)),
+            * A_port
+            * ((t_58694 + pre.t_80e05 + pre.plate_2) * pre.cos_theta
+                + pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_a93fe)),
         t_cea7c,
         t_148d8,
         t_2f17c,
         t_43655,
         t_5dbd8,
         t_b19b8: -(t_b99f9
-                * ((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta
-                    + (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta)),
+            * ((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta
+                + (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta)),
         t_f00c0: pre.t_51e42 + t_5861a,
         t_0dc2b,
         t_766eb,
@@ -1875,9 +1875,9 @@ pub fn motion_i_reactions(
             + pre.rI_2
             + t_bb589,
         t_0718c: t_08e7a
-                * p.Ac
-                * (pre.cos_theta * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
-                    + pre.sin_theta * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027)),
+            * p.Ac
+            * (pre.cos_theta * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
+                + pre.sin_theta * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027)),
         t_45222,
         t_4769d: pre.t_19089
             + t_340ea
@@ -1976,13 +1976,13 @@ pub fn motion_i_reactions(
         t_3f3f1: -(t_6e171 * own.rCR * t_796d0 * t_9f9fd),
         t_4c617: inv_sqrt_t_92daf * own.rCR * t_f42e1,
         t_5ee4c: -(V
-                * p.rho
-                * (t_4833d * pre.sin_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)
-                    + 0.5 * t_28cb2 * pre.cos_theta * pre.rp_sq)),
+            * p.rho
+            * (t_4833d * pre.sin_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)
+                + 0.5 * t_28cb2 * pre.cos_theta * pre.rp_sq)),
         t_8466d: V
-                * p.rho
-                * (0.5 * t_28cb2 * pre.sin_theta * pre.rp_sq
-                    - t_4833d * pre.cos_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)),
+            * p.rho
+            * (0.5 * t_28cb2 * pre.sin_theta * pre.rp_sq
+                - t_4833d * pre.cos_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)),
         t_e5b66: t_26242 * inv_sqrt_t_92daf * own.rCR,
         t_2072c: -(t_7f7af * pre.sin_theta * cos_phi_bi),
         t_2ce32: 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1,
@@ -2289,7 +2289,7 @@ pub fn prelude_i_dynamics(
     let t_f42f9 = if cv_exact > 0.0 {
         let t_5dec9 = if abs_cv_offset > 0.0 {
             inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
-                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
@@ -2377,9 +2377,9 @@ pub fn prelude_i_dynamics(
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
         e_flange_1,
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_a05a0: (phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi)) * p.ecc_flange,
+        t_a05a0: phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi) * p.ecc_flange,
         t_af328: t_b0940 * p.ecc_flange,
-        t_ba79e: (-(phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))) * p.ecc_flange,
+        t_ba79e: -(phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange,
         t_c5e6b: -(t_b0940 * p.ecc_flange),
         t_c999f: -(p.ecc_flange * t_e24f0),
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
@@ -2399,9 +2399,9 @@ pub fn prelude_i_dynamics(
         t_9fa20,
         t_1885b: -(p.ecc_barrel * t_5e399),
         t_19089: p.ecc_barrel * t_d6f31,
-        t_222cf: -(inv_Mos * (-(t_16ab9 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))) * p.barrel_unbalance),
+        t_222cf: -(inv_Mos * -(t_16ab9 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)) * p.barrel_unbalance),
         t_3752e: p.ecc_barrel * t_d1548,
-        t_412e2: -(inv_Mos * (-(t_08f12 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))) * p.barrel_unbalance),
+        t_412e2: -(inv_Mos * -(t_08f12 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)) * p.barrel_unbalance),
         t_51e42: p.ecc_barrel * t_5e399,
         t_6f08e: -(t_09c26 * p.ecc_barrel),
         t_83803: -(t_0bf9e * inv_Mos * p.barrel_unbalance),
@@ -2543,8 +2543,8 @@ pub fn member_i_dynamics(
     } else {
         0.5
                 * (sin_phi_i
-                        * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
-                            - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
+                    * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
+                        - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
                 * inv_sqrt_t_b2ff6
             - sin_phi_i * p.R * pre.sin_theta
     };
@@ -2593,8 +2593,8 @@ pub fn member_i_dynamics(
     let n_rod_1 = -(sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
     let t_0270f = -(mot.rE_3
-            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05));
+        * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
+            + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05));
     let t_98430 = 2.0 * inv_t_92daf * t_4097c * mot.rE_3
         + 2.0 * t_497b2 * t_5dbaf
         - rE_3_sq * inv_t_92daf_sq * t_57867;
@@ -2687,17 +2687,17 @@ pub fn member_i_dynamics(
                 - sin_phi_i * mot.t_3bcce * t_4bd34 * inv_sqrt_t_63522);
     let t_7e4ef = mot.t_3bcce
             * (sin_phi_i
-                    * (mot.rE_3
-                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                                + 0.5 * mot.t_3bcce * t_98430 * t_d7532)
-                        - mot.t_3bcce * t_4097c * inv_sqrt_t_63522))
+                * (mot.rE_3
+                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                            + 0.5 * mot.t_3bcce * t_98430 * t_d7532)
+                    - mot.t_3bcce * t_4097c * inv_sqrt_t_63522))
             * mot.w_E_1
         + mot.t_3bcce
             * (cos_phi_i
-                    * (mot.t_3bcce * t_4097c * inv_sqrt_t_63522
-                        - mot.rE_3
-                            * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                                + 0.5 * mot.t_3bcce * t_98430 * t_d7532)))
+                * (mot.t_3bcce * t_4097c * inv_sqrt_t_63522
+                    - mot.rE_3
+                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
+                            + 0.5 * mot.t_3bcce * t_98430 * t_d7532)))
             * mot.t_90b05
         + mot.t_3bcce * mot.rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
     let t_953d9 = mot.rE_3
@@ -3034,7 +3034,7 @@ pub fn prelude_i_frame(
             inv_t_a5265
                     * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                         + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-                - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                     * t_316c8
                     / t_a5265.powi(2)
         } else {
@@ -3161,7 +3161,7 @@ pub fn prelude_i_frame(
         t_34a92_sq,
         t_1ee57,
         t_269b7,
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
+        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
         t_f670a: p.ecc_barrel
             * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
                 + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
@@ -3674,8 +3674,8 @@ pub fn motion_global_reactions(
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_d66cf = if abs_cv_offset > 0.0 {
         -(theta_d_sq
-                * (sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())
-                    + p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc))
+            * (sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())
+                + p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc))
     } else {
         -(0.5 * theta_d_sq * p.Ry * cos_half_theta)
     };
@@ -3689,7 +3689,7 @@ pub fn motion_global_reactions(
     let t_24c23 = delta + p.cv_phase_error;
     let t_5dec9 = if abs_cv_offset > 0.0 {
         inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
-            - (theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI))
+            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
@@ -3727,13 +3727,13 @@ pub fn motion_global_reactions(
         * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
         / (t_b072f + 5.0 * t_9899c * t_e8342);
     let F_film = zeta_k
-            * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
-                + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
+        * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
+            + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
     let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
     let t_726e8 = phi_d * (cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi);
     let t_8333a = -(zeta_k
-            * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
-                + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
+        * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
+            + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
     let t_83e5f = -(0.08333333333333333
         * t_6382c
         * zeta_k
@@ -3760,11 +3760,11 @@ pub fn motion_global_reactions(
     let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * inv_t_b8a82
         + cos_beta1 * (sin_delta_sq * inv_t_b8a82 + cos_delta_sq * sin_beta1_sq * inv_t_b8a82);
     let t_c6c2f = sin_beta1
-            * t_e6321
-            * (cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 - cos_delta);
+        * t_e6321
+        * (cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 - cos_delta);
     let t_cf7f9 = t_e6321
-            * (cos_beta1 * cos_delta
-                + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82);
+        * (cos_beta1 * cos_delta
+            + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82);
     let t_63466_sq = t_63466.powi(2);
     let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
@@ -3776,8 +3776,8 @@ pub fn motion_global_reactions(
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
     let t_bd5ba = sin_beta1
-            * (sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
-                - cos_beta1 * (t_69026 * sin_delta * inv_t_b8a82 + cos_delta_sq * sin_phi * inv_t_b8a82));
+        * (sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
+            - cos_beta1 * (t_69026 * sin_delta * inv_t_b8a82 + cos_delta_sq * sin_phi * inv_t_b8a82));
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
         - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
@@ -3812,14 +3812,14 @@ pub fn motion_global_reactions(
         - sin_beta1 * cos_t_24c23 * t_93f5c;
     let sin_phi_b = phi_b.sin();
     let t_96d1d = sin_beta1
-            * ((t_e6321
-                            * (cos_beta1 * sin_delta
-                                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * inv_t_b8a82))
+            * (t_e6321
+                        * (cos_beta1 * sin_delta
+                            - sin_beta1_sq * sin_phi * cos_delta * cos_phi * inv_t_b8a82)
                     * cos_delta
                 - sin_phi * sin_delta_sq * cos_phi * inv_t_b8a82 * t_e6321)
-        + (-(sin_beta1
-                    * t_e6321
-                    * (sin_delta + cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82)))
+        + -(sin_beta1
+                * t_e6321
+                * (sin_delta + cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82))
             * cos_beta1
             * cos_delta;
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
@@ -3833,12 +3833,12 @@ pub fn motion_global_reactions(
             * (cos_delta_sq * sin_beta1_sq * sin_phi_sq * inv_t_b8a82 * t_e6321
                 - sin_beta1 * cos_delta * t_c6c2f);
     let t_f9f94 = sin_phi
-            * (-(t_e6321
-                    * (cos_beta1 * cos_delta * cos_phi
-                        + cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82)))
-        + (t_e6321
-                    * (cos_beta1 * sin_phi * cos_delta
-                        + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82))
+            * -(t_e6321
+                * (cos_beta1 * cos_delta * cos_phi
+                    + cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82))
+        + t_e6321
+                * (cos_beta1 * sin_phi * cos_delta
+                    + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82)
             * cos_phi;
     let t_22e93 = sin_beta1
             * (cos_delta * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
@@ -3964,8 +3964,8 @@ pub fn motion_global_reactions(
             * (sin_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
                 - cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82);
     let t_08519 = sin_beta1
-            * cos_delta
-            * (t_69026 * t_f9f94 + t_3b6cd * sin_phi - cos_phi * t_ea6df);
+        * cos_delta
+        * (t_69026 * t_f9f94 + t_3b6cd * sin_phi - cos_phi * t_ea6df);
     let t_09714 = cos_delta_sq * sin_beta1_sq * t_f9f94
         + cos_beta1 * cos_delta * t_ea6df
         - t_3b6cd * sin_delta;
@@ -4008,16 +4008,16 @@ pub fn motion_global_reactions(
                 - cos_t_24c23 * (cos_theta * sin_phi_b * sin_phi * cos_phi * inv_t_b8a82 + cos_phi_b))
         + t_b4edf;
     let t_b15f3 = t_08f12
-            * (sin_phi_b * sin_t_24c23
-                + cos_t_24c23 * cos_phi_b * (cos_beta1 * cos_theta + sin_beta1 * sin_theta));
+        * (sin_phi_b * sin_t_24c23
+            + cos_t_24c23 * cos_phi_b * (cos_beta1 * cos_theta + sin_beta1 * sin_theta));
     let t_b9ea9 = t_ae1e6 * cos_phi + sin_phi * t_d1c18;
     let t_c00f7 = t_16a23
             * (t_e6321
-                    * (cos_beta1 * cos_t_24c23
-                        + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82))
-        + (sin_beta1
-                    * t_e6321
-                    * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 - cos_t_24c23))
+                * (cos_beta1 * cos_t_24c23
+                    + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82))
+        + sin_beta1
+                * t_e6321
+                * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 - cos_t_24c23)
             * t_bd797
         + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
     let t_d28ae = t_ad515 + t_16ab9 * sin_theta * cos_phi_b;
@@ -4199,7 +4199,7 @@ pub fn motion_global_reactions(
                 + sin_phi_b
                     * (sin_theta * (t_34a92_sq + t_63466_sq * inv_t_b8a82_sq + theta_d_sq)
                         - 2.0 * t_34a92 * sin_beta1 * t_63466 * inv_t_b8a82));
-    let t_346c0 = (cos_phi_b * (sin_theta * t_e0cea - t_4cf00 * cos_theta)) * cos_phi_b
+    let t_346c0 = cos_phi_b * (sin_theta * t_e0cea - t_4cf00 * cos_theta) * cos_phi_b
         + sin_phi_b
             * (sin_theta * (t_b0ec6 + sin_phi_b * t_e0cea)
                 + cos_theta * (t_932de - t_4cf00 * sin_phi_b));
@@ -4314,7 +4314,7 @@ pub fn motion_global_reactions(
     let t_b681d = cos_theta * sin_phi_b * (t_08643 - cos_phi_b) - sin_theta * t_e3b03;
     let t_d2301 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
         + sin_theta * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq));
-    let t_f646f = (cos_phi_b * (sin_theta * t_ddce7 - t_29ea4 * cos_theta)) * cos_phi_b
+    let t_f646f = cos_phi_b * (sin_theta * t_ddce7 - t_29ea4 * cos_theta) * cos_phi_b
         + sin_phi_b
             * (sin_theta * (t_b0ec6 + sin_phi_b * t_ddce7)
                 + cos_theta * (t_932de - t_29ea4 * sin_phi_b));
@@ -4717,9 +4717,9 @@ pub fn motion_global_reactions(
         t_833e6: t_03c3c + t_438eb + t_93a58,
         t_9fa20: t_08f12 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd),
         t_a18b2: -(t_08f12
-                * (sin_theta * (sin_phi_b * p.Ios13 + p.Ios23 * cos_phi_b) + cos_theta * p.Ios33)),
+            * (sin_theta * (sin_phi_b * p.Ios13 + p.Ios23 * cos_phi_b) + cos_theta * p.Ios33)),
         t_a7e0e: t_08f12
-                * (sin_theta * p.Ios33 - cos_theta * (p.Ios23 * cos_phi_b + sin_phi_b * p.Ios13)),
+            * (sin_theta * p.Ios33 - cos_theta * (p.Ios23 * cos_phi_b + sin_phi_b * p.Ios13)),
         t_d9f4d: t_08f12 * (p.Ios23 * sin_phi_b - p.Ios13 * cos_phi_b),
         t_ddce7,
         t_e0cea,

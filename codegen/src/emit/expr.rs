@@ -260,8 +260,18 @@ impl RustRenderer<'_> {
         self.parts(&parts, false)
     }
 
-    /// `parts` added, each with its sign flipped if `flip`.
+    /// `parts` added, each with its sign flipped if `flip`. A sum that is one part
+    /// (one factor taken out of all its terms) is that part, with its own precedence.
     fn parts(&self, parts: &[Part], flip: bool) -> (Doc, Prec) {
+        if let [p] = parts {
+            return match self.part(p, flip) {
+                (doc, false) => doc,
+                (doc, true) => (
+                    Doc::cat(vec![Doc::atom("-"), at_least(doc, Prec::Unary)]),
+                    Prec::Unary,
+                ),
+            };
+        }
         let mut pos = Vec::new();
         let mut neg = Vec::new();
         for p in parts {
@@ -302,7 +312,8 @@ impl RustRenderer<'_> {
 
     /// A part of a sum, with its sign flipped if `flip`: its magnitude, and whether
     /// it is subtracted. A group whose terms are all subtracted is subtracted
-    /// itself, its sum written with the signs flipped.
+    /// itself, its sum written with the signs flipped. A term with a negative
+    /// coefficient, a negative constant among them, is subtracted: `x - 1.0`.
     fn part(&self, p: &Part, flip: bool) -> ((Doc, Prec), bool) {
         match p {
             Part::Term(fs) => {

@@ -7,11 +7,14 @@
 //! writes each sum so, and counts the operations it writes; the graph and the
 //! listing keep the flat form.
 //!
-//! The choice is greedy and depends on the sum alone: the factor that the most
-//! terms with another factor share, ties broken by the canonical order, then the
-//! same within the factored terms and among the others. A model edit that changes
-//! one sum changes how that sum is written, no other. The terms keep their order:
-//! a group of terms stands where its first term stood.
+//! The choice is greedy and depends on the sum alone, with which of its terms the
+//! schedule binds to names (a bound term is one factor, as it was one operand of the
+//! flat sum): the factor that the most terms with another factor share, ties broken
+//! by the canonical order, then the same within the factored terms and among the
+//! others. A model edit that changes one sum, or what its terms are bound to,
+//! changes how that sum is written, no other. The parts keep their terms' order (a
+//! group of terms stands where its first term stood); the emitter writes the added
+//! ones before the subtracted ones, as it wrote the terms.
 
 use crate::sym::{Graph, Node, NodeId};
 

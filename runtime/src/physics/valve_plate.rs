@@ -243,8 +243,8 @@ impl Geometry {
         let (g0, g1) = (g0 - shift, g1 - shift);
         // Most lands lie wholly beside the kidney or wholly over it, with the two
         // ports' round ends apart: nothing, or one piece over all radii. These are
-        // the pieces the general case below finds there, to the bit, without the
-        // cuts' and pieces' trigonometry.
+        // what the general case below gives there, to the bit, without the cuts' and
+        // pieces' trigonometry.
         if g1 <= k0 || g0 >= k1 {
             return 0.0;
         }
@@ -309,7 +309,10 @@ impl Geometry {
                 total += annulus_and_disc([pair[0], pair[1]], [discs[k], discs[k + 1]], a, b);
             }
         }
-        total
+        // A piece taken where an end of the land touches the kidney's exactly, at a
+        // radius where `w` is within an ulp of a cut, adds round-off of either sign: an
+        // area is not negative.
+        total.max(0.0)
     }
 }
 
@@ -417,7 +420,9 @@ impl Plate {
         let open = (overlaps[0] + overlaps[1]) / self.port_area();
         let closed = (1.0 - open).max(0.0);
         // A port wholly open leaks nothing over the lands, whatever the shares: their
-        // sine is taken only where a share of the leak is left.
+        // sine is taken only where a share of the leak is left. (With ζ1 = 0, which
+        // the model rules out, the shares are 0/0 at a dead centre: such a port's
+        // areas are finite now, and were NaN.)
         let shares = if closed > 0.0 {
             self.leak_shares(phase)
         } else {
@@ -897,8 +902,9 @@ mod tests {
 
     /// The lands' shortcuts (wholly beside a kidney, wholly over it with the ports'
     /// round ends apart) give what the pieces give there, to the bit: over the
-    /// reference ports, wide lands and ports whose round ends meet, at every phase
-    /// of several turns.
+    /// reference ports and wide lands at three spacings, ports whose round ends
+    /// meet, gaps within 1e-12 of where the round ends start to meet and of the
+    /// shortcut's margin, and lands whose ends touch a kidney's within a few ulps.
     #[test]
     fn the_lands_shortcuts_are_their_pieces_to_the_bit() {
         let reference = Geometry {
@@ -908,47 +914,84 @@ mod tests {
             a45: 1e-6,
             ..wide_lands()
         };
-        let (mut beside, mut over) = (0, 0);
-        for (g, spacing) in [
-            (reference, TAU / 9.0),
-            (wide_lands(), TAU / 9.0),
-            (wide_lands(), TAU / 7.0),
-            // Gaps between the ports narrower than their round ends' widening, by far
-            // and by a little.
-            (wide_lands(), wide_lands().zeta_c + 0.1),
-            (
-                wide_lands(),
-                wide_lands().zeta_c + 1.9 * (wide_lands().rk() / wide_lands().rm()).asin(),
-            ),
-        ] {
+        let wide = wide_lands();
+        let widest = 2.0 * (wide.rk() / wide.rm()).asin();
+        // Which shortcut the land at `phase` takes, having checked its value against
+        // the pieces'.
+        let check = |g: &Geometry, spacing: f64, k: Kidney, phase: f64| {
             let ends = g.ends();
+            let (k0, k1) = g.kidney_span(k);
+            let got = g.solid_area(phase, spacing, k);
+            let g0 = wrap(phase) + g.zeta_c / 2.0;
+            let g1 = g0 + spacing - g.zeta_c;
+            let shift = nearest_turns(0.5 * (g0 + g1) - 0.5 * (k0 + k1));
+            let (g0, g1) = (g0 - shift, g1 - shift);
+            let want = g.land_pieces(g0, g1, k0, k1, ends.discs);
+            assert!(
+                got.to_bits() == want.to_bits(),
+                "{k:?} at {phase:e}, spacing {spacing:e}: {got:e}, not {want:e}"
+            );
+            let beside = g1 <= k0 || g0 >= k1;
+            let over = g0 >= k0 && g1 <= k1 && (g1 - g0) / 2.0 > ends.apart;
+            (usize::from(beside), usize::from(over))
+        };
+        let (mut beside, mut over) = (0, 0);
+        let mut cases = vec![
+            (reference, TAU / 9.0),
+            (wide, TAU / 9.0),
+            (wide, TAU / 7.0),
+            (wide, wide.zeta_c + 0.1),
+            (wide, wide.zeta_c + 0.95 * widest),
+        ];
+        for width in [widest, 2.0 * wide.ends().apart] {
+            for f in [1.0 - 1e-12, 1.0, 1.0 + 1e-12] {
+                cases.push((wide, wide.zeta_c + width * f));
+            }
+        }
+        for (g, spacing) in cases {
             for k in [Kidney::Suction, Kidney::Discharge] {
-                let (k0, k1) = g.kidney_span(k);
                 for n in -30_000..30_000 {
-                    let phase = n as f64 * 7.3e-4;
-                    let got = g.solid_area(phase, spacing, k);
-                    let g0 = wrap(phase) + g.zeta_c / 2.0;
-                    let g1 = g0 + spacing - g.zeta_c;
-                    let shift = nearest_turns(0.5 * (g0 + g1) - 0.5 * (k0 + k1));
-                    let want = g.land_pieces(g0 - shift, g1 - shift, k0, k1, ends.discs);
-                    assert!(
-                        got.to_bits() == want.to_bits(),
-                        "{k:?} at {phase}, spacing {spacing}: {got:e}, not {want:e}"
-                    );
-                    beside += usize::from(got == 0.0);
-                    over += usize::from(
-                        got == g.land_over(
-                            PI / 2.0 - spacing / 2.0,
-                            spacing,
-                            Kidney::Suction,
-                            ends,
-                        ),
-                    );
+                    let (b, o) = check(&g, spacing, k, n as f64 * 7.3e-4);
+                    (beside, over) = (beside + b, over + o);
+                }
+                // The land's ends on the kidney's ends, to within a few ulps.
+                let (k0, k1) = g.kidney_span(k);
+                let width = spacing - g.zeta_c;
+                for touch in [k1 - g.zeta_c / 2.0, k0 - width - g.zeta_c / 2.0] {
+                    let mut phase = touch;
+                    for _ in 0..8 {
+                        phase = phase.next_down();
+                    }
+                    for _ in 0..16 {
+                        check(&g, spacing, k, phase);
+                        phase = phase.next_up();
+                    }
                 }
             }
         }
+        // Where the land's width is its round ends' widest widening, to within 300
+        // ulps, and an end of it touches the kidney's: the pieces' midpoints sit within
+        // an ulp of a cut, and the general case's round-off once left a land of
+        // −4.5e-21 there (now clamped at zero).
+        let k1 = wide.kidney_span(Kidney::Suction).1;
+        let mut spacing = wide.zeta_c + widest;
+        for _ in 0..300 {
+            spacing = spacing.next_down();
+        }
+        for _ in 0..600 {
+            let mut phase = k1 - wide.zeta_c / 2.0;
+            for _ in 0..4 {
+                phase = phase.next_down();
+            }
+            for _ in 0..9 {
+                let (b, _) = check(&wide, spacing, Kidney::Suction, phase);
+                beside += b;
+                phase = phase.next_up();
+            }
+            spacing = spacing.next_up();
+        }
         assert!(
-            beside > 10_000 && over > 10_000,
+            beside > 100_000 && over > 100_000,
             "{beside} beside, {over} over"
         );
     }
