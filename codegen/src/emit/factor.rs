@@ -32,17 +32,22 @@ pub enum Part {
 /// whether term `t` is written in place, so that its factors are the sum's to
 /// share; a term bound to a name is one factor.
 pub fn factored(g: &Graph, terms: &[NodeId], inline: impl Fn(NodeId) -> bool) -> Vec<Part> {
-    let terms: Vec<(usize, Vec<NodeId>)> = terms
-        .iter()
+    let terms = factor_lists(g, terms, inline)
+        .into_iter()
         .enumerate()
-        .map(|(k, &t)| match g.node(t) {
-            Node::Mul(fs) if inline(t) => (k, fs.clone()),
-            _ => (k, vec![t]),
-        })
         .collect();
-    let mut parts = group(g, terms);
-    parts.sort_by_key(|(k, _)| *k);
-    parts.into_iter().map(|(_, p)| p).collect()
+    group(g, terms).into_iter().map(|(_, p)| p).collect()
+}
+
+/// Each term's factors: an in-place product's, or the term itself.
+fn factor_lists(g: &Graph, terms: &[NodeId], inline: impl Fn(NodeId) -> bool) -> Vec<Vec<NodeId>> {
+    terms
+        .iter()
+        .map(|&t| match g.node(t) {
+            Node::Mul(fs) if inline(t) => fs.clone(),
+            _ => vec![t],
+        })
+        .collect()
 }
 
 /// The operations of a sum written as `parts`: an addition between each two, and
@@ -61,18 +66,15 @@ fn part_ops(p: &Part) -> usize {
 /// The operations of the sum of `terms` written flat, as the graph counts them:
 /// its additions and its in-place products' multiplications.
 pub fn flat_ops(g: &Graph, terms: &[NodeId], inline: impl Fn(NodeId) -> bool) -> usize {
-    terms.len().saturating_sub(1)
-        + terms
-            .iter()
-            .map(|&t| match g.node(t) {
-                Node::Mul(fs) if inline(t) => fs.len() - 1,
-                _ => 0,
-            })
-            .sum::<usize>()
+    let flat: Vec<Part> = factor_lists(g, terms, inline)
+        .into_iter()
+        .map(Part::Term)
+        .collect();
+    ops(&flat)
 }
 
 /// Terms (each with its position in the sum) as parts, each with the position of
-/// its first term.
+/// its first term, in that order.
 fn group(g: &Graph, terms: Vec<(usize, Vec<NodeId>)>) -> Vec<(usize, Part)> {
     let Some(f) = best_factor(g, &terms) else {
         return terms
@@ -90,13 +92,10 @@ fn group(g: &Graph, terms: Vec<(usize, Vec<NodeId>)>) -> Vec<(usize, Part)> {
             (k, fs)
         })
         .collect();
-    let mut inner = group(g, rest);
-    inner.sort_by_key(|(k, _)| *k);
-    let mut out = vec![(
-        first,
-        Part::Group(f, inner.into_iter().map(|(_, p)| p).collect()),
-    )];
+    let inner = group(g, rest).into_iter().map(|(_, p)| p).collect();
+    let mut out = vec![(first, Part::Group(f, inner))];
     out.extend(group(g, without));
+    out.sort_by_key(|(k, _)| *k);
     out
 }
 
