@@ -39,9 +39,9 @@ pub fn closure_second_cross_pins_orthogonal(
 ) -> crate::Residual {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
+    let sin_theta = theta.sin();
+    let cos_theta = theta.cos();
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let beta1 = if abs_cv_offset > 0.0 {
         let L_KI = p.Ry + p.cv_offset;
@@ -52,8 +52,8 @@ pub fn closure_second_cross_pins_orthogonal(
     let cos_beta1 = beta1.cos();
     let delta = (cos_beta1 * phi.sin()).atan2(phi.cos());
     let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let phi_b = if cv_exact > 0.0 {
         sin_t_24c23.atan2((theta - beta1).cos() * cos_t_24c23)
     } else {
@@ -75,24 +75,24 @@ pub fn closure_intermediate_shafts_reach(
     q: &crate::Coords,
 ) -> crate::Residual {
     let theta = q.theta[0];
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_theta = theta.cos();
     let L_KI = p.Ry + p.cv_offset;
-    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
     let t_937ca = L_KI * theta.sin();
+    let t_60f7c = cos_theta * L_KI;
     let rI_3 = p.Ry + t_60f7c + p.Lis;
-    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(p.Ry + t_60f7c) } else { half_theta };
     let Lim = if abs_cv_offset > 0.0 {
-        (p.Ry.powi(2) + L_KI.powi(2) + 2.0 * p.Ry * cos_theta * L_KI).sqrt()
+        (2.0 * p.Ry * cos_theta * L_KI + p.Ry.powi(2) + L_KI.powi(2)).sqrt()
     } else {
         2.0 * p.Ry * half_theta.cos()
     };
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(p.Ry + t_60f7c) } else { half_theta };
     let sin_beta1 = beta1.sin();
-    let t_0c0b2 = beta1.cos() * Lim;
+    let t_e6258 = Lim * beta1.cos();
     crate::Residual {
-        error: 0.0_f64.max((t_937ca - sin_beta1 * Lim).abs()).max((t_0c0b2 - cos_theta * L_KI - p.Ry).abs()),
-        scale: 0.0_f64.max((sin_beta1 * Lim).abs()).max(t_937ca.abs()).max((t_0c0b2 + p.Lis).abs()).max(rI_3.abs()),
+        error: 0.0_f64.max((t_937ca - Lim * sin_beta1).abs()).max((t_e6258 - p.Ry - cos_theta * L_KI).abs()),
+        scale: 0.0_f64.max((Lim * sin_beta1).abs()).max(t_937ca.abs()).max((p.Lis + t_e6258).abs()).max(rI_3.abs()),
     }
 }
 /// Closure `tdc_closed_form`.
@@ -105,24 +105,24 @@ pub fn closure_tdc_closed_form(p: &crate::Params, q: &crate::Coords) -> crate::R
     let theta = q.theta[0];
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let minus_Ry = -p.Ry;
     let rK_3 = p.Ry + p.Lis;
-    let t_1a298 = -(cos_theta * rK_3);
-    let sin_theta_sq = sin_theta.powi(2);
+    let minus_Ry = -p.Ry;
     let t_a1478 = -(p.R * cos_theta);
+    let sin_theta_sq = sin_theta.powi(2);
     let t_db498 = p.R * sin_theta;
-    let t_a110e = ((t_a1478 + p.r - sin_theta * rK_3) / p.LCR).asin().cos();
-    let t_e6b40 = p.LCR.powi(2)
+    let t_1a298 = -(cos_theta * rK_3);
+    let t_a89f3 = ((p.r + t_a1478 - sin_theta * rK_3) / p.LCR).asin().cos();
+    let t_e5262 = p.LCR.powi(2)
+        + (p.r + t_a1478) * sin_theta * (2.0 * p.Ry + 2.0 * p.Lis)
         + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2)) * p.R * p.r
-        + (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (t_a1478 + p.r)
         + (sin_theta_sq - 1.0) * p.R.powi(2)
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let sqrt_t_e6b40 = t_e6b40.sqrt();
-    let IH = t_1a298 + sqrt_t_e6b40 + minus_Ry + t_db498;
+    let sqrt_t_e5262 = t_e5262.sqrt();
+    let IH = minus_Ry + sqrt_t_e5262 + t_db498 + t_1a298;
     crate::Residual {
-        error: (sqrt_t_e6b40 - t_a110e * p.LCR).abs(),
-        scale: IH.abs().max((t_1a298 + t_a110e * p.LCR + minus_Ry + t_db498).abs()),
+        error: (sqrt_t_e5262 - t_a89f3 * p.LCR).abs(),
+        scale: IH.abs().max((minus_Ry + t_a89f3 * p.LCR + t_db498 + t_1a298).abs()),
     }
 }
 /// Closure `rod_length`, one of the family over `i`.
@@ -139,24 +139,24 @@ pub fn closure_rod_length(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let L_KI = p.Ry + p.cv_offset;
+    let cos_theta = theta.cos();
     let half_theta = 0.5 * theta;
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let LCR_sq = p.LCR.powi(2);
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let t_60f7c = cos_theta * L_KI;
     let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
-    let phi_i = phi + t_bf276;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_7ecf0 = cos_phi_i * p.R;
     let phi_b = if cv_exact > 0.0 {
@@ -172,56 +172,56 @@ pub fn closure_rod_length(
         phi
     };
     let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
+    let sin_phi_b = phi_b.sin();
     let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
     let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let port_1 = p.r * phi_bi.sin();
     let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let w_E_1 = port_1
         + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - phi_i.sin() * p.R;
     let w_E_1_sq = w_E_1.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1_sq
+        let w_E_2 = e_barrel_2 + t_c999f + t_7ecf0 + rI_2 + t_58694;
+        let w_E_3 = t_a93fe + p.Ry + t_60f7c + p.Lis + e_barrel_3;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1_sq;
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let rK_3 = p.Ry + p.Lis;
         let sin_theta_sq = sin_theta.powi(2);
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
+            + cos_phi_i * (p.r - p.R * cos_theta) * sin_theta * (2.0 * p.Ry + 2.0 * p.Lis)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
+            + t_ea15e.sqrt()
             - p.Ry
+            - cos_theta * rK_3
     };
-    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
-    let t_3185e = (rE_3.powi(2)
+    let rE_3 = t_a93fe + p.Ry + t_60f7c + p.Lis + cos_theta * s_E + e_barrel_3;
+    let t_084ce = (rE_3.powi(2)
         + (e_barrel_2
-            + t_58694
+            + t_c999f
             + t_7ecf0
             + rI_2
-            + t_c999f
+            + t_58694
             - sin_theta * s_E).powi(2)
         + w_E_1_sq).sqrt();
     crate::Residual {
-        error: (t_3185e - p.LCR).abs(),
-        scale: t_3185e.abs().max(p.LCR.abs()),
+        error: (t_084ce - p.LCR).abs(),
+        scale: t_084ce.abs().max(p.LCR.abs()),
     }
 }
 /// Closure `ram_on_its_line`.
@@ -232,22 +232,22 @@ pub fn closure_rod_length(
 #[must_use]
 pub fn closure_ram_on_its_line(p: &crate::Params, q: &crate::Coords) -> crate::Residual {
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
-    let cos_gamma5 = p.gamma5.cos();
     let sin_gamma5 = p.gamma5.sin();
+    let cos_theta = theta.cos();
+    let cos_gamma5 = p.gamma5.cos();
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t_9ec79 = gamma8 - p.eps;
-    let r90_2 = t_9ec79.sin() * p.Lac
+    let t_4548e = gamma8 - p.eps;
+    let r90_2 = t_4548e.sin() * p.Lac
         - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5);
-    let t_328df = r90_2 * p.eps.cos();
-    let t_ce31f = -((p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
-            - p.Lac * t_9ec79.cos())
+    let t_5f951 = -((p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
+            - t_4548e.cos() * p.Lac)
         * p.eps.sin());
+    let t_cffab = r90_2 * p.eps.cos();
     crate::Residual {
-        error: (t_328df + p.L4 + t_ce31f).abs(),
-        scale: (t_328df + t_ce31f).abs().max(p.L4.abs()),
+        error: (t_5f951 + p.L4 + t_cffab).abs(),
+        scale: (t_5f951 + t_cffab).abs().max(p.L4.abs()),
     }
 }
 /// Closure `ram_travel`.
@@ -259,13 +259,13 @@ pub fn closure_ram_on_its_line(p: &crate::Params, q: &crate::Coords) -> crate::R
 pub fn closure_ram_travel(p: &crate::Params, q: &crate::Coords) -> crate::Residual {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let cos_theta = theta.cos();
-    let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
-    let sin_eps = p.eps.sin();
     let cos_gamma5 = p.gamma5.cos();
-    let cos_eps = p.eps.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
+    let cos_eps = p.eps.cos();
+    let sin_eps = p.eps.sin();
     let sin_alpha_y = alpha_y.sin();
     let cos_alpha_y = alpha_y.cos();
     let t_70f92 = theta_d * sin_alpha_y * p.L3;
@@ -273,21 +273,21 @@ pub fn closure_ram_travel(p: &crate::Params, q: &crate::Coords) -> crate::Residu
     let t_f360f_sq = t_f360f.powi(2);
     let gamma8 = -(t_f360f / p.Lac).asin();
     let t_48cda = 1.0 / (1.0 - t_f360f_sq / p.Lac.powi(2)).sqrt();
-    let t_9ec79 = gamma8 - p.eps;
+    let t_4548e = gamma8 - p.eps;
     let t_7b413 = theta_d * cos_alpha_y * p.L3 * t_f360f / (p.Lac.powi(2) - t_f360f_sq).sqrt();
-    let t_31618 = theta_d
+    let t_4d513 = theta_d
         * p.L3
-        * (sin_theta * sin_gamma5
-            + t_48cda * cos_alpha_y * t_9ec79.cos()
+        * (t_48cda * t_4548e.sin() * cos_alpha_y
+            - sin_theta * cos_gamma5
+            - cos_theta * sin_gamma5);
+    let t_64def = theta_d
+        * p.L3
+        * (t_4548e.cos() * t_48cda * cos_alpha_y
+            + sin_theta * sin_gamma5
             - cos_theta * cos_gamma5);
-    let t_480bc = theta_d
-        * p.L3
-        * (t_48cda * cos_alpha_y * t_9ec79.sin()
-            - cos_theta * sin_gamma5
-            - sin_theta * cos_gamma5);
     crate::Residual {
-        error: (t_70f92 + t_7b413 + t_480bc * cos_eps + t_31618 * sin_eps).abs(),
-        scale: (t_70f92 + t_7b413).abs().max((-(t_31618 * sin_eps) - t_480bc * cos_eps).abs()),
+        error: (t_4d513 * cos_eps + t_64def * sin_eps + t_70f92 + t_7b413).abs(),
+        scale: (t_70f92 + t_7b413).abs().max((-(t_4d513 * cos_eps) - t_64def * sin_eps).abs()),
     }
 }
 /// Requirement `barrel_clears_flange`.
@@ -319,12 +319,12 @@ pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let phi_i = phi + (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let cos_phi_i = phi_i.cos();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    cos_phi_i
-            * (2.0 * p.Lis + 2.0 * p.Ry)
-            * sin_theta
-            * (p.r - p.R * theta.cos())
-        + p.LCR.powi(2)
+    p.LCR.powi(2)
         + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
+        + cos_phi_i
+            * (p.r - p.R * theta.cos())
+            * sin_theta
+            * (2.0 * p.Ry + 2.0 * p.Lis)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2)
@@ -339,24 +339,24 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let L_KI = p.Ry + p.cv_offset;
+    let cos_theta = theta.cos();
     let half_theta = 0.5 * theta;
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let LCR_sq = p.LCR.powi(2);
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let t_60f7c = cos_theta * L_KI;
     let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
-    let phi_i = phi + t_bf276;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_7ecf0 = cos_phi_i * p.R;
     let phi_b = if cv_exact > 0.0 {
@@ -372,55 +372,55 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
         phi
     };
     let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
+    let sin_phi_b = phi_b.sin();
     let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
     let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let port_1 = p.r * phi_bi.sin();
     let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let w_E_1 = port_1
         + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - phi_i.sin() * p.R;
     let w_E_1_sq = w_E_1.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1_sq
+        let w_E_2 = e_barrel_2 + t_c999f + t_7ecf0 + rI_2 + t_58694;
+        let w_E_3 = t_a93fe + p.Ry + t_60f7c + p.Lis + e_barrel_3;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1_sq;
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let rK_3 = p.Ry + p.Lis;
         let sin_theta_sq = sin_theta.powi(2);
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
+            + cos_phi_i * (p.r - p.R * cos_theta) * sin_theta * (2.0 * p.Ry + 2.0 * p.Lis)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
+            + t_ea15e.sqrt()
             - p.Ry
+            - cos_theta * rK_3
     };
-    let t_90b05 = e_barrel_2
-        + t_58694
+    let rE_3 = t_a93fe + p.Ry + t_60f7c + p.Lis + cos_theta * s_E + e_barrel_3;
+    let t_adcc8 = e_barrel_2
+        + t_c999f
         + t_7ecf0
         + rI_2
-        + t_c999f
+        + t_58694
         - sin_theta * s_E;
-    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
-    let t_3bcce = 1.0 / (rE_3.powi(2) + t_90b05.powi(2) + w_E_1_sq).sqrt();
-    t_3bcce * cos_theta * rE_3
-        - t_3bcce * t_90b05 * sin_theta
+    let t_233cc = 1.0 / (rE_3.powi(2) + t_adcc8.powi(2) + w_E_1_sq).sqrt();
+    t_233cc * cos_theta * rE_3
         - p.rod_max_angle.cos()
+        - t_233cc * sin_theta * t_adcc8
 }
 /// Requirement `bore_engagement`, one of the family over `i`.
 ///
@@ -432,10 +432,10 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let abs_cv_offset = p.cv_offset.abs();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
@@ -443,12 +443,12 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
     let cos_phi_i = phi_i.cos();
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let phi_b = if cv_exact > 0.0 {
@@ -463,44 +463,44 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
         } else {
             phi
         };
-        let phi_bi = t_bf276 + phi_b;
-        let sin_phi_b = phi_b.sin();
         let cos_phi_b = phi_b.cos();
+        let sin_phi_b = phi_b.sin();
+        let phi_bi = t_bf276 + phi_b;
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - phi_i.sin() * p.R;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1.powi(2);
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let rK_3 = p.Ry + p.Lis;
         let sin_theta_sq = sin_theta.powi(2);
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
+            + cos_phi_i * (p.r - p.R * cos_theta) * sin_theta * (2.0 * p.Ry + 2.0 * p.Lis)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
+            + t_ea15e.sqrt()
             - p.Ry
+            - cos_theta * rK_3
     };
     p.Ry + p.Lp1 + p.Lbar + s_E - p.Lp_min - p.LYtoVP
 }
@@ -514,11 +514,11 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let minus_Ry = -p.Ry;
+    let abs_cv_offset = p.cv_offset.abs();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_Ry = -p.Ry;
     let half_theta = 0.5 * theta;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
@@ -526,12 +526,12 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
     let cos_phi_i = phi_i.cos();
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let phi_b = if cv_exact > 0.0 {
@@ -546,46 +546,46 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
         } else {
             phi
         };
-        let phi_bi = t_bf276 + phi_b;
-        let sin_phi_b = phi_b.sin();
         let cos_phi_b = phi_b.cos();
+        let sin_phi_b = phi_b.sin();
+        let phi_bi = t_bf276 + phi_b;
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - phi_i.sin() * p.R;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1.powi(2);
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let rK_3 = p.Ry + p.Lis;
         let sin_theta_sq = sin_theta.powi(2);
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
+            + cos_phi_i * (p.r - p.R * cos_theta) * sin_theta * (2.0 * p.Ry + 2.0 * p.Lis)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
+            + t_ea15e.sqrt()
             + minus_Ry
-            + t_b2ff6.sqrt()
             - cos_theta * rK_3
     };
-    minus_Ry + p.LYtoVP - s_E - p.LC2 - p.Lp1
+    minus_Ry + p.LYtoVP - p.Lp1 - p.LC2 - s_E
 }
 /// Requirement `cv_clearance`, one of the family over `i`.
 ///
@@ -597,45 +597,45 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let cos_theta = theta.cos();
     let half_theta = 0.5 * theta;
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let cos_phi = phi.cos();
+    let sin_phi = phi.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let LCR_sq = p.LCR.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
     let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * t_e24f0);
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let e_flange_2 = p.ecc_flange * t_e24f0;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
     } else {
         half_theta
     };
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i = phi_i.cos();
     let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
     let t_7ecf0 = cos_phi_i * p.R;
+    let rB_1 = e_flange_1 + sin_phi_i * p.R;
     let rB_2 = e_flange_2 - cos_phi_i * p.R;
     let t_bc733 = -(sin_beta1 * p.Lis);
-    let rB_1 = e_flange_1 + sin_phi_i * p.R;
-    let w0_2 = -(cos_beta1 * rB_1);
-    let t_3909e = rB_2 * cos_beta1;
     let w0_3 = -(sin_beta1 * rB_1);
-    let w0_1 = t_3909e + t_bc733;
+    let t_3847e = cos_beta1 * rB_2;
+    let w0_2 = -(cos_beta1 * rB_1);
+    let w0_1 = t_3847e + t_bc733;
     let phi_b = if cv_exact > 0.0 {
         let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
         let t_24c23 = delta + p.cv_phase_error;
@@ -650,49 +650,49 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let port_1 = p.r * phi_bi.sin();
     let t_58694 = -(cos_theta * cos_phi_bi * p.r);
     let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
+    let w_E_1 = port_1 + e_barrel_1 - t_32e8f * p.ecc_flange - sin_phi_i * p.R;
     let w_E_1_sq = w_E_1.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1_sq
+        let w_E_2 = e_barrel_2 + t_c999f + t_7ecf0 + rI_2 + t_58694;
+        let w_E_3 = t_a93fe + p.Ry + t_60f7c + p.Lis + e_barrel_3;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1_sq;
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let rK_3 = p.Ry + p.Lis;
         let sin_theta_sq = sin_theta.powi(2);
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * p.R.powi(2)
+            + cos_phi_i * (p.r - p.R * cos_theta) * sin_theta * (2.0 * p.Ry + 2.0 * p.Lis)
             + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
             - rK_3.powi(2) * sin_theta_sq
             - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
+            + t_ea15e.sqrt()
             - p.Ry
+            - cos_theta * rK_3
     };
-    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
-    let w1_1 = sin_beta1 * rE_3
-        + cos_beta1
+    let rE_3 = t_a93fe + p.Ry + t_60f7c + p.Lis + cos_theta * s_E + e_barrel_3;
+    let w1_1 = cos_beta1
             * (e_barrel_2
-                + t_58694
+                + t_c999f
                 + t_7ecf0
                 + rI_2
-                + t_c999f
-                - sin_theta * s_E);
-    let s_near = ((-(rB_1 * w_E_1) - w1_1 * w0_1) / (w1_1.powi(2) + w_E_1_sq)).clamp(0.0, 1.0);
-    let t_7dc60 = (w0_2 - cos_beta1 * s_near * w_E_1).powi(2)
-        + (w1_1 * s_near + t_3909e + t_bc733).powi(2)
-        + (w0_3 - sin_beta1 * s_near * w_E_1).powi(2);
-    t_7dc60.sqrt() - p.r_rod - p.r_im
+                + t_58694
+                - sin_theta * s_E)
+        + sin_beta1 * rE_3;
+    let s_near = ((-(w1_1 * w0_1) - rB_1 * w_E_1) / (w_E_1_sq + w1_1.powi(2))).clamp(0.0, 1.0);
+    let t_e14ee = (w0_3 - sin_beta1 * s_near * w_E_1).powi(2)
+        + (w0_2 - cos_beta1 * s_near * w_E_1).powi(2)
+        + (t_3847e + w1_1 * s_near + t_bc733).powi(2);
+    t_e14ee.sqrt() - p.r_im - p.r_rod
 }
 /// Requirement `link_reach`.
 ///
@@ -742,7 +742,7 @@ pub fn require_lands_seal(p: &crate::Params, _q: &crate::Coords) -> f64 {
     let half_R2 = 0.5 * p.R2;
     let rm_port = half_R2 + 0.5 * p.R3;
     let reach_port = (1.0 - 0.5 * (half_R2 - 0.5 * p.R3).powi(2) / rm_port.powi(2)).acos();
-    p.zeta_1 - 2.0 * reach_port - p.L45 / rm_port - 0.5 * p.zeta_c
+    p.zeta_1 - 0.5 * p.zeta_c - p.L45 / rm_port - 2.0 * reach_port
 }
 /// Requirement `no_cross_porting`.
 ///
@@ -754,7 +754,7 @@ pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
     let half_R2 = 0.5 * p.R2;
     let rm_port = half_R2 + 0.5 * p.R3;
     let reach_port = (1.0 - 0.5 * (half_R2 - 0.5 * p.R3).powi(2) / rm_port.powi(2)).acos();
-    p.zeta_2 + p.zeta_1 - p.L45 / rm_port - 4.0 * reach_port - p.zeta_c
+    p.zeta_2 + p.zeta_1 - p.zeta_c - p.L45 / rm_port - 4.0 * reach_port
 }
 /// Requirement `vapour_width`.
 ///
@@ -870,19 +870,19 @@ pub fn require_dead_volume(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
-    let t_e6b40 = p.LCR.powi(2)
+    let t_e5262 = p.LCR.powi(2)
+        + (p.r - p.R * cos_theta) * sin_theta * (2.0 * p.Ry + 2.0 * p.Lis)
         + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2)) * p.R * p.r
-        + (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + (sin_theta_sq - 1.0) * p.R.powi(2)
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - t_e6b40.sqrt()
+        - p.LC2
+        - t_e5262.sqrt()
         - p.R * sin_theta;
-    p.Vfixed + p.Ac * LC1 + own.V_dead
+    p.Vfixed + own.V_dead + p.Ac * LC1
 }
 /// Requirement `thin_annulus`, one of the family over `i`.
 ///

@@ -11,7 +11,7 @@
 /// with every reaction slot at zero: the whole force adds the inertia times the accelerations and
 /// each slot times its coefficients.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 199.
+/// From `family i / dynamics generalized forces over i`. Operations: 164.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -28,75 +28,59 @@ pub fn generalized_i(
     i: usize,
 ) -> [f64; 2] {
     let own = p.member_i(i);
-    let t_1ec33 = own.Mp * (w[7] * p.g - w[2] * mem.t_ffab0);
-    let t_2fbc0 = own.MCR * (w[7] * p.g - w[2] * mem.t_1b930);
-    let t_6948f = mot.V * p.rho * (w[7] * p.g - mem.t_18b3e * w[5]);
-    let t_cec12 = w[0]
-            * (mot.t_b99f9
-                    * (pre.cos_theta * pre.t_c551c
-                        - mot.t_52b73 * (pre.t_88450 * pre.sin_theta + pre.cos_theta * pre.t_b681d)
-                        - pre.sin_theta * pre.t_b94d3)
+    let t_00385 = own.Mp * (w[7] * p.g - w[2] * mem.t_5eda8);
+    let t_58ca6 = mot.V * p.rho * (w[7] * p.g - mem.t_4f4e6 * w[5]);
+    let t_9b694 = own.MCR * (w[7] * p.g - w[2] * mem.t_a0d14);
+    let t_53903 = w[2]
+            * (own.Mp * (mem.t_28eda * mot.t_565c5 + mem.t_9f289 * mot.t_d8051)
+                + own.MCR * (mot.t_94065 * mem.t_eb91d + mot.t_48888 * mem.t_4ddf1)
+                + pre.t_08f12 * own.Ip33 * pre.t_bf1ad
+                - mem.t_5f006 * mem.t_c6f46
+                - mem.t_0f794 * mem.t_d05d0
+                - mem.t_6ec52 * mem.t_fabf9)
+        + pre.t_08f12
+            * (w[5]
+                    * (pre.sin_theta * (mem.t_0f4d7 + mot.V * p.rho * p.r * mem.t_c32b7 * mot.t_cfc17)
+                        + mot.V * p.rho * mem.t_9e5a7 * mot.t_b0c6a * p.r
+                        - mem.t_196a2 * pre.cos_theta)
+                - t_58ca6 * pre.cos_theta * p.r * mot.t_cfc17)
+        + w[0] * p.Ac * mot.t_79af0 * (mot.t_62e20 * pre.sin_theta - mot.t_565c5 * pre.cos_theta)
+        - t_00385 * mot.t_62e20
+        - t_9b694 * mot.t_a0d85;
+    let t_4f7b6 = w[0]
+            * (mot.t_d51f9 * (pre.t_17c75 * pre.cos_theta - pre.t_30cd4 * pre.sin_theta)
+                + mot.t_1ed66 * mot.A_port * (pre.sin_theta * mot.t_b6416 - mot.t_3739c * pre.cos_theta)
                 + p.Ac
-                    * (mot.t_a1fa9 * (mot.t_4769d * pre.sin_theta - mot.t_5d6f8 * pre.cos_theta)
-                        + mot.t_08e7a
-                            * (pre.sin_theta * mot.t_b28ef
-                                + p.ecc_barrel * pre.t_59546 * (mem.t_377d0 * pre.cos_theta + mem.t_5a72e * pre.sin_theta)
-                                - pre.cos_theta * mot.t_ed66a))
-                + mot.t_7622c * mot.A_port * (pre.sin_theta * mot.t_b28ef - pre.cos_theta * mot.t_ed66a)
-                - mot.t_05b70
-                - mot.t_a94db
-                - mem.t_2f95b * (mot.t_a5559 + mot.t_0718c)
-                - pre.t_6614c * mot.t_b19b8)
+                    * (pre.sin_theta * (mot.t_6b0d3 * mot.t_79af0 + mot.t_75ac7 * mot.t_b6416)
+                        - pre.cos_theta * (mot.t_79af0 * mot.t_8f635 + mot.t_3739c * mot.t_75ac7))
+                - mot.t_b8846
+                - mot.t_ebf10
+                - mot.t_0dcd3
+                - mot.t_de686)
         + w[2]
-            * (own.Mp * (mem.t_32a04 * mot.t_5d6f8 + mem.t_26776 * mot.t_2f17c)
-                + own.MCR * (mem.t_ed6a1 * mot.t_f02bd + mem.t_e787d * mot.t_fc233)
-                - mem.t_2f95b * mem.t_8c14d
-                - mem.t_5a72e * mem.t_d8fc6
-                - mem.t_0dab2 * mem.t_4810f
-                - mem.t_7ff67 * mem.t_af2e9
-                - mem.t_7ea6a * mem.t_83ca3
-                - mem.t_377d0 * mem.t_a5c32)
+            * (pre.t_573dd * own.Ip33 * pre.t_bf1ad
+                + own.MCR * (mot.t_0e240 * mem.t_4ddf1 + mem.t_eb91d * mot.t_f5c30)
+                + own.Mp * (mot.t_9a14e * mem.t_9f289 + mem.t_28eda * mot.t_8f635)
+                - mem.t_45eb2 * mem.t_6ec52
+                - mem.t_61055 * mem.t_c6f46
+                - mem.t_7ae4d * mem.t_d05d0)
         + w[5]
             * (p.rho
-                    * (mot.t_d62a9 * (mot.t_061d1 * pre.cos_theta * mot.t_ed66a - mot.t_061d1 * pre.sin_theta * mot.t_b28ef)
-                        + mot.V * (mem.t_4b1eb * mot.t_ed66a + pre.t_16ab9 * mot.t_b0c6a * p.r * mem.t_c2bdf))
-                - mem.t_2f95b * mem.t_83a69
-                - mem.t_5a72e * mem.t_e8407
-                - mem.t_377d0 * mem.t_a60a6)
-        - t_6948f * mot.t_b28ef
-        - t_1ec33 * mot.t_4769d
-        - t_2fbc0 * mot.t_7d9ee;
-    let t_f63b7 = pre.t_08f12
-            * (w[5]
-                    * (mot.V
-                            * p.rho
-                            * p.r
-                            * (mem.t_4b1eb * pre.sin_theta * mot.t_cfc17 + mot.t_b0c6a * mem.t_c2bdf)
-                        + pre.sin_theta * mem.t_a60a6
-                        - pre.cos_theta * mem.t_e8407)
-                - t_6948f * pre.cos_theta * p.r * mot.t_cfc17)
-        + w[2]
-            * (pre.t_08f12 * (pre.sin_theta * mem.t_a5c32 - pre.cos_theta * mem.t_d8fc6)
-                + own.Mp * (mem.t_26776 * mot.t_f00c0 + mem.t_32a04 * mot.t_45222)
-                + own.MCR * (mot.t_a59d1 * mem.t_ed6a1 + mot.t_21a0e * mem.t_e787d)
-                - mem.t_733cb * mem.t_83ca3
-                - mem.t_0dab2 * mem.t_90ab3
-                - mem.t_7ff67 * mem.t_a6898)
-        + w[0]
-            * (p.barrel_unbalance
-                    * mot.t_b99f9
-                    * (pre.t_4407a * pre.inv_Mos * pre.cos_theta - pre.inv_Mos * pre.sin_theta * pre.t_9fa20)
-                + p.Ac * mot.t_a1fa9 * (pre.sin_theta * mot.t_9bbab - mot.t_45222 * pre.cos_theta))
-        - t_2fbc0 * mot.t_60c66
-        - t_1ec33 * mot.t_9bbab;
-    [t_f63b7, t_cec12]
+                    * (pre.t_573dd * mot.V * mem.t_9e5a7 * mot.t_b0c6a * p.r
+                        + mot.t_3739c * (mot.V * mem.t_c32b7 + mot.t_061d1 * pre.cos_theta * mot.t_ed6ef)
+                        - mot.t_061d1 * pre.sin_theta * mot.t_b6416 * mot.t_ed6ef)
+                + pre.t_573dd * (mem.t_0f4d7 * pre.sin_theta - mem.t_196a2 * pre.cos_theta))
+        - mot.t_6e11b * t_9b694
+        - t_00385 * mot.t_6b0d3
+        - t_58ca6 * mot.t_b6416;
+    [t_53903, t_4f7b6]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `family i / dynamics generalized inertia over i`. Operations: 178.
+/// From `family i / dynamics generalized inertia over i`. Operations: 148.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
@@ -113,78 +97,70 @@ pub fn generalized_inertia_i(
     i: usize,
 ) -> [f64; 4] {
     let own = p.member_i(i);
-    let t_038d9 = pre.t_08f12 * mot.V * pre.sin_theta * p.rho * w[5] * p.r * mot.t_cfc17 * mot.t_ed66a;
-    let t_194e6 = w[2] * mot.t_2f17c * own.Mp * mot.t_f00c0;
-    let t_4e46b = pre.t_08f12 * pre.t_16ab9 * mem.t_b0c6a_sq * mot.V * p.rho * w[5] * pre.r_sq;
-    let t_7b5d0 = w[2] * own.MCR * mot.t_a59d1 * mot.t_f02bd;
-    let t_8c966 = w[2] * mot.t_4769d * mot.t_9bbab * own.Mp;
-    let t_b6602 = pre.t_08f12 * pre.cos_theta * mot.V * p.rho * mot.t_b28ef * w[5] * p.r * mot.t_cfc17;
-    let t_c50a5 = w[2] * mot.t_45222 * mot.t_5d6f8 * own.Mp;
-    let t_de3e4 = w[2] * mot.t_21a0e * own.MCR * mot.t_fc233;
-    let t_f9db4 = w[2] * mot.t_60c66 * mot.t_7d9ee * own.MCR;
-    let t_3386e = w[2]
-            * (own.MCR * (mem.t_a59d1_sq + mem.t_60c66_sq + mem.t_21a0e_sq)
-                + own.Ip33 * pre.t_08f12_sq
-                + own.Mp * (mem.t_f00c0_sq + mem.t_45222_sq + mem.t_9bbab_sq)
-                - mot.t_5a31f * mem.t_90ab3
-                - mot.t_0832a * mem.t_a6898
-                - mem.t_733cb * mot.t_b34cc)
+    let t_28130 = w[2] * mot.t_62e20 * mot.t_6b0d3 * own.Mp;
+    let t_3a89e = w[2] * mot.t_94065 * own.MCR * mot.t_f5c30;
+    let t_4c4b3 = w[2] * mot.t_9a14e * own.Mp * mot.t_d8051;
+    let t_076e9 = 0.5 * pre.t_08f12 * pre.t_573dd * mot.V * p.rho * w[5] * pre.rp_sq;
+    let t_5fce2 = mot.t_0e240 * w[2] * mot.t_48888 * own.MCR;
+    let t_8a37c = w[2] * mot.t_6e11b * own.MCR * mot.t_a0d85;
+    let t_91fe9 = pre.t_08f12 * pre.cos_theta * mot.V * p.rho * w[5] * p.r * mot.t_b6416 * mot.t_cfc17;
+    let t_ac9c1 = pre.t_08f12 * mot.t_3739c * pre.sin_theta * mot.V * p.rho * w[5] * p.r * mot.t_cfc17;
+    let t_ae6b8 = pre.t_08f12 * w[2] * pre.t_573dd * own.Ip33;
+    let t_eab96 = pre.t_08f12 * mem.t_b0c6a_sq * pre.t_573dd * mot.V * p.rho * w[5] * pre.r_sq;
+    let t_ef440 = w[2] * mot.t_565c5 * mot.t_8f635 * own.Mp;
+    let t_fabdc = w[2]
+            * (own.Ip33 * pre.t_08f12_sq
+                + own.MCR * (mem.t_48888_sq + mem.t_94065_sq + mem.t_a0d85_sq)
+                + own.Mp * (mem.t_62e20_sq + mem.t_d8051_sq + mem.t_565c5_sq)
+                - mem.t_0f794 * mot.t_f53a3
+                - mem.t_5f006 * mot.t_eb5ee
+                - mot.t_e6692 * mem.t_fabf9)
         + mot.V
             * p.rho
             * w[5]
             * pre.t_08f12_sq
-            * (pre.r_sq * (mem.t_cfc17_sq * (pre.sin_theta_sq + pre.cos_theta_sq) + mem.t_b0c6a_sq)
-                + 0.5 * pre.rp_sq);
-    let t_53676 = t_038d9
-        + w[2]
-            * (pre.t_08f12 * (mot.t_7b345 * pre.sin_theta - mot.t_3e8ab * pre.cos_theta)
-                - mot.t_72bac * mem.t_a6898
-                - mem.t_90ab3 * mot.t_9a0d0
-                - mem.t_733cb * mot.t_f47d5)
-        + pre.t_08f12 * w[5] * (mot.t_8466d * pre.sin_theta - mot.t_5ee4c * pre.cos_theta)
-        + t_194e6
-        + t_4e46b
-        + t_7b5d0
-        + t_8c966
-        + t_b6602
-        + t_c50a5
-        + t_de3e4
-        + t_f9db4;
-    let t_e5b52 = t_038d9
-        + pre.t_08f12
-            * mot.V
+            * (0.5 * pre.rp_sq
+                + pre.r_sq * (mem.t_cfc17_sq * (pre.sin_theta_sq + pre.cos_theta_sq) + mem.t_b0c6a_sq));
+    let t_09c4a = t_28130
+        + t_3a89e
+        + t_4c4b3
+        + t_076e9
+        + t_5fce2
+        + t_8a37c
+        + t_91fe9
+        + t_ac9c1
+        + t_ae6b8
+        + t_eab96
+        + t_ef440
+        - w[2] * (mem.t_0f794 * mot.t_73fd8 + mot.t_d7277 * mem.t_fabf9 + mem.t_5f006 * mot.t_a28b7);
+    let t_13346 = t_28130
+        + t_3a89e
+        + t_4c4b3
+        + t_076e9
+        + t_5fce2
+        + t_8a37c
+        + t_91fe9
+        + t_ac9c1
+        + t_ae6b8
+        + t_eab96
+        + t_ef440
+        - w[2] * (mem.t_7ae4d * mot.t_f53a3 + mem.t_45eb2 * mot.t_e6692 + mem.t_61055 * mot.t_eb5ee);
+    let t_c38d6 = mot.V
             * p.rho
             * w[5]
-            * pre.rp_sq
-            * (0.5 * mem.t_5a72e * pre.cos_theta - 0.5 * mem.t_377d0 * pre.sin_theta)
-        + t_194e6
-        + t_4e46b
+            * (pre.t_573dd_sq * (mem.t_b0c6a_sq * pre.r_sq + 0.5 * pre.rp_sq)
+                + mem.t_b6416_sq
+                + mem.t_3739c_sq
+                + mot.t_66703)
         + w[2]
-            * (pre.t_08f12 * own.Ip33 * (mem.t_5a72e * pre.cos_theta - mem.t_377d0 * pre.sin_theta)
-                - mot.t_0832a * mem.t_af2e9
-                - mem.t_7ea6a * mot.t_b34cc
-                - mem.t_4810f * mot.t_5a31f)
-        + t_7b5d0
-        + t_8c966
-        + t_b6602
-        + t_c50a5
-        + t_de3e4
-        + t_f9db4;
-    let t_8e25a = w[2]
-            * (own.MCR * (mem.t_f02bd_sq + mem.t_7d9ee_sq + mem.t_fc233_sq)
-                + own.Mp * (mem.t_2f17c_sq + mem.t_5d6f8_sq + mem.t_4769d_sq)
-                - mot.t_72bac * mem.t_af2e9
-                - mem.t_4810f * mot.t_9a0d0
-                - mem.t_7ea6a * mot.t_f47d5
-                - mot.t_3e8ab * mem.t_5a72e
-                - mem.t_377d0 * mot.t_7b345
-                - mem.t_2f95b * mot.t_c72c6)
-        + w[5]
-            * (mot.V * p.rho * (mem.t_b28ef_sq + mem.t_b0c6a_sq * pre.t_16ab9_sq * pre.r_sq + mem.t_ed66a_sq)
-                - mem.t_377d0 * mot.t_8466d
-                - mot.t_044f8 * mem.t_2f95b
-                - mem.t_5a72e * mot.t_5ee4c);
-    [t_3386e, t_53676, t_e5b52, t_8e25a]
+            * (own.Mp * (mem.t_6b0d3_sq + mem.t_9a14e_sq + mem.t_8f635_sq)
+                + own.MCR * (mem.t_0e240_sq + mem.t_f5c30_sq + mem.t_6e11b_sq)
+                + own.Ip11
+                + own.Ip33 * pre.t_573dd_sq
+                - mem.t_45eb2 * mot.t_d7277
+                - mem.t_61055 * mot.t_a28b7
+                - mot.t_73fd8 * mem.t_7ae4d);
+    [t_fabdc, t_09c4a, t_13346, t_c38d6]
 }
 /// Dynamics `generalized slots over i`, one of the family over `i`.
 ///
@@ -192,7 +168,7 @@ pub fn generalized_inertia_i(
 /// non-ideal components of its reaction slice, a row per slot and a column per coordinate: the
 /// forces' derivatives with respect to the slots.
 ///
-/// From `family i / dynamics generalized slots over i`. Operations: 64.
+/// From `family i / dynamics generalized slots over i`. Operations: 56.
 #[must_use]
 pub fn generalized_slots_i(
     _p: &crate::Params,
@@ -203,32 +179,28 @@ pub fn generalized_slots_i(
     _ug: &[f64],
     _lf: &[f64],
     w: &[f64],
-    _pre: &crate::PreludeIDynamics,
+    pre: &crate::PreludeIDynamics,
     _mot: &crate::MotionIReactions,
     mem: &crate::MemberIDynamics,
     _i: usize,
-) -> [[f64; 2]; 19] {
-    let t_11352 = -(w[8] * mem.t_90ab3);
+) -> [[f64; 2]; 15] {
+    let t_1040e = -(w[8] * mem.t_fabf9);
     [
-        [mem.t_791c8, mem.t_bf727],
-        [-(w[8] * mem.t_e899f), -(w[8] * mem.t_d173c)],
-        [-(mem.t_16deb * w[8]), -(w[8] * mem.t_ea096)],
-        [-(w[8] * mem.t_5bed7), -(w[8] * mem.t_4dcdc)],
-        [t_11352, -(w[8] * mem.t_4810f)],
-        [-(w[8] * mem.t_733cb), -(w[8] * mem.t_7ea6a)],
-        [-(mem.t_0812f * w[8]), -(w[8] * mem.t_af2e9)],
-        [-(mem.t_0cb19 * w[8]), -(w[8] * mem.t_a65d9)],
-        [-(mem.t_036ad * w[8]), -(w[8] * mem.t_868e5)],
-        [-(mem.t_25c2a * w[8]), -(mem.t_37000 * w[8])],
-        [t_11352, -(w[8] * mem.t_ee959)],
-        [-(w[8] * mem.t_5a64a), -(w[8] * mem.t_ce4f1)],
-        [-(w[8] * mem.t_b1f1b), -(w[8] * mem.t_81e83)],
-        [-(w[8] * mem.t_b8243), -(w[8] * mem.t_ed0b2)],
-        [-(w[8] * mem.t_a552f), -(w[8] * mem.t_bd6e5)],
-        [-(w[8] * mem.t_aa45b), -(w[8] * mem.t_b5b2a)],
-        [0.0, -(w[8] * mem.t_ec816)],
-        [0.0, -(w[8] * mem.t_b5a8a)],
-        [0.0, -(w[8] * mem.t_8545e)],
+        [mem.t_5220d, mem.t_8de3d],
+        [-(w[8] * mem.t_8bb6b), -(w[8] * mem.t_4ed32)],
+        [-(w[8] * mem.t_951d1), -(w[8] * mem.t_94adb)],
+        [-(w[8] * mem.t_66b39), -(w[8] * mem.t_c451e)],
+        [t_1040e, -(mem.t_45eb2 * w[8])],
+        [-(w[8] * mem.t_5f006), -(w[8] * mem.t_61055)],
+        [-(w[8] * mem.t_b5728), -(w[8] * mem.t_7ae4d)],
+        [-(w[8] * mem.t_8232d), -(w[8] * mem.t_554a5)],
+        [-(w[8] * mem.t_85fae), -(mem.t_05ff8 * w[8])],
+        [-(w[8] * mem.t_5effb), -(w[8] * mem.t_4e9ab)],
+        [t_1040e, -(w[8] * mem.t_bf8ae)],
+        [-(w[8] * mem.t_f95b1), -(w[8] * mem.t_87a9d)],
+        [-(w[8] * mem.t_d5df9), -(mem.t_24d0b * w[8])],
+        [w[8] * mem.t_68ba0 * pre.sin_theta, w[8] * pre.sin_theta * mem.t_ea9a6],
+        [-(w[8] * mem.t_68ba0 * pre.cos_theta), -(w[8] * pre.cos_theta * mem.t_ea9a6)],
     ]
 }
 /// Dynamics `generalized forces global`.
@@ -238,7 +210,7 @@ pub fn generalized_slots_i(
 /// constraints. At rest accelerations and with every reaction slot at zero: the whole force adds
 /// the inertia times the accelerations and each slot times its coefficients.
 ///
-/// From `dynamics generalized forces global`. Operations: 818.
+/// From `dynamics generalized forces global`. Operations: 674.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -253,270 +225,230 @@ pub fn generalized_global(
 ) -> [f64; 2] {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let theta_d_sq = theta_d.powi(2);
-    let cos_phi_sq = gmo.cos_phi.powi(2);
     let t_9387e_sq = gmo.t_9387e.powi(2);
     let t_488ea_sq = gmo.t_488ea.powi(2);
-    let sin_phi_sq = gmo.sin_phi.powi(2);
     let abs_cv_offset = p.cv_offset.abs();
-    let t_748d1_sq = gmo.t_748d1.powi(2);
-    let t_82e3f_sq = gmo.t_82e3f.powi(2);
     let t_6c290_sq = gmo.t_6c290.powi(2);
+    let sin_phi_sq = gmo.sin_phi.powi(2);
     let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
-    let t_67896_sq = gmo.t_67896.powi(2);
-    let t_3879b = gmo.t_952c8 + gmo.t_9cb6b + gmo.t_deeea;
-    let t_40cea = gmo.t_1734b + gmo.t_5007b;
-    let t_9f0d8 = gmo.t_477d0 + gmo.t_77a9b + gmo.t_98fbd;
-    let t_cc9d2 = gmo.t_2a4db + gmo.t_6e770 + gmo.t_bb0cb;
-    let t_d0d77 = gmo.t_3d87d + gmo.t_9996f + gmo.t_c69d5 + gmo.t_f5536;
-    let t_db62a = gmo.t_a1bcd + gmo.t_a798a + gmo.t_efec9;
-    let t_e4786 = gmo.t_659bb + gmo.t_abf71 + gmo.t_b33d1;
-    let t_e843e = gmo.t_1b1e4 + gmo.t_2e183 + gmo.t_61bb2;
-    let t_fd946 = gmo.t_0987b + gmo.t_4b8d8 + gmo.t_a40b4;
+    let theta_d_sq = theta_d.powi(2);
+    let t_a3bbd = gmo.t_38575 + gmo.t_41c3f + gmo.t_c5e89;
+    let t_14ef8 = gmo.t_3d87d + gmo.t_3e7bf + gmo.t_9996f + gmo.t_a71c4;
+    let t_c1154 = gmo.t_ed4a0 + gmo.t_b7446 + gmo.t_9f3f1;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_1fa7e = gmo.t_2a717 + gmo.t_c7278 + gmo.t_ed0fb;
-    let t_45bff = gmo.t_66486 + gmo.t_be326 + gmo.t_c9c30;
-    let t_4a513 = gmo.t_27c61 + gmo.t_7777d + gmo.t_cdda9;
-    let t_c5e79 = gmo.t_5d408 + gmo.t_86bf0;
-    let t_f4cf4 = gmo.t_045f7 + gmo.t_07dde + gmo.t_e14b6;
-    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + cos_phi_sq);
+    let t_7ce3a = gmo.t_22947 + gmo.t_cfadd + gmo.t_e21b9;
+    let t_9079d = gmo.t_132f5 + gmo.t_ca669 + gmo.t_d1464;
+    let t_8deda = gmo.t_2ab08 + gmo.t_424df + gmo.t_d8220;
+    let t_31695 = gmo.t_243f8 + gmo.t_86bf0;
     let beta1 = if abs_cv_offset > 0.0 {
         (gmo.L_KI * gmo.sin_theta).atan2(p.Ry + gmo.cos_theta * gmo.L_KI)
     } else {
         0.5 * theta
     };
-    let t_be062 = p.Mos * (w[7] * p.g - w[4] * (gmo.t_f286e + gmo.t_f636d));
-    let t_5662f = -(gmo.t_67896
-            * (gmo.t_16a23 * gmo.t_488ea * gmo.t_8b23c * t_b785a
-                + gmo.t_56769 * gmo.t_6c290 * t_b785a))
-        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
-    let t_bd5ba = gmo.t_488ea
-        * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-            - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
-    let t_c6c2f = gmo.t_488ea
-        * gmo.t_e6321
-        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
-    let t_cf7f9 = gmo.t_e6321
-        * (gmo.t_67896 * gmo.t_9387e
-            + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
+    let t_4c9d0 = p.Mos * (w[7] * p.g - w[4] * (gmo.t_55d31 + gmo.t_f636d));
     let t_6bfe1 = theta - beta1;
-    let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
-    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
-        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
+    let t_67896_sq = gmo.t_67896.powi(2);
     let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_07f0d = gmo.t_3c2af + gmo.t_97949 + gmo.t_8b24e;
+    let t_a04dc = gmo.t_e08b1 + gmo.t_4c709 + gmo.t_ea853;
+    let t_956d7 = gmo.t_ceb0d + gmo.t_71216 + gmo.t_1dc42;
+    let t_370ef = gmo.t_f6566 + gmo.t_87e9f + gmo.t_02a80;
+    let t_7c418 = gmo.t_e1969 + gmo.t_44540 + gmo.t_8486f;
+    let t_6bd11 = gmo.t_efd7a + gmo.t_216cb + gmo.t_3205f;
+    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + gmo.cos_phi.powi(2));
+    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
+    let t_2429b = gmo.t_82e3f
+        * (gmo.sin_theta * t_b785a * t_67896_sq
+            - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a);
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
     let t_96d1d = gmo.t_488ea
             * (gmo.t_e6321
                         * (gmo.t_67896 * gmo.t_748d1
                             - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)
                     * gmo.t_9387e
-                - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.sin_phi * gmo.t_748d1.powi(2) * gmo.cos_phi * t_b785a * gmo.t_e6321)
         + -(gmo.t_488ea
                 * gmo.t_e6321
                 * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
             * gmo.t_67896
             * gmo.t_9387e;
-    let t_b582f = gmo.t_69026 * t_cf7f9
-        + gmo.cos_phi
-            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
-                - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
-    let t_c00f7 = gmo.t_16a23
+    let t_0ea5e = gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
+            * gmo.t_f2fcc
+        + gmo.t_16a23
             * (gmo.t_e6321
                 * (gmo.t_67896 * gmo.t_6c290
                     + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
-        + gmo.t_488ea
-                * gmo.t_e6321
-                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
-            * gmo.t_bd797
-        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
-    let t_f9f94 = gmo.sin_phi
-            * -(gmo.t_e6321
-                * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
-                    + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a))
-        + gmo.t_e6321
-                * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-                    + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a)
-            * gmo.cos_phi;
-    let t_371af = t_748d1_sq * gmo.t_e6321 + t_3c0af * gmo.t_9387e;
-    let t_80fe4 = gmo.t_67896 * t_96d1d
-        + gmo.t_488ea * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321);
-    let t_965d8 = gmo.t_67896 * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321)
-        - gmo.t_488ea * t_96d1d;
-    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
-    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
-    let t_16ab9 = if cv_exact > 0.0 {
-        let t_33558 = -(gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321)
-            - gmo.t_8b23c
-                * (gmo.t_488ea * cos_t_6bfe1 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290);
-        t_33558 * t_acac4
-    } else {
-        0.0
-    };
-    let t_03c80 = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
-        + gmo.t_67896
-            * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
-                - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
-    let t_24e5c = gmo.t_6c290
-            * (gmo.t_488ea
-                    * gmo.t_82e3f
-                    * (t_16ab9 + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
-                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
-        - gmo.t_8b23c
-            * (gmo.t_a1dec
-                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                        + t_16ab9 * gmo.sin_theta)
-                + gmo.cos_theta * gmo.t_82e3f);
-    let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_a0bbf = t_16ab9 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
-        + gmo.t_488ea
-            * gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
-                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
-        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_79f00 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_67ef8 = gmo.t_69026
+            * (gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_9387e
+                    + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + gmo.cos_phi
+            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
+                - gmo.t_488ea
+                    * gmo.t_9387e
+                    * (gmo.t_488ea
+                        * gmo.t_e6321
+                        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e)));
     let t_b15f3 = t_08f12
         * (gmo.t_82e3f * gmo.t_8b23c
             + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
-    let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f
-            * gmo.t_8b23c
-            * (gmo.sin_theta * t_b785a * t_67896_sq
-                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a)
-        + t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta);
-    let t_ff47e = gmo.t_6c290
-            * (t_16ab9 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
-                + gmo.t_82e3f
-                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
-                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0)))
+    let t_fb82c = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
+        + gmo.t_67896
+            * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+                - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
+    let t_1d239 = t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
         + gmo.t_82e3f
             * gmo.t_8b23c
-            * gmo.sin_phi
-            * gmo.cos_phi
-            * gmo.t_e6321
-            * (gmo.cos_theta * t_488ea_sq * t_b785a
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a);
+            * (gmo.sin_theta * t_b785a * t_67896_sq
+                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a);
+    let t_573dd = if cv_exact > 0.0 {
+        let t_90bf2 = -(gmo.t_8b23c
+                * (gmo.t_488ea * cos_t_6bfe1 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290))
+            - gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321;
+        t_90bf2 * t_acac4
+    } else {
+        0.0
+    };
     let t_83733 = (t_08f12 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
             + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
             - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
         * gmo.t_82e3f
         * gmo.sin_theta;
-    let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
-        - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
-    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
-    let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
-        + gmo.t_6c290 * (t_30bfb * gmo.t_67896 + gmo.t_488ea * t_d28ae);
-    let t_b8966 = gmo.t_82e3f * (t_24e5c * gmo.cos_theta + gmo.sin_theta * t_a0bbf)
-        + gmo.t_a1dec * t_ff47e;
-    let t_e3b03 = gmo.t_a1dec * (gmo.sin_theta * t_d28ae + t_30bfb * gmo.cos_theta)
-        + t_16ab9 * t_82e3f_sq;
-    let t_6614c = t_82e3f_sq + t_08643 * gmo.t_a1dec;
-    let t_88450 = gmo.cos_theta * t_e3b03 + gmo.t_82e3f * gmo.sin_theta * (t_08643 - gmo.t_a1dec);
-    let t_b681d = gmo.cos_theta * gmo.t_82e3f * (t_08643 - gmo.t_a1dec) - gmo.sin_theta * t_e3b03;
-    let t_870b6 = w[3]
-            * (gmo.t_b09c8 * (gmo.t_488ea * (t_fd946 + t_9f0d8) - gmo.t_67896 * (t_e843e + t_cc9d2))
-                + gmo.inv_MMS * gmo.t_c3c8c * p.shaft_unbalance.powi(2) * (gmo.t_322c0 + gmo.t_fe40a)
-                - (t_5662f * gmo.t_82e3f * gmo.sin_theta
+    let t_d9c7c = gmo.cos_theta * gmo.t_82e3f * t_fb82c + t_83733 + t_1d239 * gmo.t_a1dec;
+    let t_9701e = gmo.t_82e3f
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.cos_phi
+            * gmo.t_e6321
+            * (gmo.cos_theta * t_488ea_sq * t_b785a
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a)
+        + gmo.t_6c290
+            * (gmo.t_82e3f
+                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
+                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0))
+                + t_573dd * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta));
+    let t_3eccd = gmo.t_488ea
+            * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
+                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
+        + t_573dd * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
+        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_b4b82 = gmo.t_6c290
+            * (gmo.t_488ea
+                    * gmo.t_82e3f
+                    * (t_573dd + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
+        - gmo.t_8b23c
+            * (gmo.t_a1dec
+                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                        + t_573dd * gmo.sin_theta)
+                + gmo.cos_theta * gmo.t_82e3f);
+    let t_d6916 = t_9701e * gmo.t_a1dec
+        + gmo.t_82e3f * (t_3eccd * gmo.sin_theta + gmo.cos_theta * t_b4b82);
+    let t_540d5 = t_573dd * gmo.t_82e3f * gmo.t_8b23c
+        + gmo.t_6c290
+            * ((t_573dd * gmo.sin_theta * gmo.t_a1dec + gmo.t_ad515) * gmo.t_488ea
+                + gmo.t_67896 * (t_573dd * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta));
+    let t_4c271 = w[3]
+            * (gmo.t_b09c8 * (gmo.t_488ea * (t_07f0d + t_7c418) - gmo.t_67896 * (t_956d7 + t_6bd11))
+                + gmo.inv_MMS * p.shaft_unbalance.powi(2) * (gmo.t_322c0 + gmo.t_fe40a) * gmo.t_f2ee0
+                - (gmo.t_1b987 + gmo.t_5a3b1) * (t_9387e_sq * t_488ea_sq + gmo.t_69026.powi(2))
+                - (t_2429b * gmo.t_82e3f * gmo.sin_theta
                         + gmo.t_16a23 * t_b15f3
-                        + t_086b4 * gmo.t_488ea * gmo.t_6c290)
-                    * t_4a513
-                - (t_5662f * gmo.cos_theta * gmo.t_82e3f
-                        + t_086b4 * gmo.t_67896 * gmo.t_6c290
-                        + t_b15f3 * gmo.t_bd797)
-                    * t_f4cf4
-                - t_40cea * (gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e)
-                - (gmo.cos_phi * t_bd5ba
-                        + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
-                        - t_3f00e * gmo.t_748d1)
-                    * t_e4786
-                - t_3879b
-                    * (gmo.sin_phi * t_bd5ba
-                        + gmo.t_9387e * (t_3f00e * gmo.t_67896 - gmo.t_488ea * gmo.t_69026 * gmo.cos_phi))
-                - (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c) * t_db62a)
+                        + gmo.t_488ea * gmo.t_6c290 * t_d9c7c)
+                    * t_9079d
+                - t_a3bbd
+                    * (gmo.t_488ea
+                        * (gmo.sin_phi * (gmo.t_69026 * gmo.t_9387e - gmo.t_67896 * gmo.cos_phi * t_b785a)
+                            - gmo.t_748d1 * gmo.t_9387e))
+                - gmo.t_488ea
+                        * (gmo.t_67896 * (t_9387e_sq - sin_phi_sq * t_b785a)
+                            - gmo.t_69026 * gmo.t_9387e * gmo.cos_phi)
+                    * t_a04dc
+                - (gmo.t_79f00 * t_b15f3 + t_2429b * gmo.t_a1dec - gmo.t_8b23c * t_d9c7c) * t_c1154
+                - t_370ef
+                    * (gmo.t_67896 * gmo.t_6c290 * t_d9c7c
+                        + t_2429b * gmo.cos_theta * gmo.t_82e3f
+                        + t_b15f3 * gmo.t_f2fcc))
         + t_08f12
-            * (w[4] * (t_1fa7e * gmo.sin_theta - t_45bff * gmo.cos_theta)
-                + w[1] * (gmo.t_75c28 * gmo.sin_theta - gmo.t_0a6e2 * gmo.cos_theta))
+            * (w[4] * (t_8deda * gmo.sin_theta - gmo.cos_theta * t_7ce3a)
+                + w[1] * (gmo.t_59193 * gmo.sin_theta - gmo.cos_theta * gmo.t_f2832))
         + p.barrel_unbalance
             * (w[1]
-                    * gmo.t_8333a
+                    * gmo.t_97e08
                     * (gmo.inv_Mos * gmo.sin_theta * gmo.t_9fa20 - gmo.t_4407a * gmo.inv_Mos * gmo.cos_theta)
-                + w[4] * gmo.t_4407a * t_c5e79
-                - gmo.inv_Mos * gmo.t_9fa20 * t_be062)
-        + w[4] * gmo.inv_Mos * gmo.t_49a87 * barrel_unbalance_sq * t_d0d77
+                + w[4] * t_31695 * gmo.t_4407a
+                - gmo.inv_Mos * t_4c9d0 * gmo.t_9fa20)
+        + t_14ef8 * w[4] * gmo.inv_Mos * barrel_unbalance_sq * gmo.t_c798d
         - p.shaft_unbalance
             * gmo.inv_MMS
             * gmo.t_b5017
             * (w[7] * p.g * p.MMS - p.shaft_unbalance * (gmo.t_02ea5 + gmo.t_5068a) * w[3]);
-    let t_b60c2 = w[4]
-            * (gmo.inv_Mos * gmo.t_48fd9 * barrel_unbalance_sq * t_d0d77
-                + p.Mos * gmo.t_c551c * t_c5e79
-                - t_45bff * t_88450
-                - t_1fa7e * t_b681d
-                - t_6614c * (gmo.t_310be + gmo.t_c8808))
+    let t_ca3b9 = w[3]
+            * (t_96d1d * (gmo.t_488ea * (t_7c418 + t_07f0d) - gmo.t_67896 * (t_6bd11 + t_956d7))
+                + theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI.powi(2)
+                + gmo.t_64eba * p.Mim2 * (gmo.t_84ebc + gmo.t_91dac + gmo.t_b9563 + gmo.t_6cf3a)
+                - gmo.t_e6321
+                    * (gmo.t_63ade + gmo.t_392b7
+                        + (gmo.t_20306 + gmo.t_9eb90)
+                        + p.Mim1 * gmo.t_488ea * p.rim1z * (gmo.t_66501 + gmo.t_87440))
+                - (gmo.t_488ea * gmo.t_6c290 * t_d6916
+                        + t_0ea5e * gmo.t_82e3f * gmo.sin_theta
+                        + gmo.t_16a23 * t_540d5)
+                    * t_9079d
+                - t_67ef8 * (gmo.sin_phi * t_a04dc + t_a3bbd * gmo.cos_phi)
+                - t_370ef
+                    * (t_0ea5e * gmo.cos_theta * gmo.t_82e3f
+                        + gmo.t_67896 * gmo.t_6c290 * t_d6916
+                        + t_540d5 * gmo.t_f2fcc)
+                - t_c1154 * (t_540d5 * gmo.t_79f00 + t_0ea5e * gmo.t_a1dec - gmo.t_8b23c * t_d6916))
+        + w[1]
+            * (t_573dd * (gmo.t_59193 * gmo.sin_theta - gmo.cos_theta * gmo.t_f2832)
+                + gmo.t_97e08 * (gmo.t_30cd4 * gmo.sin_theta - gmo.t_17c75 * gmo.cos_theta)
+                - gmo.t_aafb4
+                - gmo.t_3b80f)
         + gmo.cos_theta
             * (gmo.L_KI
                     * (p.Mc2 * (w[7] * p.g - theta_d_sq * gmo.L_KI * gmo.sin_theta * w[3]))
                 + p.Mvp * (w[7] * p.g - theta_d_sq * gmo.sin_theta * w[6] * p.rvpz) * p.rvpz)
-        + w[3]
-            * (theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI.powi(2)
-                + (gmo.t_2fee4 + gmo.t_4d67e + gmo.t_c3abb + gmo.t_f66ea) * gmo.t_757fc * p.Mim2
-                - gmo.t_488ea
-                    * (t_40cea * gmo.t_9387e * t_f9f94
-                        + p.Mim1 * p.rim1z * (gmo.t_66501 + gmo.t_f4903) * gmo.t_e6321)
-                - t_371af * (gmo.t_2c505 + gmo.t_9085e + (gmo.t_241a4 + gmo.t_7b99e))
-                - t_965d8 * (t_fd946 + t_9f0d8)
-                - t_f4cf4
-                    * (t_274bc * gmo.t_bd797
-                        + gmo.cos_theta * gmo.t_82e3f * t_c00f7
-                        + gmo.t_67896 * gmo.t_6c290 * t_b8966)
-                - t_80fe4 * (t_cc9d2 + t_e843e)
-                - t_4a513
-                    * (gmo.t_488ea * gmo.t_6c290 * t_b8966
-                        + gmo.t_16a23 * t_274bc
-                        + gmo.t_82e3f * gmo.sin_theta * t_c00f7)
-                - (t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966) * t_db62a
-                - (gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * t_e4786
-                - t_3879b * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94))
-        + w[0]
-            * (p.A_hose
-                    * p.rvpz
-                    * (gmo.sin_theta * gmo.cos_theta_L * (gmo.PDg + gmo.PSg)
-                        - gmo.cos_theta * gmo.sin_theta_L * (gmo.PDg + gmo.PSg))
-                - gmo.t_9a137
-                - gmo.t_7ba66)
         + w[6]
-            * (p.MRAM * (gmo.t_72955 + gmo.t_7a4e4 + gmo.t_96388 + gmo.t_c926b + gmo.t_ff658) * gmo.t_950c9
-                + p.IAC11 * gmo.t_48cda * gmo.t_ad507 * gmo.inv_Lac * (gmo.t_2390d + gmo.t_2bc8e) * p.L3
+            * (p.MRAM * (gmo.t_0daf1 + gmo.t_f5908 + gmo.t_96388 + gmo.t_21ad0 + gmo.t_ff658) * gmo.t_d6619
+                + p.IAC11 * gmo.t_48cda * (gmo.t_2bc8e + gmo.t_2390d) * gmo.t_ad507 * gmo.inv_Lac * p.L3
                 + theta_d_sq * p.Mvp * gmo.cos_theta * gmo.sin_theta * p.rvpz.powi(2)
-                + (gmo.t_086dc + gmo.t_31449 + gmo.t_6aad2 + gmo.t_96388 + gmo.t_ff658) * gmo.t_9d64f * p.MAC)
-        + p.Mim1 * (w[7] * p.g - w[3] * (gmo.t_08e8a + gmo.t_b4182))
-            * p.rim1z
+                + (gmo.t_429e7 + gmo.t_96388 + gmo.t_ef24f + gmo.t_1b5e3 + gmo.t_ff658) * gmo.t_6a67b * p.MAC)
+        + w[4]
+            * (t_573dd * (t_8deda * gmo.sin_theta - gmo.cos_theta * t_7ce3a)
+                + gmo.t_17c75 * t_31695 * p.Mos
+                + t_14ef8 * gmo.t_38272 * gmo.inv_Mos * barrel_unbalance_sq
+                - (gmo.t_875b1 + gmo.t_d58d2))
+        + p.rim1z
             * gmo.t_67896
+            * (p.Mim1 * (w[7] * p.g - (gmo.t_b4182 + gmo.t_a3931) * w[3]))
             * gmo.t_e6321
-        + w[1]
-            * (gmo.t_8333a * (gmo.sin_theta * gmo.t_b94d3 - gmo.cos_theta * gmo.t_c551c)
-                - gmo.t_75c28 * t_b681d
-                - gmo.t_0a6e2 * t_88450
-                - gmo.t_a9cc2
-                - t_6614c * gmo.t_a1553)
-        - gmo.t_b94d3 * t_be062
+        - p.MAC
+                * (w[7] * p.g
+                    - (gmo.t_20308 + gmo.t_30c74 + gmo.t_09a4f + gmo.t_69845 + gmo.t_cc19e) * w[6])
+            * gmo.t_935a6
         - p.Mim2
-                * (w[7] * p.g - (gmo.t_08e3a + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6) * w[3])
-            * gmo.t_e8352
-        - gmo.t_4f855
-            * (p.MAC
+                * (w[7] * p.g - (gmo.t_14096 + gmo.t_dd986 + gmo.t_3ad50 + gmo.t_62f26) * w[3])
+            * gmo.t_98a92
+        - gmo.t_30cd4 * t_4c9d0
+        - gmo.t_4600c
+            * (p.MRAM
                 * (w[7] * p.g
-                    - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6]))
-        - p.MRAM
-                * (w[7] * p.g
-                    - (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6])
-            * gmo.t_db6a5;
-    [t_870b6, t_b60c2]
+                    - (gmo.t_20308 + gmo.t_30c74 + gmo.t_ceaa1 + gmo.t_f991b + gmo.t_417b0) * w[6]));
+    [t_4c271, t_ca3b9]
 }
 /// Dynamics `generalized inertia global`.
 ///
 /// The generalized inertia of the global bodies, loads and joints, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `dynamics generalized inertia global`. Operations: 750.
+/// From `dynamics generalized inertia global`. Operations: 621.
 #[must_use]
 pub fn generalized_inertia_global(
     p: &crate::Params,
@@ -530,251 +462,213 @@ pub fn generalized_inertia_global(
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
     let theta = q.theta[0];
-    let cos_phi_sq = gmo.cos_phi.powi(2);
-    let t_9387e_sq = gmo.t_9387e.powi(2);
-    let t_488ea_sq = gmo.t_488ea.powi(2);
-    let sin_phi_sq = gmo.sin_phi.powi(2);
-    let alpha_y = theta + p.eps + p.gamma5;
     let abs_cv_offset = p.cv_offset.abs();
-    let t_748d1_sq = gmo.t_748d1.powi(2);
-    let t_82e3f_sq = gmo.t_82e3f.powi(2);
     let t_6c290_sq = gmo.t_6c290.powi(2);
-    let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
+    let sin_phi_sq = gmo.sin_phi.powi(2);
     let t_67896_sq = gmo.t_67896.powi(2);
-    let t_d1f4a = w[4] * gmo.t_9fa20 * p.barrel_unbalance * gmo.t_b94d3;
+    let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
+    let t_9387e_sq = gmo.t_9387e.powi(2);
     let shaft_unbalance_sq = p.shaft_unbalance.powi(2);
-    let t_f4004 = w[4] * gmo.t_4407a * p.barrel_unbalance * gmo.t_c551c;
+    let t_03686 = gmo.t_17c75 * w[4] * gmo.t_4407a * p.barrel_unbalance;
+    let t_7d0f0 = w[4] * gmo.t_30cd4 * gmo.t_9fa20 * p.barrel_unbalance;
+    let alpha_y = theta + p.eps + p.gamma5;
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let t_0254e = w[4] * gmo.inv_Mos * gmo.t_48fd9 * gmo.t_49a87 * barrel_unbalance_sq;
+    let t_841b8 = w[4] * gmo.t_38272 * gmo.inv_Mos * barrel_unbalance_sq * gmo.t_c798d;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + cos_phi_sq);
+    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + gmo.cos_phi.powi(2));
     let beta1 = if abs_cv_offset > 0.0 {
         (gmo.L_KI * gmo.sin_theta).atan2(p.Ry + gmo.cos_theta * gmo.L_KI)
     } else {
         0.5 * theta
     };
-    let t_5662f = -(gmo.t_67896
-            * (gmo.t_16a23 * gmo.t_488ea * gmo.t_8b23c * t_b785a
-                + gmo.t_56769 * gmo.t_6c290 * t_b785a))
-        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
-    let t_bd5ba = gmo.t_488ea
-        * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-            - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
-    let t_c6c2f = gmo.t_488ea
-        * gmo.t_e6321
-        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
-    let t_cf7f9 = gmo.t_e6321
-        * (gmo.t_67896 * gmo.t_9387e
-            + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
     let t_6bfe1 = theta - beta1;
-    let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
-    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
-        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
+    let t_488ea_sq = gmo.t_488ea.powi(2);
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_96d1d = gmo.t_488ea
-            * (gmo.t_e6321
-                        * (gmo.t_67896 * gmo.t_748d1
-                            - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)
-                    * gmo.t_9387e
-                - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
-        + -(gmo.t_488ea
-                * gmo.t_e6321
-                * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
-            * gmo.t_67896
-            * gmo.t_9387e;
-    let t_b582f = gmo.t_69026 * t_cf7f9
-        + gmo.cos_phi
-            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
-                - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
-    let t_c00f7 = gmo.t_16a23
-            * (gmo.t_e6321
-                * (gmo.t_67896 * gmo.t_6c290
-                    + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
-        + gmo.t_488ea
-                * gmo.t_e6321
-                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
-            * gmo.t_bd797
-        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
-    let t_f9f94 = gmo.sin_phi
-            * -(gmo.t_e6321
-                * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
-                    + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a))
-        + gmo.t_e6321
-                * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-                    + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a)
-            * gmo.cos_phi;
+    let t_2429b = gmo.t_82e3f
+        * (gmo.sin_theta * t_b785a * t_67896_sq
+            - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a);
+    let t_3fcda = gmo.t_488ea
+        * (gmo.t_67896 * (t_9387e_sq - sin_phi_sq * t_b785a)
+            - gmo.t_69026 * gmo.t_9387e * gmo.cos_phi);
+    let t_a4828 = gmo.t_488ea
+        * (gmo.sin_phi * (gmo.t_69026 * gmo.t_9387e - gmo.t_67896 * gmo.cos_phi * t_b785a)
+            - gmo.t_748d1 * gmo.t_9387e);
+    let t_e1b99 = t_9387e_sq * t_488ea_sq + gmo.t_69026.powi(2);
     let t_9a5cd = p.IAC11
         * p.L3.powi(2)
         * gmo.t_ad507.powi(2)
         * w[6]
         * inv_Lac_sq
         / (1.0 - (p.L4 - alpha_y.sin() * p.L3).powi(2) * inv_Lac_sq);
-    let t_371af = t_748d1_sq * gmo.t_e6321 + t_3c0af * gmo.t_9387e;
-    let t_3b6cd = gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94;
-    let t_80fe4 = gmo.t_67896 * t_96d1d
-        + gmo.t_488ea * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321);
-    let t_821b2 = gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e;
-    let t_965d8 = gmo.t_67896 * gmo.t_748d1 * (t_3c0af - gmo.t_9387e * gmo.t_e6321)
-        - gmo.t_488ea * t_96d1d;
-    let t_ae1e6 = gmo.cos_phi * t_bd5ba
-        + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
-        - t_3f00e * gmo.t_748d1;
-    let t_d1c18 = gmo.sin_phi * t_bd5ba
-        + gmo.t_9387e * (t_3f00e * gmo.t_67896 - gmo.t_488ea * gmo.t_69026 * gmo.cos_phi);
-    let t_ea6df = gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94;
+    let t_96d1d = gmo.t_488ea
+            * (gmo.t_e6321
+                        * (gmo.t_67896 * gmo.t_748d1
+                            - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)
+                    * gmo.t_9387e
+                - gmo.sin_phi * gmo.t_748d1.powi(2) * gmo.cos_phi * t_b785a * gmo.t_e6321)
+        + -(gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
+            * gmo.t_67896
+            * gmo.t_9387e;
+    let t_0ea5e = gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
+            * gmo.t_f2fcc
+        + gmo.t_16a23
+            * (gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_6c290
+                    + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_79f00 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
+    let t_67ef8 = gmo.t_69026
+            * (gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_9387e
+                    + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + gmo.cos_phi
+            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
+                - gmo.t_488ea
+                    * gmo.t_9387e
+                    * (gmo.t_488ea
+                        * gmo.t_e6321
+                        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e)));
     let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
-    let t_16ab9 = if cv_exact > 0.0 {
-        let t_33558 = -(gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321)
-            - gmo.t_8b23c
+    let t_573dd = if cv_exact > 0.0 {
+        let t_90bf2 = -(gmo.t_8b23c
                 * (gmo.t_488ea * cos_t_6bfe1 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290);
-        t_33558 * t_acac4
+                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290))
+            - gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321;
+        t_90bf2 * t_acac4
     } else {
         0.0
     };
-    let t_03c80 = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
+    let t_fb82c = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
         + gmo.t_67896
             * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
                 - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
-    let t_24e5c = gmo.t_6c290
-            * (gmo.t_488ea
-                    * gmo.t_82e3f
-                    * (t_16ab9 + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
-                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
-        - gmo.t_8b23c
-            * (gmo.t_a1dec
-                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                        + t_16ab9 * gmo.sin_theta)
-                + gmo.cos_theta * gmo.t_82e3f);
-    let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_a0bbf = t_16ab9 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
-        + gmo.t_488ea
-            * gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
-                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
-        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_1d239 = t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
+        + gmo.t_82e3f
+            * gmo.t_8b23c
+            * (gmo.sin_theta * t_b785a * t_67896_sq
+                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a);
     let t_b15f3 = t_08f12
         * (gmo.t_82e3f * gmo.t_8b23c
             + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
-    let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f
-            * gmo.t_8b23c
-            * (gmo.sin_theta * t_b785a * t_67896_sq
-                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a)
-        + t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta);
-    let t_ff47e = gmo.t_6c290
-            * (t_16ab9 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
-                + gmo.t_82e3f
-                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
-                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0)))
-        + gmo.t_82e3f
+    let t_9701e = gmo.t_82e3f
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
             * gmo.t_e6321
             * (gmo.cos_theta * t_488ea_sq * t_b785a
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a);
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a)
+        + gmo.t_6c290
+            * (gmo.t_82e3f
+                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
+                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0))
+                + t_573dd * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta));
+    let t_3eccd = gmo.t_488ea
+            * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
+                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
+        + t_573dd * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
+        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_b4b82 = gmo.t_6c290
+            * (gmo.t_488ea
+                    * gmo.t_82e3f
+                    * (t_573dd + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
+        - gmo.t_8b23c
+            * (gmo.t_a1dec
+                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                        + t_573dd * gmo.sin_theta)
+                + gmo.cos_theta * gmo.t_82e3f);
     let t_83733 = (t_08f12 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
             + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
             - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
         * gmo.t_82e3f
         * gmo.sin_theta;
-    let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
-        - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
-    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
-    let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
-        + gmo.t_6c290 * (t_30bfb * gmo.t_67896 + gmo.t_488ea * t_d28ae);
-    let t_b8966 = gmo.t_82e3f * (t_24e5c * gmo.cos_theta + gmo.sin_theta * t_a0bbf)
-        + gmo.t_a1dec * t_ff47e;
-    let t_e3b03 = gmo.t_a1dec * (gmo.sin_theta * t_d28ae + t_30bfb * gmo.cos_theta)
-        + t_16ab9 * t_82e3f_sq;
-    let t_3c3a5 = t_5662f * gmo.cos_theta * gmo.t_82e3f
-        + t_086b4 * gmo.t_67896 * gmo.t_6c290
-        + t_b15f3 * gmo.t_bd797;
-    let t_475f5 = t_5662f * gmo.t_82e3f * gmo.sin_theta
+    let t_d9c7c = gmo.cos_theta * gmo.t_82e3f * t_fb82c + t_83733 + t_1d239 * gmo.t_a1dec;
+    let t_d6916 = t_9701e * gmo.t_a1dec
+        + gmo.t_82e3f * (t_3eccd * gmo.sin_theta + gmo.cos_theta * t_b4b82);
+    let t_540d5 = t_573dd * gmo.t_82e3f * gmo.t_8b23c
+        + gmo.t_6c290
+            * ((t_573dd * gmo.sin_theta * gmo.t_a1dec + gmo.t_ad515) * gmo.t_488ea
+                + gmo.t_67896 * (t_573dd * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta));
+    let t_626de = gmo.t_67896 * gmo.t_6c290 * t_d9c7c
+        + t_2429b * gmo.cos_theta * gmo.t_82e3f
+        + t_b15f3 * gmo.t_f2fcc;
+    let t_4174e = t_2429b * gmo.t_82e3f * gmo.sin_theta
         + gmo.t_16a23 * t_b15f3
-        + t_086b4 * gmo.t_488ea * gmo.t_6c290;
-    let t_642c9 = t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966;
-    let t_6614c = t_82e3f_sq + t_08643 * gmo.t_a1dec;
-    let t_86a5d = gmo.t_488ea * gmo.t_6c290 * t_b8966
-        + gmo.t_16a23 * t_274bc
-        + gmo.t_82e3f * gmo.sin_theta * t_c00f7;
-    let t_88450 = gmo.cos_theta * t_e3b03 + gmo.t_82e3f * gmo.sin_theta * (t_08643 - gmo.t_a1dec);
-    let t_8a238 = gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c;
-    let t_b681d = gmo.cos_theta * gmo.t_82e3f * (t_08643 - gmo.t_a1dec) - gmo.sin_theta * t_e3b03;
-    let t_feaf0 = t_274bc * gmo.t_bd797
-        + gmo.cos_theta * gmo.t_82e3f * t_c00f7
-        + gmo.t_67896 * gmo.t_6c290 * t_b8966;
-    let t_63d0c = t_0254e
-        + w[3]
-            * (gmo.t_b09c8 * (gmo.t_488ea * (gmo.t_a7c6d + gmo.t_3ddcd) - gmo.t_67896 * (gmo.t_f4474 + gmo.t_5b58a))
-                - t_3c3a5 * gmo.t_ed6ce
-                - gmo.t_ca15d * t_d1c18
-                - t_475f5 * gmo.t_af45b
-                - gmo.t_54f07 * t_ae1e6
-                - gmo.t_3f092 * t_8a238
-                - t_821b2 * gmo.t_aa088)
-        + t_08f12 * w[4] * (gmo.t_37ee7 * gmo.sin_theta - gmo.cos_theta * gmo.t_bc4fd)
-        + t_d1f4a
-        + t_f4004;
-    let t_7a577 = t_0254e
-        + w[3]
-            * (gmo.t_9387e
-                    * (t_371af * gmo.t_b09c8 * (p.Iim113 + p.Iim213)
-                        - gmo.t_488ea * gmo.t_c468b * t_f9f94)
-                - t_965d8 * (gmo.t_8de79 + gmo.t_3cfb7)
-                - gmo.t_348e5 * t_ea6df
-                - t_80fe4 * (gmo.t_e28f2 + gmo.t_55695)
-                - gmo.t_3274b * t_642c9
-                - gmo.t_18599 * t_86a5d
-                - gmo.t_13065 * t_3b6cd
-                - gmo.t_2da35 * t_feaf0)
-        + t_d1f4a
-        + t_f4004
-        - w[4] * (t_88450 * gmo.t_a18b2 + t_6614c * gmo.t_d9f4d + gmo.t_a7e0e * t_b681d);
-    let t_bc753 = w[4]
+        + gmo.t_488ea * gmo.t_6c290 * t_d9c7c;
+    let t_43519 = gmo.t_79f00 * t_b15f3 + t_2429b * gmo.t_a1dec - gmo.t_8b23c * t_d9c7c;
+    let t_7b1ac = t_0ea5e * gmo.cos_theta * gmo.t_82e3f
+        + gmo.t_67896 * gmo.t_6c290 * t_d6916
+        + t_540d5 * gmo.t_f2fcc;
+    let t_d8c26 = t_540d5 * gmo.t_79f00 + t_0ea5e * gmo.t_a1dec - gmo.t_8b23c * t_d6916;
+    let t_13bb0 = gmo.t_488ea * gmo.t_6c290 * t_d6916
+        + t_0ea5e * gmo.t_82e3f * gmo.sin_theta
+        + gmo.t_16a23 * t_540d5;
+    let t_d9a43 = w[3]
+            * (gmo.t_b09c8 * (gmo.t_488ea * (gmo.t_c89c4 + gmo.t_3cfb7) - gmo.t_67896 * (gmo.t_00b74 + gmo.t_55695))
+                + shaft_unbalance_sq * (gmo.inv_MMS * gmo.t_f2ee0.powi(2) + gmo.t_b5017.powi(2) * gmo.inv_MMS)
+                + p.Ims33
+                - t_626de * gmo.t_ac9eb
+                - gmo.t_2df0d * t_e1b99
+                - t_4174e * gmo.t_667d6
+                - gmo.t_1740b * t_43519
+                - gmo.t_34caf * t_3fcda
+                - t_a4828 * gmo.t_b978a)
+        + w[4]
             * (barrel_unbalance_sq
                     * (gmo.inv_Mos * gmo.t_4407a.powi(2)
                         + gmo.inv_Mos * gmo.t_9fa20.powi(2)
-                        + gmo.inv_Mos * gmo.t_49a87.powi(2))
-                + t_08f12 * (gmo.sin_theta * gmo.t_a7e0e - gmo.cos_theta * gmo.t_a18b2))
+                        + gmo.inv_Mos * gmo.t_c798d.powi(2))
+                + t_08f12 * (gmo.sin_theta * gmo.t_a7e0e - gmo.t_5d395 * gmo.cos_theta));
+    let t_2ddd8 = t_03686
         + w[3]
-            * (gmo.t_b09c8 * (gmo.t_488ea * (gmo.t_3cfb7 + gmo.t_8de79) - gmo.t_67896 * (gmo.t_55695 + gmo.t_e28f2))
-                + shaft_unbalance_sq * (gmo.t_b5017.powi(2) * gmo.inv_MMS + gmo.inv_MMS * gmo.t_c3c8c.powi(2))
-                + p.Ims33
-                - gmo.t_348e5 * t_d1c18
-                - gmo.t_2da35 * t_3c3a5
-                - t_821b2 * gmo.t_c468b
-                - gmo.t_3274b * t_8a238
-                - gmo.t_18599 * t_475f5
-                - gmo.t_13065 * t_ae1e6);
-    let t_d8044 = w[3]
-            * (p.Mim2 * (gmo.t_e8352.powi(2) + gmo.t_757fc.powi(2))
+            * (gmo.t_b09c8 * (gmo.t_488ea * (gmo.t_ed47e + gmo.t_8d100) - gmo.t_67896 * (gmo.t_828ce + gmo.t_8a069))
+                + gmo.t_21288 * gmo.t_488ea * p.Ic12 * gmo.t_9387e * t_e1b99
+                - gmo.t_964b0 * t_a4828
+                - t_43519 * gmo.t_cdfa3
+                - t_3fcda * gmo.t_ebddd
+                - t_4174e * gmo.t_91d79
+                - gmo.t_23127 * t_626de)
+        + t_7d0f0
+        + t_841b8
+        + t_08f12 * w[4] * (gmo.sin_theta * gmo.t_b770b - gmo.cos_theta * gmo.t_fcd19);
+    let t_aa065 = t_03686
+        + w[4] * (t_573dd * (gmo.sin_theta * gmo.t_a7e0e - gmo.t_5d395 * gmo.cos_theta) - gmo.t_11153)
+        + w[3]
+            * (t_96d1d * (gmo.t_488ea * (gmo.t_3cfb7 + gmo.t_c89c4) - gmo.t_67896 * (gmo.t_00b74 + gmo.t_55695))
+                + gmo.t_9387e * gmo.t_b09c8 * gmo.t_e6321 * (p.Iim113 + p.Iim213)
+                - t_7b1ac * gmo.t_ac9eb
+                - t_67ef8 * (gmo.cos_phi * gmo.t_b978a + gmo.t_34caf * gmo.sin_phi)
+                - gmo.t_1740b * t_d8c26
+                - t_13bb0 * gmo.t_667d6)
+        + t_7d0f0
+        + t_841b8;
+    let t_108bd = w[4]
+            * (gmo.t_38272.powi(2) * gmo.inv_Mos * barrel_unbalance_sq
+                + p.Mos * (gmo.t_17c75.powi(2) + gmo.t_30cd4.powi(2))
+                + t_573dd * (gmo.sin_theta * gmo.t_b770b - gmo.cos_theta * gmo.t_fcd19)
+                - gmo.t_b3639)
+        + w[6]
+            * (p.Mvp * p.rvpz.powi(2)
+                + p.Ivp11
+                + p.MRAM * (gmo.t_d6619.powi(2) + gmo.t_4600c.powi(2))
+                + p.MAC * (gmo.t_935a6.powi(2) + gmo.t_6a67b.powi(2)))
+        + w[3]
+            * (t_96d1d * (gmo.t_488ea * (gmo.t_8d100 + gmo.t_ed47e) - gmo.t_67896 * (gmo.t_8a069 + gmo.t_828ce))
+                + p.Mim2 * (gmo.t_64eba.powi(2) + gmo.t_98a92.powi(2))
                 + p.Mim1 * gmo.t_e6321.powi(2) * p.rim1z.powi(2)
                 + p.Mc2 * gmo.L_KI.powi(2)
-                - t_371af * (gmo.t_19d07 + gmo.t_dbca2)
-                - t_80fe4 * (gmo.t_5b58a + gmo.t_f4474)
-                - t_965d8 * (gmo.t_3ddcd + gmo.t_a7c6d)
-                - gmo.t_488ea * gmo.t_9387e * gmo.t_aa088 * t_f9f94
-                - gmo.t_3f092 * t_642c9
-                - gmo.t_ed6ce * t_feaf0
-                - t_86a5d * gmo.t_af45b
-                - gmo.t_ca15d * t_ea6df
-                - t_3b6cd * gmo.t_54f07)
-        + w[4]
-            * (p.Mos * (gmo.t_c551c.powi(2) + gmo.t_b94d3.powi(2))
-                + gmo.inv_Mos * gmo.t_48fd9.powi(2) * barrel_unbalance_sq
-                - t_6614c * gmo.t_abf16
-                - t_88450 * gmo.t_bc4fd
-                - gmo.t_37ee7 * t_b681d)
-        + w[6]
-            * (p.MAC * (gmo.t_4f855.powi(2) + gmo.t_9d64f.powi(2))
-                + p.MRAM * (gmo.t_950c9.powi(2) + gmo.t_db6a5.powi(2))
-                + p.Mvp * p.rvpz.powi(2)
-                + p.Ivp11)
+                - t_13bb0 * gmo.t_91d79
+                - gmo.t_cdfa3 * t_d8c26
+                - gmo.t_e6321 * (gmo.t_8b7d9 + gmo.t_f19b2)
+                - t_67ef8 * (gmo.sin_phi * gmo.t_ebddd + gmo.t_964b0 * gmo.cos_phi)
+                - gmo.t_23127 * t_7b1ac)
         + t_9a5cd;
-    [t_bc753, t_63d0c, t_7a577, t_d8044]
+    [t_d9a43, t_2ddd8, t_aa065, t_108bd]
 }
 /// Dynamics `generalized slots global`.
 ///
@@ -782,7 +676,7 @@ pub fn generalized_inertia_global(
 /// the non-ideal components of its reaction slice, a row per slot and a column per coordinate: the
 /// forces' derivatives with respect to the slots.
 ///
-/// From `dynamics generalized slots global`. Operations: 1003.
+/// From `dynamics generalized slots global`. Operations: 608.
 #[must_use]
 pub fn generalized_slots_global(
     p: &crate::Params,
@@ -794,430 +688,257 @@ pub fn generalized_slots_global(
     _rs: &[f64],
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
-) -> [[f64; 2]; 46] {
+) -> [[f64; 2]; 25] {
     let theta = q.theta[0];
-    let t_1a4ff = -(p.rOSz * gmo.cos_theta);
-    let t_69026_sq = gmo.t_69026.powi(2);
-    let t_39cfe = -(p.rOSz * gmo.sin_theta);
-    let t_5cfcf = -(gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec);
-    let cos_phi_sq = gmo.cos_phi.powi(2);
-    let t_9387e_sq = gmo.t_9387e.powi(2);
-    let t_488ea_sq = gmo.t_488ea.powi(2);
     let sin_phi_sq = gmo.sin_phi.powi(2);
-    let abs_cv_offset = p.cv_offset.abs();
-    let t_748d1_sq = gmo.t_748d1.powi(2);
-    let t_82e3f_sq = gmo.t_82e3f.powi(2);
-    let t_6c290_sq = gmo.t_6c290.powi(2);
-    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let t_67896_sq = gmo.t_67896.powi(2);
-    let t_e2edd = p.barrel_unbalance_phase.sin();
-    let t_e5230 = -(gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec);
-    let t_ebaa1 = -w[8];
+    let t_488ea_sq = gmo.t_488ea.powi(2);
+    let t_9387e_sq = gmo.t_9387e.powi(2);
+    let t_69026_sq = gmo.t_69026.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
-    let t_09800 = t_748d1_sq * gmo.t_e6321;
-    let t_42da9 = gmo.inv_Mos * gmo.t_49a87 * p.barrel_unbalance;
-    let t_60f7c = gmo.cos_theta * gmo.L_KI;
-    let t_73a86 = -(gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321);
-    let t_937ca = gmo.L_KI * gmo.sin_theta;
-    let t_a2974 = gmo.inv_Mos * gmo.t_48fd9 * p.barrel_unbalance;
+    let t_6c290_sq = gmo.t_6c290.powi(2);
+    let t_ebaa1 = -w[8];
     let rI_2 = -(gmo.L_KI * gmo.sin_theta);
-    let t_f943a = -(gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.t_e6321);
+    let minus_t_e6321 = -gmo.t_e6321;
+    let t_32a50 = 2.0 * p.Ry * gmo.cos_theta * gmo.L_KI + p.Ry.powi(2) + gmo.L_KI.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_131bc = p.Ry.powi(2) + gmo.L_KI.powi(2) + 2.0 * p.Ry * gmo.cos_theta * gmo.L_KI;
-    let t_9a889 = -(w[8] * (p.shaft_unbalance * (gmo.inv_MMS * gmo.t_a8c0b + gmo.inv_MMS * gmo.t_c3c8c)));
-    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + cos_phi_sq);
-    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(p.Ry + t_60f7c) } else { half_theta };
-    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
-    let t_17c41 = Lim - p.IP;
-    let t_5662f = -(gmo.t_67896
-            * (gmo.t_16a23 * gmo.t_488ea * gmo.t_8b23c * t_b785a
-                + gmo.t_56769 * gmo.t_6c290 * t_b785a))
-        - gmo.t_8b23c * t_b785a * gmo.t_bd797 * t_67896_sq;
-    let t_8ed64 = if abs_cv_offset > 0.0 {
-        -(p.Ry * gmo.L_KI * gmo.sin_theta / t_131bc.sqrt())
+    let t_b785a = 1.0 / (sin_phi_sq * t_67896_sq + gmo.cos_phi.powi(2));
+    let Lim = if abs_cv_offset > 0.0 { t_32a50.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
+    let beta1 = if abs_cv_offset > 0.0 {
+        (gmo.L_KI * gmo.sin_theta).atan2(p.Ry + gmo.cos_theta * gmo.L_KI)
+    } else {
+        half_theta
+    };
+    let t_22923 = if abs_cv_offset > 0.0 {
+        -(p.Ry * gmo.L_KI * gmo.sin_theta / t_32a50.sqrt())
     } else {
         -(p.Ry * half_theta.sin())
     };
-    let t_bd5ba = gmo.t_488ea
-        * (gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * t_b785a * t_67896_sq
-            - gmo.t_67896 * (gmo.t_69026 * gmo.t_748d1 * t_b785a + t_9387e_sq * gmo.sin_phi * t_b785a));
-    let t_c6c2f = gmo.t_488ea
-        * gmo.t_e6321
-        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e);
-    let t_cf7f9 = gmo.t_e6321
-        * (gmo.t_67896 * gmo.t_9387e
-            + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a);
+    let t_2429b = gmo.t_82e3f
+        * (gmo.sin_theta * t_b785a * t_67896_sq
+            - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a);
     let t_6bfe1 = theta - beta1;
-    let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
-    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * t_b785a)
-        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * t_b785a);
-    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_67ef8 = gmo.t_69026
+            * (gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_9387e
+                    + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a))
+        + gmo.cos_phi
+            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
+                - gmo.t_488ea
+                    * gmo.t_9387e
+                    * (gmo.t_488ea
+                        * gmo.t_e6321
+                        * (gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_9387e)));
     let t_96d1d = gmo.t_488ea
             * (gmo.t_e6321
                         * (gmo.t_67896 * gmo.t_748d1
                             - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a)
                     * gmo.t_9387e
-                - gmo.sin_phi * t_748d1_sq * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.sin_phi * gmo.t_748d1.powi(2) * gmo.cos_phi * t_b785a * gmo.t_e6321)
         + -(gmo.t_488ea
                 * gmo.t_e6321
                 * (gmo.t_748d1 + gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * t_b785a))
             * gmo.t_67896
             * gmo.t_9387e;
-    let t_b582f = gmo.t_69026 * t_cf7f9
-        + gmo.cos_phi
-            * (t_9387e_sq * t_488ea_sq * sin_phi_sq * t_b785a * gmo.t_e6321
-                - gmo.t_488ea * gmo.t_9387e * t_c6c2f);
-    let t_c00f7 = gmo.t_16a23
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_0ea5e = gmo.t_488ea
+                * gmo.t_e6321
+                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
+            * gmo.t_f2fcc
+        + gmo.t_16a23
             * (gmo.t_e6321
                 * (gmo.t_67896 * gmo.t_6c290
                     + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a))
-        + gmo.t_488ea
-                * gmo.t_e6321
-                * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a - gmo.t_6c290)
-            * gmo.t_bd797
-        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
-    let t_f9f94 = gmo.sin_phi
-            * -(gmo.t_e6321
-                * (gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
-                    + cos_phi_sq * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * t_b785a))
-        + gmo.t_e6321
-                * (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
-                    + gmo.t_748d1 * t_488ea_sq * sin_phi_sq * gmo.cos_phi * t_b785a)
-            * gmo.cos_phi;
-    let t_0509e = gmo.t_67896 * t_96d1d;
-    let t_31a56 = t_3c0af * gmo.t_9387e;
-    let t_4b348 = t_3c0af * gmo.t_67896 * gmo.t_748d1;
-    let t_66693 = -(gmo.t_488ea * t_96d1d);
-    let t_84368 = t_3c0af * gmo.t_488ea * gmo.t_748d1;
-    let t_371af = t_09800 + t_31a56;
-    let t_80fe4 = t_0509e + t_84368 + t_f943a;
-    let t_965d8 = t_4b348 + t_66693 + t_73a86;
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_79f00 * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321;
     let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * t_6c290_sq + gmo.t_8b23c.powi(2));
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * gmo.t_67896 * t_acac4 * t_b785a } else { 1.0 };
-    let t_16ab9 = if cv_exact > 0.0 {
-        let t_33558 = -(gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321)
-            - gmo.t_8b23c
+    let t_573dd = if cv_exact > 0.0 {
+        let t_90bf2 = -(gmo.t_8b23c
                 * (gmo.t_488ea * cos_t_6bfe1 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                    - t_6bfe1.sin() * (1.0 - gmo.t_e6321) * gmo.t_6c290);
-        t_33558 * t_acac4
+                    - t_6bfe1.sin() * (1.0 + minus_t_e6321) * gmo.t_6c290))
+            - gmo.t_488ea * cos_t_6bfe1 * gmo.sin_phi * gmo.cos_phi * t_b785a * t_6c290_sq * gmo.t_e6321;
+        t_90bf2 * t_acac4
     } else {
         0.0
     };
     let t_0c6b5 = t_08f12 * w[8] * gmo.sin_theta;
+    let t_dbdef = w[8] * t_573dd * gmo.sin_theta;
     let t_b2ec3 = -(t_08f12 * w[8] * gmo.cos_theta);
-    let t_03c80 = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
-        + gmo.t_67896
-            * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
-                - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
-    let t_24e5c = gmo.t_6c290
-            * (gmo.t_488ea
-                    * gmo.t_82e3f
-                    * (t_16ab9 + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
-                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
-        - gmo.t_8b23c
-            * (gmo.t_a1dec
-                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
-                        + t_16ab9 * gmo.sin_theta)
-                + gmo.cos_theta * gmo.t_82e3f);
-    let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
-    let t_a0bbf = t_16ab9 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
-        + gmo.t_488ea
-            * gmo.t_e6321
-            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
-                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
-        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_6e669 = -(w[8] * t_573dd * gmo.cos_theta);
     let t_b15f3 = t_08f12
         * (gmo.t_82e3f * gmo.t_8b23c
             + gmo.t_6c290 * gmo.t_a1dec * (gmo.t_67896 * gmo.cos_theta + gmo.t_488ea * gmo.sin_theta));
-    let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
-    let t_d6ac3 = gmo.t_82e3f
+    let t_fb82c = t_08f12 * (gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec)
+        + gmo.t_67896
+            * (gmo.t_488ea * gmo.t_8b23c * gmo.t_a1dec * t_b785a
+                - gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_b785a);
+    let t_1d239 = t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
+        + gmo.t_82e3f
             * gmo.t_8b23c
             * (gmo.sin_theta * t_b785a * t_67896_sq
-                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a)
-        + t_08f12 * gmo.t_6c290 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta);
-    let t_ff47e = gmo.t_6c290
-            * (t_16ab9 * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta)
-                + gmo.t_82e3f
-                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
-                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0)))
-        + gmo.t_82e3f
+                - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * t_b785a);
+    let t_9701e = gmo.t_82e3f
             * gmo.t_8b23c
             * gmo.sin_phi
             * gmo.cos_phi
             * gmo.t_e6321
             * (gmo.cos_theta * t_488ea_sq * t_b785a
-                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a);
-    let t_3369f = -(w[8]
-        * (p.barrel_unbalance * (gmo.t_4407a * gmo.inv_Mos - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.sin_theta)));
-    let t_50ad7 = (t_16ab9 * gmo.sin_theta * (gmo.t_a1dec * t_c3f30 - gmo.t_82e3f * t_e2edd)
-            + gmo.cos_theta * (gmo.t_82e3f * t_c3f30 + gmo.t_a1dec * t_e2edd))
-        * gmo.inv_Mos
-        * p.barrel_unbalance;
-    let t_7470f = gmo.inv_Mos
-        * (t_16ab9 * gmo.cos_theta * (gmo.t_a1dec * t_c3f30 - gmo.t_82e3f * t_e2edd)
-            - gmo.sin_theta * (gmo.t_a1dec * t_e2edd + gmo.t_82e3f * t_c3f30))
-        * p.barrel_unbalance;
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_theta * t_b785a)
+        + gmo.t_6c290
+            * (gmo.t_82e3f
+                    * (gmo.t_67896 * gmo.cos_theta * (gmo.t_e6321 - 1.0)
+                        + gmo.t_488ea * gmo.sin_theta * (gmo.t_e6321 - 1.0))
+                + t_573dd * gmo.t_a1dec * (gmo.t_488ea * gmo.cos_theta - gmo.t_67896 * gmo.sin_theta));
+    let t_3eccd = gmo.t_488ea
+            * gmo.t_e6321
+            * (gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * t_b785a
+                - gmo.t_6c290 * (gmo.cos_theta * gmo.t_82e3f * gmo.sin_phi * gmo.cos_phi * t_b785a + gmo.t_a1dec))
+        + t_573dd * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
+        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_b4b82 = gmo.t_6c290
+            * (gmo.t_488ea
+                    * gmo.t_82e3f
+                    * (t_573dd + gmo.sin_phi * gmo.sin_theta * gmo.cos_phi * t_b785a * gmo.t_e6321)
+                - gmo.t_67896 * gmo.t_a1dec * gmo.t_e6321)
+        - gmo.t_8b23c
+            * (gmo.t_a1dec
+                    * (t_488ea_sq * gmo.sin_phi * gmo.cos_phi * t_b785a * gmo.t_e6321
+                        + t_573dd * gmo.sin_theta)
+                + gmo.cos_theta * gmo.t_82e3f);
     let t_83733 = (t_08f12 * (gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f)
             + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_b785a
             - gmo.t_8b23c * gmo.t_a1dec * t_b785a * t_67896_sq)
         * gmo.t_82e3f
         * gmo.sin_theta;
-    let t_c97a8 = -(w[8]
-        * (p.barrel_unbalance * (gmo.inv_Mos * gmo.t_9fa20 - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.cos_theta)));
-    let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
-        - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
-    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
-    let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
-        + gmo.t_6c290 * (t_30bfb * gmo.t_67896 + gmo.t_488ea * t_d28ae);
-    let t_b8966 = gmo.t_82e3f * (t_24e5c * gmo.cos_theta + gmo.sin_theta * t_a0bbf)
-        + gmo.t_a1dec * t_ff47e;
-    let t_e3b03 = gmo.t_a1dec * (gmo.sin_theta * t_d28ae + t_30bfb * gmo.cos_theta)
-        + t_16ab9 * t_82e3f_sq;
-    let t_008cf = gmo.cos_theta * t_e3b03;
-    let t_7501a = -(gmo.sin_theta * t_e3b03);
-    let t_76434 = t_08643 * gmo.t_82e3f * gmo.sin_theta;
-    let t_8c034 = t_08643 * gmo.cos_theta * gmo.t_82e3f;
-    let t_ebd81 = t_08643 * gmo.t_a1dec;
-    let t_6614c = t_82e3f_sq + t_ebd81;
-    let t_88450 = t_008cf + t_5cfcf + t_76434;
-    let t_b681d = t_7501a + t_8c034 + t_e5230;
-    let t_c35ba = t_274bc * gmo.t_bd797
-        + gmo.t_488ea * t_96d1d
-        + gmo.cos_theta * gmo.t_82e3f * t_c00f7
-        + gmo.t_67896 * (gmo.t_6c290 * t_b8966 + gmo.t_748d1 * (gmo.t_9387e * gmo.t_e6321 - t_3c0af));
-    let t_dd099 = gmo.t_488ea * (gmo.t_748d1 * (gmo.t_9387e * gmo.t_e6321 - t_3c0af) + gmo.t_6c290 * t_b8966)
-        + gmo.t_16a23 * t_274bc
-        + gmo.t_82e3f * gmo.sin_theta * t_c00f7
-        - gmo.t_67896 * t_96d1d;
-    let t_223ff = -(w[8] * t_b681d);
-    let t_278bb = gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_b681d;
-    let t_787d0 = -(w[8] * t_88450);
-    let t_8956b = -(w[8] * (t_82e3f_sq + t_ebd81 - 1.0));
-    let t_fd433 = -(gmo.t_3ef71 * gmo.inv_Mos * t_88450 * p.barrel_unbalance);
+    let t_d9c7c = gmo.cos_theta * gmo.t_82e3f * t_fb82c + t_83733 + t_1d239 * gmo.t_a1dec;
+    let t_540d5 = t_573dd * gmo.t_82e3f * gmo.t_8b23c
+        + gmo.t_6c290
+            * ((t_573dd * gmo.sin_theta * gmo.t_a1dec + gmo.t_ad515) * gmo.t_488ea
+                + gmo.t_67896 * (t_573dd * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta));
+    let t_d6916 = t_9701e * gmo.t_a1dec
+        + gmo.t_82e3f * (t_3eccd * gmo.sin_theta + gmo.cos_theta * t_b4b82);
     [
-        [t_9a889, 0.0],
         [t_ebaa1, 0.0],
-        [t_9a889, 0.0],
         [t_ebaa1, 0.0],
         [
-            -(w[8] * -(p.shaft_unbalance * (gmo.inv_MMS * gmo.t_c3c8c + gmo.inv_MMS * gmo.t_a8c0b))),
-            0.0,
-        ],
-        [
             -(w[8]
-                * (gmo.cos_phi * t_bd5ba
-                    + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
-                    - t_3f00e * gmo.t_748d1)),
-            -((gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * w[8]),
+                * (gmo.t_488ea
+                    * (gmo.sin_phi * (gmo.t_69026 * gmo.t_9387e - gmo.t_67896 * gmo.cos_phi * t_b785a)
+                        - gmo.t_748d1 * gmo.t_9387e))),
+            -(w[8] * t_67ef8 * gmo.cos_phi),
         ],
         [
-            -(w[8]
-                * (gmo.sin_phi * t_bd5ba
-                    + gmo.t_9387e * (t_3f00e * gmo.t_67896 - gmo.t_488ea * gmo.t_69026 * gmo.cos_phi))),
-            -(w[8] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)),
-        ],
-        [
-            -(w[8] * (t_69026_sq + t_3f00e * gmo.t_488ea * gmo.t_9387e - 1.0)),
-            -(w[8] * gmo.t_488ea * gmo.t_9387e * t_f9f94),
-        ],
-        [
-            0.0,
-            -(-(p.rim1z * (gmo.t_67896 * t_965d8 + gmo.t_488ea * t_80fe4)) * w[8]),
-        ],
-        [0.0, -(w[8] * (p.rim1z * gmo.t_67896 * (t_371af - gmo.t_e6321)))],
-        [0.0, -(w[8] * (gmo.t_488ea * p.rim1z * (t_371af - gmo.t_e6321)))],
-        [
-            -((t_3f00e * gmo.t_748d1
-                    - gmo.cos_phi * t_bd5ba
-                    - gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e)
+            -(gmo.t_488ea
+                    * (gmo.t_67896 * (t_9387e_sq - sin_phi_sq * t_b785a)
+                        - gmo.t_69026 * gmo.t_9387e * gmo.cos_phi)
                 * w[8]),
-            -((t_09800 + t_31a56 + gmo.t_748d1 * t_f9f94 - gmo.cos_phi * t_b582f) * w[8]),
+            -(w[8] * t_67ef8 * gmo.sin_phi),
+        ],
+        [-(w[8] * (t_9387e_sq * t_488ea_sq + t_69026_sq - 1.0)), 0.0],
+        [
+            -(w[8]
+                * (gmo.t_488ea
+                    * (gmo.sin_phi * (gmo.t_67896 * gmo.cos_phi * t_b785a - gmo.t_69026 * gmo.t_9387e)
+                        + gmo.t_748d1 * gmo.t_9387e))),
+            -(w[8] * (gmo.t_e6321 - t_67ef8 * gmo.cos_phi)),
         ],
         [
             -(w[8]
-                * (gmo.t_488ea * (gmo.t_69026 * gmo.t_9387e * gmo.cos_phi - gmo.t_b09c8)
-                    - t_3f00e * gmo.t_67896 * gmo.t_9387e
-                    - gmo.sin_phi * t_bd5ba)),
-            -(w[8]
-                * (t_4b348
-                    + t_66693
-                    + t_73a86
-                    - gmo.sin_phi * t_b582f
-                    - gmo.t_67896 * gmo.t_9387e * t_f9f94)),
+                * (gmo.t_488ea
+                    * (gmo.t_67896 * (sin_phi_sq * t_b785a - t_9387e_sq)
+                        + gmo.t_69026 * gmo.t_9387e * gmo.cos_phi
+                        - gmo.t_b09c8))),
+            -(w[8] * (-(gmo.t_488ea * t_96d1d) - t_67ef8 * gmo.sin_phi)),
         ],
         [
-            -((gmo.t_67896 * gmo.t_b09c8 - t_69026_sq - t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[8]),
-            -((t_0509e + t_84368 + t_f943a - gmo.t_488ea * gmo.t_9387e * t_f9f94) * w[8]),
+            -(w[8] * (gmo.t_67896 * gmo.t_b09c8 - t_9387e_sq * t_488ea_sq - t_69026_sq)),
+            -(w[8] * gmo.t_67896 * t_96d1d),
         ],
         [
-            -(w[8] * (gmo.t_b09c8 * (gmo.t_488ea * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896))),
-            -(w[8] * (gmo.t_1e2d9 * t_80fe4 - t_965d8 * gmo.t_de4c4)),
+            -(gmo.t_b09c8 * (gmo.t_488ea * gmo.t_4de4a + gmo.t_67896 * gmo.t_9311f) * w[8]),
+            -(t_96d1d * (gmo.t_67896 * gmo.t_9311f + gmo.t_488ea * gmo.t_4de4a) * w[8]),
         ],
         [
             0.0,
             -(w[8]
-                * (gmo.t_488ea * t_8ed64
-                    + t_371af * gmo.t_de4c4
-                    + t_17c41 * gmo.t_67896 * gmo.t_e6321
+                * (t_22923 * gmo.t_488ea
+                    + gmo.t_e6321 * ((Lim - p.IP) * gmo.t_67896 + gmo.t_4de4a)
                     - gmo.cos_theta * gmo.L_KI)),
         ],
         [
             0.0,
             -(w[8]
-                * (t_17c41 * gmo.t_488ea * gmo.t_e6321
+                * (gmo.sin_theta * gmo.t_e6321 * (p.Ry + p.cv_offset)
                     + rI_2
-                    - gmo.t_1e2d9 * t_371af
-                    - gmo.t_67896 * t_8ed64)),
+                    - t_22923 * gmo.t_67896)),
         ],
         [
-            -(w[8] * (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c)),
+            -((gmo.t_79f00 * t_b15f3 + t_2429b * gmo.t_a1dec - gmo.t_8b23c * t_d9c7c) * w[8]),
             -(w[8]
-                * (t_274bc * gmo.t_56769
-                    + gmo.t_a1dec * t_c00f7
-                    - gmo.t_8b23c * t_b8966
-                    - t_748d1_sq * gmo.t_e6321
-                    - t_3c0af * gmo.t_9387e)),
-        ],
-        [
-            -((t_5662f * gmo.cos_theta * gmo.t_82e3f
-                    + t_086b4 * gmo.t_67896 * gmo.t_6c290
-                    + t_b15f3 * gmo.t_bd797
-                    + gmo.t_488ea * gmo.t_b09c8)
-                * w[8]),
-            -(w[8] * t_c35ba),
+                * (t_540d5 * gmo.t_79f00
+                    + t_0ea5e * gmo.t_a1dec
+                    + minus_t_e6321
+                    - gmo.t_8b23c * t_d6916)),
         ],
         [
             -(w[8]
-                * (t_5662f * gmo.t_82e3f * gmo.sin_theta
+                * (gmo.t_67896 * gmo.t_6c290 * t_d9c7c
+                    + t_2429b * gmo.cos_theta * gmo.t_82e3f
+                    + t_b15f3 * gmo.t_f2fcc
+                    + gmo.t_488ea * gmo.t_b09c8)),
+            -(w[8]
+                * (gmo.t_488ea * t_96d1d
+                    + t_0ea5e * gmo.cos_theta * gmo.t_82e3f
+                    + gmo.t_67896 * gmo.t_6c290 * t_d6916
+                    + t_540d5 * gmo.t_f2fcc)),
+        ],
+        [
+            -(w[8]
+                * (t_2429b * gmo.t_82e3f * gmo.sin_theta
                     + gmo.t_16a23 * t_b15f3
-                    + t_086b4 * gmo.t_488ea * gmo.t_6c290
+                    + gmo.t_488ea * gmo.t_6c290 * t_d9c7c
                     - gmo.t_67896 * gmo.t_b09c8)),
-            -(w[8] * t_dd099),
-        ],
-        [
-            -(w[8] * (t_42da9 - t_08f12 * (gmo.t_7e429 * gmo.sin_theta + gmo.t_15efb * gmo.cos_theta))),
-            -((gmo.t_7e429 * t_b681d + t_a2974 - gmo.t_15efb * t_88450) * w[8]),
-        ],
-        [
-            t_c97a8,
-            -(w[8] * (t_1a4ff + t_60f7c + t_7470f + t_fd433 - t_6614c * gmo.t_7e429)),
-        ],
-        [
-            t_3369f,
-            -(w[8] * (t_278bb + t_39cfe + t_50ad7 + gmo.t_15efb * t_6614c + t_937ca)),
-        ],
-        [
-            -(w[8] * (t_086b4 * gmo.t_8b23c - t_5662f * gmo.t_a1dec - gmo.t_56769 * t_b15f3)),
             -(w[8]
-                * (gmo.t_8b23c * t_b8966
-                    + t_82e3f_sq
-                    + t_ebd81
-                    - gmo.t_a1dec * t_c00f7
-                    - t_274bc * gmo.t_56769)),
+                * (gmo.t_488ea * gmo.t_6c290 * t_d6916
+                    + t_0ea5e * gmo.t_82e3f * gmo.sin_theta
+                    + gmo.t_16a23 * t_540d5
+                    - gmo.t_67896 * t_96d1d)),
+        ],
+        [
+            -((gmo.t_8b23c * t_d9c7c - gmo.t_79f00 * t_b15f3 - t_2429b * gmo.t_a1dec) * w[8]),
+            -((1.0 + gmo.t_8b23c * t_d6916 - t_540d5 * gmo.t_79f00 - t_0ea5e * gmo.t_a1dec) * w[8]),
         ],
         [
             -(w[8]
-                * (-(t_5662f * gmo.cos_theta * gmo.t_82e3f)
-                    - t_08f12 * gmo.sin_theta
-                    - t_086b4 * gmo.t_67896 * gmo.t_6c290
-                    - t_b15f3 * gmo.t_bd797)),
-            -(w[8]
-                * (t_7501a
-                    + t_8c034
-                    + t_e5230
-                    - gmo.cos_theta * gmo.t_82e3f * t_c00f7
-                    - gmo.t_67896 * gmo.t_6c290 * t_b8966
-                    - t_274bc * gmo.t_bd797)),
+                * (-(gmo.t_67896 * gmo.t_6c290 * t_d9c7c)
+                    - t_2429b * gmo.cos_theta * gmo.t_82e3f
+                    - t_b15f3 * gmo.t_f2fcc
+                    - t_08f12 * gmo.sin_theta)),
+            -((-(t_0ea5e * gmo.cos_theta * gmo.t_82e3f)
+                    - gmo.t_67896 * gmo.t_6c290 * t_d6916
+                    - t_573dd * gmo.sin_theta
+                    - t_540d5 * gmo.t_f2fcc)
+                * w[8]),
         ],
         [
             -(w[8]
                 * (t_08f12 * gmo.cos_theta
-                    - t_086b4 * gmo.t_488ea * gmo.t_6c290
+                    - t_2429b * gmo.t_82e3f * gmo.sin_theta
                     - gmo.t_16a23 * t_b15f3
-                    - t_5662f * gmo.t_82e3f * gmo.sin_theta)),
-            -(w[8]
-                * (t_008cf
-                    + t_5cfcf
-                    + t_76434
-                    - gmo.t_16a23 * t_274bc
-                    - gmo.t_82e3f * gmo.sin_theta * t_c00f7
-                    - gmo.t_488ea * gmo.t_6c290 * t_b8966)),
-        ],
-        [
-            -((t_42da9 - t_08f12 * (gmo.t_4cf00 * gmo.sin_theta + gmo.cos_theta * gmo.t_e0cea)) * w[8]),
-            -((t_a2974 + gmo.t_4cf00 * t_b681d - t_88450 * gmo.t_e0cea) * w[8]),
-        ],
-        [
-            t_c97a8,
-            -((t_1a4ff
-                    + t_7470f
-                    + gmo.cos_theta * p.rB3FtoBz
-                    + t_fd433
-                    - gmo.t_4cf00 * t_6614c)
+                    - gmo.t_488ea * gmo.t_6c290 * t_d9c7c)),
+            -((t_573dd * gmo.cos_theta
+                    - gmo.t_488ea * gmo.t_6c290 * t_d6916
+                    - t_0ea5e * gmo.t_82e3f * gmo.sin_theta
+                    - gmo.t_16a23 * t_540d5)
                 * w[8]),
         ],
-        [
-            t_3369f,
-            -((t_278bb
-                    + gmo.sin_theta * p.rB3FtoBz
-                    + t_39cfe
-                    + t_50ad7
-                    + t_6614c * gmo.t_e0cea)
-                * w[8]),
-        ],
-        [0.0, t_8956b],
-        [t_0c6b5, t_223ff],
-        [t_b2ec3, t_787d0],
-        [
-            -(w[8] * (t_42da9 - t_08f12 * (gmo.t_29ea4 * gmo.sin_theta + gmo.cos_theta * gmo.t_ddce7))),
-            -(w[8] * (gmo.t_29ea4 * t_b681d + t_a2974 - t_88450 * gmo.t_ddce7)),
-        ],
-        [
-            t_c97a8,
-            -((t_1a4ff
-                    + t_7470f
-                    + p.rB3StoBz * gmo.cos_theta
-                    + t_fd433
-                    - gmo.t_29ea4 * t_6614c)
-                * w[8]),
-        ],
-        [
-            t_3369f,
-            -(w[8]
-                * (p.rB3StoBz * gmo.sin_theta
-                    + t_278bb
-                    + t_39cfe
-                    + t_50ad7
-                    + t_6614c * gmo.t_ddce7)),
-        ],
-        [0.0, t_8956b],
-        [t_0c6b5, t_223ff],
-        [t_b2ec3, t_787d0],
-        [
-            -(w[8] * (t_42da9 - t_08f12 * (gmo.cos_theta * gmo.t_833e6 + gmo.t_37bf3 * gmo.sin_theta))),
-            -(w[8] * (t_a2974 + gmo.t_37bf3 * t_b681d - gmo.t_833e6 * t_88450)),
-        ],
-        [
-            t_c97a8,
-            -(w[8]
-                * (t_1a4ff
-                    + t_7470f
-                    + gmo.cos_theta * p.rB4toBz
-                    + t_fd433
-                    - gmo.t_37bf3 * t_6614c)),
-        ],
-        [
-            t_3369f,
-            -(w[8]
-                * (t_278bb
-                    + t_39cfe
-                    + t_6614c * gmo.t_833e6
-                    + t_50ad7
-                    + p.rB4toBz * gmo.sin_theta)),
-        ],
-        [0.0, t_8956b],
-        [t_0c6b5, t_223ff],
-        [t_b2ec3, t_787d0],
+        [t_0c6b5, t_dbdef],
+        [t_b2ec3, t_6e669],
+        [t_0c6b5, t_dbdef],
+        [t_b2ec3, t_6e669],
+        [t_0c6b5, t_dbdef],
+        [t_b2ec3, t_6e669],
         [0.0, t_ebaa1],
         [0.0, t_ebaa1],
     ]
@@ -1231,25 +952,25 @@ pub fn generalized_slots_global(
 #[must_use]
 pub fn drive_factors(p: &crate::Params, q: &crate::Coords) -> [[f64; 2]; 2] {
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
     let cos_gamma5 = p.gamma5.cos();
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
     let cos_alpha_y = alpha_y.cos();
     let t_f360f = p.L4 - alpha_y.sin() * p.L3;
     let gamma8 = -(t_f360f / p.Lac).asin();
     let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
-    let t_9ec79 = gamma8 - p.eps;
-    let t_99e60 = -(p.L3
-                * (t_48cda * cos_alpha_y * t_9ec79.sin()
+    let t_4548e = gamma8 - p.eps;
+    let t_a8ec3 = -(p.L3
+                * (t_48cda * t_4548e.sin() * cos_alpha_y
                     - sin_theta * cos_gamma5
                     - cos_theta * sin_gamma5)
             * p.eps.cos())
-        - p.eps.sin()
-            * (p.L3
-                * (t_48cda * cos_alpha_y * t_9ec79.cos()
+        - p.L3
+                * (t_4548e.cos() * t_48cda * cos_alpha_y
                     + sin_theta * sin_gamma5
-                    - cos_theta * cos_gamma5));
-    [[1.0, 0.0], [0.0, t_99e60]]
+                    - cos_theta * cos_gamma5)
+            * p.eps.sin();
+    [[1.0, 0.0], [0.0, t_a8ec3]]
 }

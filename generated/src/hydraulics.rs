@@ -23,218 +23,217 @@ pub fn family_i_rates(
     sts: &crate::StatesIRates,
     _i: usize,
 ) -> ([f64; 2], [f64; 10]) {
-    let t_c754e = pre.minus_p_vap + xf[0];
-    let t_a6fb9 = pre.inv_dp_vap * t_c754e;
-    let t_afc0b = ((pre.minus_p_atm + xf[0]) * pre.inv_B).exp();
-    let inv_t_afc0b = 1.0 / t_afc0b;
-    let t_ac751 = if t_a6fb9 > 40.0 {
-        t_a6fb9
+    let t_16445 = xf[0] + pre.minus_p_vap;
+    let t_3e968 = t_16445 * pre.inv_dp_vap;
+    let t_e2618 = ((xf[0] + pre.minus_p_atm) * pre.inv_B).exp();
+    let inv_t_e2618 = 1.0 / t_e2618;
+    let t_07f88 = if t_3e968 > 40.0 {
+        t_3e968
     } else {
-        if t_a6fb9 < -40.0 {
+        if t_3e968 < -40.0 {
             0.0
         } else {
-            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+            (1.0 + (-t_3e968.abs()).exp()).ln() + t_3e968.max(0.0)
         }
     };
-    let t_66964 = -(p.dp_vap * t_ac751);
-    let t_6cf15 = p.dp_vap * t_ac751;
-    let t_1f790 = t_66964 + sts.P_H + pre.minus_p_vap + p.PlossH;
-    let p_ = t_6cf15 + p.p_vap;
-    let t_c94f0 = pre.minus_PlossL + sts.P_L + t_66964 + pre.minus_p_vap;
+    let t_78a9f = t_07f88 * p.dp_vap;
+    let t_56afb = -(t_07f88 * p.dp_vap);
+    let p_ = t_78a9f + p.p_vap;
+    let t_cea4d = t_56afb + sts.P_H + p.PlossH + pre.minus_p_vap;
+    let t_5b7b5 = sts.P_L + t_56afb + pre.minus_PlossL + pre.minus_p_vap;
     let inv_p_ = 1.0 / p_;
-    let t_9af89 = p_.max(sts.PS);
-    let P_piston = (t_66964 + pre.minus_p_vap) * mem.t_95627;
-    let t_f3716 = p_.max(sts.PD);
-    let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
-    let t_80ad2 = t_1539b * pre.inv_dX_air;
-    let t_3c2f9 = if p.p_lam > 0.0 {
-        t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+    let t_1afae = p_.max(sts.PD);
+    let t_dc1cb = p_.max(sts.PS);
+    let P_piston = -(p.Ac * mem.t_9bb7b * (t_56afb + pre.minus_p_vap));
+    let t_3c44c = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
+    let t_c2ecc = t_3c44c * pre.inv_dX_air;
+    let t_9da8d = if p.p_lam > 0.0 {
+        t_cea4d / (t_cea4d.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
-        t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
+        crate::sign(t_cea4d) * t_cea4d.abs().sqrt()
     };
-    let t_679bd = if p.p_lam > 0.0 {
-        t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+    let t_63937 = if p.p_lam > 0.0 {
+        t_5b7b5 / (t_5b7b5.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
-        t_1f790.abs().sqrt() * crate::sign(t_1f790)
+        crate::sign(t_5b7b5) * t_5b7b5.abs().sqrt()
     };
-    let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
-    let Q_D = uf[1] * pre.t_45daf * t_679bd * p.Cd;
+    let Q_D = uf[1] * pre.t_45daf * p.Cd * t_9da8d;
+    let Q_S = pre.t_45daf * uf[0] * t_63937 * p.Cd;
     let P_throttling = pre.t_45daf
         * p.Cd
-        * (t_3c2f9 * uf[0] * t_c94f0 + t_1f790 * uf[1] * t_679bd);
-    let t_43dd2 = if p.air_content > 0.0 {
-        (if t_80ad2 > 40.0 {
-                t_80ad2
+        * (uf[0] * t_5b7b5 * t_63937 + uf[1] * t_9da8d * t_cea4d);
+    let t_1ce88 = if p.air_content > 0.0 {
+        (if t_c2ecc > 40.0 {
+                t_c2ecc
             } else {
-                if t_80ad2 < -40.0 {
+                if t_c2ecc < -40.0 {
                     0.0
                 } else {
-                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                    t_c2ecc.max(0.0) + (1.0 + (-t_c2ecc.abs()).exp()).ln()
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let t_dd1e8 = if p.air_content > 0.0 {
-        let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
-        (if t_3a736 > 40.0 {
-                t_3a736
+    let t_bace2 = if p.air_content > 0.0 {
+        let t_6f3df = (p.air_content - t_1afae * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+        (if t_6f3df > 40.0 {
+                t_6f3df
             } else {
-                if t_3a736 < -40.0 {
+                if t_6f3df < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_3a736.abs()).exp()).ln() + t_3a736.max(0.0)
+                    (1.0 + (-t_6f3df.abs()).exp()).ln() + t_6f3df.max(0.0)
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let t_dd758 = if p.air_content > 0.0 {
-        let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
-        (if t_7cd43 > 40.0 {
-                t_7cd43
+    let t_48673 = if p.air_content > 0.0 {
+        let t_4b4c3 = (p.air_content - p.air_solubility * t_dc1cb * pre.inv_p_atm) * pre.inv_dX_air;
+        (if t_4b4c3 > 40.0 {
+                t_4b4c3
             } else {
-                if t_7cd43 < -40.0 {
+                if t_4b4c3 < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_7cd43.abs()).exp()).ln() + t_7cd43.max(0.0)
+                    t_4b4c3.max(0.0) + (1.0 + (-t_4b4c3.abs()).exp()).ln()
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let gas_c = if t_43dd2 > 0.0 {
-        t_43dd2 * (inv_p_ * p.p_atm).powf(pre.inv_n_air)
+    let gas_c = if t_1ce88 > 0.0 {
+        t_1ce88 * (inv_p_ * p.p_atm).powf(pre.inv_n_air)
     } else {
         0.0
     };
-    let t_c1258 = 1.0 + gas_c;
-    let inv_t_c1258 = 1.0 / t_c1258;
-    let m_D = uf[1]
-        * pre.t_45daf
-        * t_679bd
-        * p.Cd
-        * p.rho
-        * t_afc0b
-        / (1.0
-            + (if t_dd1e8 > 0.0 {
-                t_dd1e8 * (p.p_atm / t_f3716).powf(pre.inv_n_air)
-            } else {
-                0.0
-            }));
-    let t_d2258 = -((if t_a6fb9 > 40.0 {
+    let t_d36ad = 1.0 + gas_c;
+    let inv_t_d36ad = 1.0 / t_d36ad;
+    let t_88c5b = -((if t_3e968 > 40.0 {
             1.0
         } else {
-            if t_a6fb9 < -40.0 {
+            if t_3e968 < -40.0 {
                 0.0
             } else {
-                1.0 / (1.0 + (-(pre.inv_dp_vap * t_c754e)).exp())
+                1.0 / (1.0 + (-(t_16445 * pre.inv_dp_vap)).exp())
             }
         })
-        * (if t_43dd2 > 0.0 {
-            let t_5d56f = -((if t_80ad2 > 40.0 {
+        * inv_t_d36ad
+        * (if t_1ce88 > 0.0 {
+            let t_facfc = -(inv_p_ * pre.inv_n_air)
+                - (if t_c2ecc > 40.0 {
                         1.0
                     } else {
-                        if t_80ad2 < -40.0 {
+                        if t_c2ecc < -40.0 {
                             0.0
                         } else {
-                            1.0 / (1.0 + (-(t_1539b * pre.inv_dX_air)).exp())
+                            1.0 / (1.0 + (-(t_3c44c * pre.inv_dX_air)).exp())
                         }
                     })
                     * p.air_solubility
                     * pre.inv_p_atm
-                    / t_43dd2)
-                - pre.inv_n_air * inv_p_;
-            gas_c * t_5d56f
+                    / t_1ce88;
+            gas_c * t_facfc
         } else {
             0.0
-        })
-        * inv_t_c1258);
-    let m_S = t_3c2f9
+        }));
+    let m_D = uf[1]
         * pre.t_45daf
-        * uf[0]
         * p.Cd
         * p.rho
-        * t_afc0b
+        * t_9da8d
+        * t_e2618
         / (1.0
-            + (if t_dd758 > 0.0 {
-                (p.p_atm / t_9af89).powf(pre.inv_n_air) * t_dd758
+            + (if t_bace2 > 0.0 {
+                (p.p_atm / t_1afae).powf(pre.inv_n_air) * t_bace2
             } else {
                 0.0
             }));
-    let compressibility = pre.inv_B + t_d2258;
+    let m_S = pre.t_45daf
+        * uf[0]
+        * t_63937
+        * p.Cd
+        * p.rho
+        * t_e2618
+        / (1.0
+            + (if t_48673 > 0.0 {
+                t_48673 * (p.p_atm / t_dc1cb).powf(pre.inv_n_air)
+            } else {
+                0.0
+            }));
+    let compressibility = t_88c5b + pre.inv_B;
     let m_leak = if p.leakage_gaps > 0.0 {
-        let t_c87ed = p_.max(p.p_case);
-        let Q_bore = mem.t_6302e
-            + 0.5235987755982988
-                * (t_6cf15 + p.p_vap + pre.minus_p_case)
+        let t_24a46 = p_.max(p.p_case);
+        let Q_bore = 0.5235987755982988
                 * p.rp
                 * pre.inv_L_bore
+                * (pre.minus_p_case + t_78a9f + p.p_vap)
                 * pre.inv_nu_oil
                 * pre.t_b9144
                 * pre.inv_rho
-                * mem.h_bore_cube;
-        let t_f948e = if p.air_content > 0.0 {
-            let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
+                * mem.h_bore_cube
+            + mem.t_9120f;
+        let t_510dd = if p.air_content > 0.0 {
+            let t_1ad79 = (p.air_content - t_24a46 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
             p.dX_air
-                * (if t_bd965 > 40.0 {
-                    t_bd965
+                * (if t_1ad79 > 40.0 {
+                    t_1ad79
                 } else {
-                    if t_bd965 < -40.0 {
+                    if t_1ad79 < -40.0 {
                         0.0
                     } else {
-                        t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
+                        t_1ad79.max(0.0) + (1.0 + (-t_1ad79.abs()).exp()).ln()
                     }
                 })
         } else {
             0.0
         };
-        Q_bore
-            * p.rho
-            * t_afc0b
+        p.rho
+            * Q_bore
+            * t_e2618
             / (1.0
-                + (if t_f948e > 0.0 {
-                    (p.p_atm / t_c87ed).powf(pre.inv_n_air) * t_f948e
+                + (if t_510dd > 0.0 {
+                    t_510dd * (p.p_atm / t_24a46).powf(pre.inv_n_air)
                 } else {
                     0.0
                 }))
     } else {
         let P_port = if mem.A_port > 0.0 {
-            mem.inv_A_port * (uf[1] * sts.PD + uf[0] * sts.PS)
+            (uf[0] * sts.PS + uf[1] * sts.PD) * mem.inv_A_port
         } else {
             p_
         };
         let eta_v = 1.0_f64.min(
-            pre.t_2fef1 * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp(),
+            (-(p.eta_b0 * (t_78a9f + p.p_vap - P_port).abs())).exp() * pre.t_ed833,
         );
         let m_port = m_D + m_S;
         (1.0 - eta_v) * m_port.abs()
     };
-    let P_leakage = (t_6cf15 + p.PlossL + sts.minus_P_L + p.p_vap)
+    let Q_leak = m_leak * inv_t_e2618 * pre.inv_rho * t_d36ad;
+    let P_leakage = m_leak
+        * (sts.minus_P_L + t_78a9f + p.PlossL + p.p_vap)
+        * inv_t_e2618
         * pre.inv_rho
-        * t_c1258
-        * m_leak
-        * inv_t_afc0b;
-    let Q_leak = pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b;
-    let t_8bbe4 = m_D + m_S - m_leak;
-    let Q = t_8bbe4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let P_compression = (mem.t_21b23 + Q + pre.t_e8e37) * p_;
+        * t_d36ad;
+    let t_96051 = m_D + m_S - m_leak;
+    let Q = t_96051 * inv_t_e2618 * pre.inv_rho * t_d36ad;
+    let P_compression = p_ * (mem.t_cd558 + Q);
     (
         [
-            (mem.t_21b23
-                    + pre.inv_tau_mass
-                        * (xf[1] - mem.V * p.rho * t_afc0b * inv_t_c1258)
+            (pre.inv_tau_mass
+                        * (xf[1] - mem.V * p.rho * t_e2618 * inv_t_d36ad)
+                        * inv_t_e2618
                         * pre.inv_rho
-                        * t_c1258
-                        * inv_t_afc0b
-                    + Q
-                    + pre.t_e8e37)
+                        * t_d36ad
+                    + mem.t_cd558
+                    + Q)
                 * mem.inv_V
                 / compressibility,
-            t_8bbe4,
+            t_96051,
         ],
         [
             Q_D,
@@ -255,7 +254,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 1112.
+/// From `family i / hydraulics jacobian over i`. Operations: 1107.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -275,663 +274,660 @@ pub fn family_i_jacobian(
     let theta_d = q.theta[1];
     let own = p.member_i(i);
     let i = i as f64;
-    let A_port = uf[1] + uf[0];
     let h_bore_cube = own.h_bore.powi(3);
+    let A_port = uf[1] + uf[0];
+    let t_16445 = xf[0] + pre.minus_p_vap;
     let inv_A_port = 1.0 / A_port;
-    let t_c754e = pre.minus_p_vap + xf[0];
-    let t_a6fb9 = pre.inv_dp_vap * t_c754e;
     let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let t_29aa2 = (-(pre.inv_dp_vap * t_c754e)).exp();
+    let t_3e968 = t_16445 * pre.inv_dp_vap;
     let phi_i = phi + t_bf276;
-    let t_afc0b = ((pre.minus_p_atm + xf[0]) * pre.inv_B).exp();
+    let phi_bi = t_bf276 + pre.phi_b;
+    let t_e2618 = ((xf[0] + pre.minus_p_atm) * pre.inv_B).exp();
+    let t_f53bd = (-(t_16445 * pre.inv_dp_vap)).exp();
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let t_a04dd = 1.0 + t_29aa2;
     let cos_phi_bi = phi_bi.cos();
-    let inv_t_afc0b = 1.0 / t_afc0b;
     let sin_phi_bi = phi_bi.sin();
+    let sin_phi_i = phi_i.sin();
+    let inv_t_e2618 = 1.0 / t_e2618;
+    let t_2cc46 = 1.0 + t_f53bd;
     let port_1 = p.r * sin_phi_bi;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_ba0e5 = (-t_a6fb9.abs()).exp();
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
-    let t_b6c90 = 1.0 + t_ba0e5;
+    let t_af8c8 = (-t_3e968.abs()).exp();
     let w_E_2 = pre.e_barrel_2
+        + pre.t_c999f
         + cos_phi_i * p.R
         + pre.rI_2
-        + pre.t_c999f
         - pre.cos_theta * cos_phi_bi * p.r;
-    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
-    let t_3c0d9 = if t_a6fb9 > 40.0 {
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
+    let w_E_1 = port_1 + pre.t_84dc6 + pre.e_barrel_1 - sin_phi_i * p.R;
+    let t_8d26d = 1.0 + t_af8c8;
+    let t_75e1d = if t_3e968 > 40.0 {
         1.0
     } else {
-        if t_a6fb9 < -40.0 { 0.0 } else { 1.0 / t_a04dd }
+        if t_3e968 < -40.0 { 0.0 } else { 1.0 / t_2cc46 }
     };
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
+    let t_71fde = pre.cos_theta * w_E_3 - w_E_2 * pre.sin_theta;
+    let t_ea15e = pre.LCR_sq
         + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1.powi(2)
+        + cos_phi_i * pre.t_7774d * pre.sin_theta * pre.t_eded3
+        + pre.t_365b2
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq)
+        + pre.t_c40a0;
+    let t_7ffd1 = pre.LCR_sq
+        + t_71fde.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_ac751 = if t_a6fb9 > 40.0 {
-        t_a6fb9
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let t_07f88 = if t_3e968 > 40.0 {
+        t_3e968
     } else {
-        if t_a6fb9 < -40.0 { 0.0 } else { t_b6c90.ln() + t_a6fb9.max(0.0) }
+        if t_3e968 < -40.0 { 0.0 } else { t_8d26d.ln() + t_3e968.max(0.0) }
     };
-    let t_2b16f = if t_a6fb9 > 40.0 {
+    let t_78a9f = t_07f88 * p.dp_vap;
+    let t_56afb = -(t_07f88 * p.dp_vap);
+    let t_7f473 = if t_3e968 > 40.0 {
         pre.inv_dp_vap
     } else {
-        if t_a6fb9 < -40.0 {
+        if t_3e968 < -40.0 {
             0.0
         } else {
-            (if t_a6fb9 >= 0.0 { pre.inv_dp_vap } else { 0.0 })
-                - crate::sign(t_a6fb9) * t_ba0e5 * pre.inv_dp_vap / t_b6c90
+            (if t_3e968 >= 0.0 { pre.inv_dp_vap } else { 0.0 })
+                - crate::sign(t_3e968) * t_af8c8 * pre.inv_dp_vap / t_8d26d
         }
     };
-    let t_66964 = -(p.dp_vap * t_ac751);
-    let t_6cf15 = p.dp_vap * t_ac751;
-    let t_1abd9 = t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap;
-    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let p_ = t_6cf15 + p.p_vap;
-    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_d014e = t_2b16f * p.dp_vap;
-    let abs_t_c94f0 = t_c94f0.abs();
-    let sign_t_c94f0 = crate::sign(t_c94f0);
+    let p_ = t_78a9f + p.p_vap;
+    let t_cea4d = t_56afb + pre.P_H + p.PlossH + pre.minus_p_vap;
+    let t_5b7b5 = pre.P_L + t_56afb + pre.minus_PlossL + pre.minus_p_vap;
+    let t_268d9 = t_7f473 * p.dp_vap;
+    let t_3cf00 = pre.minus_P_L + t_78a9f + p.PlossL + p.p_vap;
+    let s_E = if pre.t_906eb > 0.0 {
+        t_7ffd1.sqrt() + w_E_2 * pre.sin_theta - pre.cos_theta * w_E_3
+    } else {
+        cos_phi_i * p.R * pre.sin_theta + t_ea15e.sqrt() + pre.minus_Ry + pre.t_1a298
+    };
     let inv_p_ = 1.0 / p_;
-    let t_9af89 = p_.max(pre.PS);
-    let t_c94f0_sq = t_c94f0.powi(2);
+    let t_24a46 = p_.max(p.p_case);
     let P_port = if A_port > 0.0 {
-        inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
+        (uf[0] * pre.PS + uf[1] * pre.PD) * inv_A_port
     } else {
         p_
     };
-    let t_c87ed = p_.max(p.p_case);
-    let abs_t_1f790 = t_1f790.abs();
-    let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
-    let t_1f790_sq = t_1f790.powi(2);
-    let t_f3716 = p_.max(pre.PD);
-    let sign_t_1f790 = crate::sign(t_1f790);
-    let sign_t_1f790_sq = sign_t_1f790.powi(2);
-    let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        let t_32537 = p.r * (pre.t_34a92 * pre.sin_theta * sin_phi_bi - theta_d * pre.cos_theta * cos_phi_bi)
+    let t_cea4d_sq = t_cea4d.powi(2);
+    let sign_t_cea4d = crate::sign(t_cea4d);
+    let abs_t_cea4d = t_cea4d.abs();
+    let t_1afae = p_.max(pre.PD);
+    let t_5b7b5_sq = t_5b7b5.powi(2);
+    let sign_t_5b7b5 = crate::sign(t_5b7b5);
+    let abs_t_5b7b5 = t_5b7b5.abs();
+    let t_dc1cb = p_.max(pre.PS);
+    let t_3c44c = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
+    let t_9bb7b = if pre.t_906eb > 0.0 {
+        let t_32537 = p.r * (pre.w_barrel * pre.sin_theta * sin_phi_bi - theta_d * pre.cos_theta * cos_phi_bi)
             + pre.t_aba6c
             + pre.t_f670a;
-        let t_e8005 = pre.t_269b7
-            + pre.t_3c8eb
-            + p.r * (theta_d * pre.sin_theta * cos_phi_bi + pre.t_34a92 * pre.cos_theta * sin_phi_bi)
+        let t_f68fd = p.r * (theta_d * pre.sin_theta * cos_phi_bi + pre.w_barrel * pre.cos_theta * sin_phi_bi)
             + pre.t_a7a95
+            + pre.t_eb8ef
+            + pre.t_3c8eb
             - sin_phi_i * phi_d * p.R;
-        let t_b6cce = 2.0
+        let t_e6233 = 2.0
+                * t_71fde
                 * (t_32537 * pre.cos_theta
-                    - pre.sin_theta * t_e8005
-                    - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2))
-                * t_f021f
+                    - theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+                    - pre.sin_theta * t_f68fd)
             - 2.0 * t_32537 * w_E_3
+            - 2.0 * w_E_2 * t_f68fd
             - 2.0
-                * (pre.t_940ce
-                    + pre.t_9a51a
-                    + pre.t_34a92 * cos_phi_bi * p.r
-                    - cos_phi_i * phi_d * p.R)
                 * w_E_1
-            - 2.0 * w_E_2 * t_e8005;
-        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
-            + 0.5 * t_b6cce / t_4983b.sqrt()
-            + pre.sin_theta * t_e8005
+                * (pre.t_f75b9
+                    + pre.t_9a51a
+                    + pre.w_barrel * cos_phi_bi * p.r
+                    - cos_phi_i * phi_d * p.R);
+        theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+            + 0.5 * t_e6233 / t_7ffd1.sqrt()
+            + pre.sin_theta * t_f68fd
             - t_32537 * pre.cos_theta
     } else {
-        let t_81a0f = 2.0
+        let t_1975f = 2.0
                 * p.R
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                     - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-            + pre.t_3ae81
-                * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
-                    - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
                 * pre.R_sq
+            + pre.t_eded3
+                * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_7774d)
+                    - sin_phi_i * phi_d * pre.t_7774d * pre.sin_theta)
             + pre.t_e69ad;
         pre.t_3ae9a
             + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            + 0.5 * t_1975f / t_ea15e.sqrt()
     };
-    let inv_t_c87ed = 1.0 / t_c87ed;
-    let inv_sqrt_abs_t_c94f0 = 1.0 / abs_t_c94f0.sqrt();
-    let inv_t_9af89 = 1.0 / t_9af89;
-    let inv_sqrt_abs_t_1f790 = 1.0 / abs_t_1f790.sqrt();
-    let t_9a322 = t_c94f0_sq + pre.p_lam_sq;
-    let inv_t_f3716 = 1.0 / t_f3716;
-    let t_c6ba0 = pre.p_lam_sq + t_1f790_sq;
-    let sign_t_c94f0_sq = sign_t_c94f0.powi(2);
-    let t_80ad2 = t_1539b * pre.inv_dX_air;
-    let t_92486 = 1.0 / t_c6ba0.sqrt().sqrt();
-    let t_b290a = t_6cf15 + p.p_vap - P_port;
-    let t_b641f = (inv_p_ * p.p_atm).powf(pre.inv_n_air);
-    let t_c42de = 1.0 / t_9a322.sqrt().sqrt();
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_0a9e5 = (inv_t_9af89 * p.p_atm).powf(pre.inv_n_air);
-    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_3e76a = (inv_t_c87ed * p.p_atm).powf(pre.inv_n_air);
-    let t_4fb37 = (-(t_1539b * pre.inv_dX_air)).exp();
-    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_a8cdf = t_c42de / t_9a322;
-    let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
-    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
-    let sign_t_b290a = crate::sign(t_b290a);
-    let t_e7641 = t_92486 / t_c6ba0;
-    let t_f5146 = (inv_t_f3716 * p.p_atm).powf(pre.inv_n_air);
-    let t_21b23 = -(p.Ac * t_c3293);
-    let t_3c2f9 = if p.p_lam > 0.0 { t_c42de * t_c94f0 } else { abs_t_c94f0.sqrt() * sign_t_c94f0 };
-    let t_679bd = if p.p_lam > 0.0 { t_1f790 * t_92486 } else { abs_t_1f790.sqrt() * sign_t_1f790 };
-    let t_7ccfd = 1.0 + t_4fb37;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
-    let sign_t_7cd43 = crate::sign(t_7cd43);
-    let sign_t_3a736 = crate::sign(t_3a736);
+    let inv_t_24a46 = 1.0 / t_24a46;
+    let t_b8e2f = t_cea4d_sq + pre.p_lam_sq;
+    let inv_t_1afae = 1.0 / t_1afae;
+    let t_57dd1 = t_5b7b5_sq + pre.p_lam_sq;
+    let inv_t_dc1cb = 1.0 / t_dc1cb;
+    let inv_sqrt_abs_t_5b7b5 = 1.0 / abs_t_5b7b5.sqrt();
+    let sign_t_5b7b5_sq = sign_t_5b7b5.powi(2);
+    let sign_t_cea4d_sq = sign_t_cea4d.powi(2);
+    let inv_sqrt_abs_t_cea4d = 1.0 / abs_t_cea4d.sqrt();
+    let z = pre.minus_Ry + pre.t_b9bc1 + pre.t_db498 + pre.t_1a298 - s_E;
+    let t_c2ecc = t_3c44c * pre.inv_dX_air;
+    let t_a9c3a = (inv_p_ * p.p_atm).powf(pre.inv_n_air);
+    let t_cd558 = p.Ac * t_9bb7b;
+    let t_2b4e3 = t_78a9f + p.p_vap - P_port;
+    let t_53474 = 1.0 / t_b8e2f.sqrt().sqrt();
+    let t_d2740 = 1.0 / t_57dd1.sqrt().sqrt();
+    let t_1ad79 = (p.air_content - t_24a46 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_71ec6 = (inv_t_24a46 * p.p_atm).powf(pre.inv_n_air);
+    let t_6f3df = (p.air_content - t_1afae * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_6d022 = (inv_t_1afae * p.p_atm).powf(pre.inv_n_air);
+    let t_4b4c3 = (p.air_content - p.air_solubility * t_dc1cb * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_a37af = (inv_t_dc1cb * p.p_atm).powf(pre.inv_n_air);
+    let t_da474 = (-(t_3c44c * pre.inv_dX_air)).exp();
+    let sign_t_2b4e3 = crate::sign(t_2b4e3);
+    let t_30275 = t_d2740 / t_57dd1;
+    let t_dcc82 = t_53474 / t_b8e2f;
+    let V = p.Ac * z + p.Vfixed + own.V_dead + pre.t_d2ee5;
+    let t_9da8d = if p.p_lam > 0.0 { t_53474 * t_cea4d } else { sign_t_cea4d * abs_t_cea4d.sqrt() };
+    let t_63937 = if p.p_lam > 0.0 { t_5b7b5 * t_d2740 } else { sign_t_5b7b5 * abs_t_5b7b5.sqrt() };
+    let t_179ca = 1.0 + t_da474;
+    let sign_t_6f3df = crate::sign(t_6f3df);
+    let sign_t_4b4c3 = crate::sign(t_4b4c3);
+    let t_3e467 = (-t_c2ecc.abs()).exp();
     let Q_bore = p.rp
-        * (std::f64::consts::PI * own.h_bore * t_c3293
-            + 0.5235987755982988
-                * (t_6cf15 + p.p_vap + pre.minus_p_case)
+        * (0.5235987755982988
                 * pre.inv_L_bore
+                * (pre.minus_p_case + t_78a9f + p.p_vap)
                 * pre.inv_nu_oil
                 * pre.t_b9144
                 * pre.inv_rho
-                * h_bore_cube);
-    let t_67b75 = (-(p.eta_b0 * t_b290a.abs())).exp();
+                * h_bore_cube
+            + std::f64::consts::PI * own.h_bore * (pre.t_3ae9a + pre.t_904ed + pre.t_e03b7 - t_9bb7b));
+    let t_2a249 = (-(p.eta_b0 * t_2b4e3.abs())).exp();
     let inv_V = 1.0 / V;
-    let t_f7b5c = (-t_80ad2.abs()).exp();
-    let t_0449a = (-t_7cd43.abs()).exp();
-    let t_13f6d = pre.t_2fef1 * t_67b75;
-    let t_340b9 = if p.p_lam > 0.0 {
-        t_2b16f * p.dp_vap * (0.5 * t_c94f0_sq * t_a8cdf - t_c42de)
+    let t_0b322 = 1.0 + t_3e467;
+    let t_f75f5 = (-t_1ad79.abs()).exp();
+    let t_65108 = t_2a249 * pre.t_ed833;
+    let t_d3eb7 = (-t_6f3df.abs()).exp();
+    let t_5bf70 = (-t_4b4c3.abs()).exp();
+    let t_ccba9 = if p.p_lam > 0.0 {
+        t_7f473 * p.dp_vap * (0.5 * t_30275 * t_5b7b5_sq - t_d2740)
     } else {
-        -(0.5 * t_2b16f * inv_sqrt_abs_t_c94f0 * p.dp_vap * sign_t_c94f0_sq)
+        -(0.5 * inv_sqrt_abs_t_5b7b5 * t_7f473 * p.dp_vap * sign_t_5b7b5_sq)
     };
-    let t_4b71e = if p.p_lam > 0.0 {
-        pre.t_733f7 * (t_92486 - 0.5 * t_1f790_sq * t_e7641)
+    let t_208df = if p.p_lam > 0.0 {
+        t_7f473 * p.dp_vap * (0.5 * t_cea4d_sq * t_dcc82 - t_53474)
     } else {
-        0.5 * sign_t_1f790_sq * pre.t_733f7 * inv_sqrt_abs_t_1f790
+        -(0.5 * sign_t_cea4d_sq * t_7f473 * p.dp_vap * inv_sqrt_abs_t_cea4d)
     };
-    let t_82966 = 1.0 + t_f7b5c;
-    let t_8e46f = (-t_3a736.abs()).exp();
-    let t_90f61 = if p.p_lam > 0.0 {
-        pre.t_a96a6 * (t_c42de - 0.5 * t_c94f0_sq * t_a8cdf)
+    let t_7d1b3 = if p.p_lam > 0.0 {
+        pre.t_733f7 * (t_53474 - 0.5 * t_cea4d_sq * t_dcc82)
     } else {
-        0.5 * inv_sqrt_abs_t_c94f0 * pre.t_a96a6 * sign_t_c94f0_sq
+        0.5 * sign_t_cea4d_sq * pre.t_733f7 * inv_sqrt_abs_t_cea4d
     };
-    let t_97efe = (-t_bd965.abs()).exp();
-    let t_bea0f = if p.p_lam > 0.0 {
-        t_2b16f * p.dp_vap * (0.5 * t_1f790_sq * t_e7641 - t_92486)
+    let t_f3816 = if p.p_lam > 0.0 {
+        pre.t_a96a6 * (t_d2740 - 0.5 * t_30275 * t_5b7b5_sq)
     } else {
-        -(0.5 * sign_t_1f790_sq * t_2b16f * inv_sqrt_abs_t_1f790 * p.dp_vap)
+        0.5 * inv_sqrt_abs_t_5b7b5 * pre.t_a96a6 * sign_t_5b7b5_sq
     };
-    let eta_v = 1.0_f64.min(t_13f6d);
-    let t_86ea0 = if t_80ad2 > 40.0 {
+    let t_8bbfd = 1.0 + t_f75f5;
+    let eta_v = 1.0_f64.min(t_65108);
+    let t_35416 = 1.0 + t_d3eb7;
+    let t_8da5d = 1.0 + t_5bf70;
+    let t_1b26c = if t_c2ecc > 40.0 {
         1.0
     } else {
-        if t_80ad2 < -40.0 { 0.0 } else { 1.0 / t_7ccfd }
+        if t_c2ecc < -40.0 { 0.0 } else { 1.0 / t_179ca }
     };
-    let t_c2b9b = 1.0 + t_0449a;
-    let t_e7c45 = 1.0 + t_8e46f;
-    let t_ff41f = 1.0 + t_97efe;
-    let inv_t_c2b9b = 1.0 / t_c2b9b;
-    let inv_t_e7c45 = 1.0 / t_e7c45;
-    let t_7e6a0 = pre.t_45daf
+    let inv_t_35416 = 1.0 / t_35416;
+    let inv_t_8da5d = 1.0 / t_8da5d;
+    let t_65dc1 = pre.t_45daf
         * p.Cd
-        * (t_1f790 * uf[1] * t_bea0f
-            + t_340b9 * uf[0] * t_c94f0
-            - t_2b16f * p.dp_vap * (uf[1] * t_679bd + t_3c2f9 * uf[0]));
-    let t_5d596 = 1.0 - eta_v;
-    let t_43dd2 = if p.air_content > 0.0 {
-        (if t_80ad2 > 40.0 {
-                t_80ad2
+        * (uf[1] * (t_208df * t_cea4d - t_7f473 * p.dp_vap * t_9da8d)
+            + uf[0] * (t_5b7b5 * t_ccba9 - t_63937 * t_7f473 * p.dp_vap));
+    let t_29734 = 1.0 - eta_v;
+    let t_1ce88 = if p.air_content > 0.0 {
+        (if t_c2ecc > 40.0 {
+                t_c2ecc
             } else {
-                if t_80ad2 < -40.0 { 0.0 } else { t_80ad2.max(0.0) + t_82966.ln() }
+                if t_c2ecc < -40.0 { 0.0 } else { t_c2ecc.max(0.0) + t_0b322.ln() }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let inv_t_43dd2 = 1.0 / t_43dd2;
-    let t_7a918 = if p.air_content > 0.0 {
-        let t_130be = -(t_2b16f * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-        let t_3a039 = if t_80ad2 > 40.0 {
-            t_130be
+    let t_510dd = if p.air_content > 0.0 {
+        p.dX_air
+            * (if t_1ad79 > 40.0 {
+                t_1ad79
+            } else {
+                if t_1ad79 < -40.0 { 0.0 } else { t_1ad79.max(0.0) + t_8bbfd.ln() }
+            })
+    } else {
+        0.0
+    };
+    let t_bace2 = if p.air_content > 0.0 {
+        (if t_6f3df > 40.0 {
+                t_6f3df
+            } else {
+                if t_6f3df < -40.0 { 0.0 } else { t_35416.ln() + t_6f3df.max(0.0) }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_48673 = if p.air_content > 0.0 {
+        (if t_4b4c3 > 40.0 {
+                t_4b4c3
+            } else {
+                if t_4b4c3 < -40.0 { 0.0 } else { t_4b4c3.max(0.0) + t_8da5d.ln() }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let inv_t_1ce88 = 1.0 / t_1ce88;
+    let t_80967 = if p.air_content > 0.0 {
+        let t_f3089 = -(t_7f473 * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+        let t_bb315 = if t_c2ecc > 40.0 {
+            t_f3089
         } else {
-            if t_80ad2 < -40.0 {
+            if t_c2ecc < -40.0 {
                 0.0
             } else {
-                t_2b16f
-                        * crate::sign(t_80ad2)
+                t_3e467
+                        * crate::sign(t_c2ecc)
+                        * t_7f473
                         * p.dp_vap
                         * p.air_solubility
                         * pre.inv_dX_air
-                        * t_f7b5c
                         * pre.inv_p_atm
-                        / t_82966
-                    + (if t_80ad2 >= 0.0 { t_130be } else { 0.0 })
+                        / t_0b322
+                    + (if t_c2ecc >= 0.0 { t_f3089 } else { 0.0 })
             }
         };
-        t_3a039 * p.dX_air
+        t_bb315 * p.dX_air
     } else {
         0.0
     };
-    let t_dd1e8 = if p.air_content > 0.0 {
-        (if t_3a736 > 40.0 {
-                t_3a736
+    let gas_c = if t_1ce88 > 0.0 { t_1ce88 * t_a9c3a } else { 0.0 };
+    let t_d36ad = 1.0 + gas_c;
+    let t_facfc = -(inv_p_ * pre.inv_n_air) - t_1b26c * inv_t_1ce88 * p.air_solubility * pre.inv_p_atm;
+    let inv_t_d36ad = 1.0 / t_d36ad;
+    let t_95819 = 1.0 + (if t_510dd > 0.0 { t_510dd * t_71ec6 } else { 0.0 });
+    let t_048e5 = 1.0 + (if t_bace2 > 0.0 { t_6d022 * t_bace2 } else { 0.0 });
+    let t_0641f = 1.0 + (if t_48673 > 0.0 { t_48673 * t_a37af } else { 0.0 });
+    let t_43af6 = if t_1ce88 > 0.0 {
+        t_a9c3a * (t_80967 - t_1ce88 * inv_p_ * pre.inv_n_air * t_7f473 * p.dp_vap)
+    } else {
+        0.0
+    };
+    let inv_t_d36ad_sq = 1.0 / t_d36ad.powi(2);
+    let inv_t_95819 = 1.0 / t_95819;
+    let inv_t_048e5 = 1.0 / t_048e5;
+    let inv_t_0641f = 1.0 / t_0641f;
+    let t_f8b4f = if t_1ce88 > 0.0 { gas_c * t_facfc } else { 0.0 };
+    let inv_t_048e5_sq = 1.0 / t_048e5.powi(2);
+    let inv_t_0641f_sq = 1.0 / t_0641f.powi(2);
+    let t_b1eeb = xf[1] - V * p.rho * t_e2618 * inv_t_d36ad;
+    let m_D = uf[1] * pre.t_45daf * p.Cd * p.rho * t_9da8d * inv_t_048e5 * t_e2618;
+    let m_S = pre.t_45daf * uf[0] * t_63937 * inv_t_0641f * p.Cd * p.rho * t_e2618;
+    let t_1c4f4 = -((if t_bace2 > 0.0 {
+            let t_9ae2e = if p_ >= pre.PD { t_268d9 } else { 0.0 };
+            let t_d39b9 = if p.air_content > 0.0 {
+                let t_59e08 = -(t_9ae2e * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                (if t_6f3df > 40.0 {
+                        t_59e08
+                    } else {
+                        if t_6f3df < -40.0 {
+                            0.0
+                        } else {
+                            (if t_6f3df >= 0.0 { t_59e08 } else { 0.0 })
+                                + t_9ae2e * t_d3eb7 * inv_t_35416 * p.air_solubility * pre.inv_dX_air * sign_t_6f3df * pre.inv_p_atm
+                        }
+                    })
+                    * p.dX_air
             } else {
-                if t_3a736 < -40.0 { 0.0 } else { t_e7c45.ln() + t_3a736.max(0.0) }
-            })
-            * p.dX_air
-    } else {
-        0.0
-    };
-    let t_dd758 = if p.air_content > 0.0 {
-        (if t_7cd43 > 40.0 {
-                t_7cd43
-            } else {
-                if t_7cd43 < -40.0 { 0.0 } else { t_c2b9b.ln() + t_7cd43.max(0.0) }
-            })
-            * p.dX_air
-    } else {
-        0.0
-    };
-    let t_f948e = if p.air_content > 0.0 {
-        p.dX_air
-            * (if t_bd965 > 40.0 {
-                t_bd965
-            } else {
-                if t_bd965 < -40.0 { 0.0 } else { t_bd965.max(0.0) + t_ff41f.ln() }
-            })
-    } else {
-        0.0
-    };
-    let gas_c = if t_43dd2 > 0.0 { t_43dd2 * t_b641f } else { 0.0 };
-    let t_5d56f = -(inv_t_43dd2 * t_86ea0 * p.air_solubility * pre.inv_p_atm) - pre.inv_n_air * inv_p_;
-    let t_c1258 = 1.0 + gas_c;
-    let t_10e2f = 1.0 + (if t_dd1e8 > 0.0 { t_dd1e8 * t_f5146 } else { 0.0 });
-    let inv_t_c1258_sq = 1.0 / t_c1258.powi(2);
-    let t_5eecd = if t_43dd2 > 0.0 {
-        t_b641f * (t_7a918 - t_2b16f * t_43dd2 * pre.inv_n_air * inv_p_ * p.dp_vap)
-    } else {
-        0.0
-    };
-    let t_82d32 = 1.0 + (if t_dd758 > 0.0 { t_0a9e5 * t_dd758 } else { 0.0 });
-    let t_a5bce = 1.0 + (if t_f948e > 0.0 { t_3e76a * t_f948e } else { 0.0 });
-    let inv_t_c1258 = 1.0 / t_c1258;
-    let inv_t_82d32 = 1.0 / t_82d32;
-    let inv_t_82d32_sq = 1.0 / t_82d32.powi(2);
-    let inv_t_a5bce = 1.0 / t_a5bce;
-    let inv_t_10e2f_sq = 1.0 / t_10e2f.powi(2);
-    let t_c0985 = if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 };
-    let inv_t_10e2f = 1.0 / t_10e2f;
-    let t_01d3f = -(uf[1]
+                0.0
+            };
+            t_6d022 * (t_d39b9 - inv_t_1afae * pre.inv_n_air * t_9ae2e * t_bace2)
+        } else {
+            0.0
+        })
+        * uf[1]
         * pre.t_45daf
-        * (if t_dd1e8 > 0.0 {
-            let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
-            let t_1e3dc = if p.air_content > 0.0 {
-                let t_3edfa = -(t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+        * p.Cd
+        * p.rho
+        * t_9da8d
+        * inv_t_048e5_sq
+        * t_e2618);
+    let t_7e3a2 = -((if t_48673 > 0.0 {
+            let t_3f97c = if p_ >= pre.PS { t_268d9 } else { 0.0 };
+            let t_a9c0d = if p.air_content > 0.0 {
+                let t_cf253 = -(t_3f97c * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                (if t_4b4c3 > 40.0 {
+                        t_cf253
+                    } else {
+                        if t_4b4c3 < -40.0 {
+                            0.0
+                        } else {
+                            (if t_4b4c3 >= 0.0 { t_cf253 } else { 0.0 })
+                                + t_3f97c * t_5bf70 * sign_t_4b4c3 * inv_t_8da5d * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                        }
+                    })
+                    * p.dX_air
+            } else {
+                0.0
+            };
+            t_a37af * (t_a9c0d - t_3f97c * t_48673 * inv_t_dc1cb * pre.inv_n_air)
+        } else {
+            0.0
+        })
+        * pre.t_45daf
+        * uf[0]
+        * t_63937
+        * p.Cd
+        * p.rho
+        * inv_t_0641f_sq
+        * t_e2618);
+    let t_88e7f = pre.t_45daf * uf[0] * inv_t_0641f * p.Cd * p.rho * t_ccba9 * t_e2618;
+    let t_ac60e = t_208df * uf[1] * pre.t_45daf * p.Cd * p.rho * inv_t_048e5 * t_e2618;
+    let t_cdd6f = uf[1] * pre.t_45daf * p.Cd * p.rho * t_9da8d * pre.inv_B * inv_t_048e5 * t_e2618;
+    let t_f0d89 = pre.t_45daf * uf[0] * t_63937 * inv_t_0641f * p.Cd * p.rho * pre.inv_B * t_e2618;
+    let t_2458b = uf[1] * pre.t_45daf * t_7d1b3 * p.Cd * p.rho * inv_t_048e5 * t_e2618;
+    let t_be34f = -(uf[1]
+        * pre.t_45daf
+        * (if t_bace2 > 0.0 {
+            let t_64048 = if p_ >= pre.PD { 0.0 } else { pre.t_733f7 };
+            let t_fb316 = if p.air_content > 0.0 {
+                let t_4060b = -(t_64048 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                (if t_6f3df > 40.0 {
+                        t_4060b
+                    } else {
+                        if t_6f3df < -40.0 {
+                            0.0
+                        } else {
+                            t_64048 * t_d3eb7 * inv_t_35416 * p.air_solubility * pre.inv_dX_air * sign_t_6f3df * pre.inv_p_atm
+                                + (if t_6f3df >= 0.0 { t_4060b } else { 0.0 })
+                        }
+                    })
+                    * p.dX_air
+            } else {
+                0.0
+            };
+            t_6d022 * (t_fb316 - inv_t_1afae * t_64048 * pre.inv_n_air * t_bace2)
+        } else {
+            0.0
+        })
+        * p.Cd
+        * p.rho
+        * t_9da8d
+        * inv_t_048e5_sq
+        * t_e2618);
+    let t_6d697 = pre.t_45daf * uf[0] * inv_t_0641f * p.Cd * p.rho * t_e2618 * t_f3816;
+    let t_c5b63 = -(pre.t_45daf
+        * uf[0]
+        * t_63937
+        * p.Cd
+        * p.rho
+        * inv_t_0641f_sq
+        * t_e2618
+        * (if t_48673 > 0.0 {
+            let t_a88ac = if p_ >= pre.PS { 0.0 } else { pre.t_a96a6 };
+            let t_fd593 = if p.air_content > 0.0 {
+                let t_185ed = -(t_a88ac * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
                 p.dX_air
-                    * (if t_3a736 > 40.0 {
-                        t_3edfa
+                    * (if t_4b4c3 > 40.0 {
+                        t_185ed
                     } else {
-                        if t_3a736 < -40.0 {
+                        if t_4b4c3 < -40.0 {
                             0.0
                         } else {
-                            (if t_3a736 >= 0.0 { t_3edfa } else { 0.0 })
-                                + inv_t_e7c45 * t_8e46f * sign_t_3a736 * t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                            t_5bf70 * sign_t_4b4c3 * t_a88ac * inv_t_8da5d * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                                + (if t_4b4c3 >= 0.0 { t_185ed } else { 0.0 })
                         }
                     })
             } else {
                 0.0
             };
-            t_f5146 * (t_1e3dc - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8)
+            t_a37af * (t_fd593 - t_48673 * inv_t_dc1cb * pre.inv_n_air * t_a88ac)
         } else {
             0.0
-        })
-        * t_679bd
-        * p.Cd
-        * p.rho
-        * t_afc0b
-        * inv_t_10e2f_sq);
-    let t_0db24 = -(t_3c2f9
-        * pre.t_45daf
-        * inv_t_82d32_sq
-        * uf[0]
-        * p.Cd
-        * p.rho
-        * (if t_dd758 > 0.0 {
-            let t_3bf6b = if p_ >= pre.PS { t_d014e } else { 0.0 };
-            let t_56bf5 = if p.air_content > 0.0 {
-                let t_8ce25 = -(t_3bf6b * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-                (if t_7cd43 > 40.0 {
-                        t_8ce25
-                    } else {
-                        if t_7cd43 < -40.0 {
-                            0.0
-                        } else {
-                            t_0449a * inv_t_c2b9b * t_3bf6b * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
-                                + (if t_7cd43 >= 0.0 { t_8ce25 } else { 0.0 })
-                        }
-                    })
-                    * p.dX_air
-            } else {
-                0.0
-            };
-            t_0a9e5 * (t_56bf5 - t_3bf6b * pre.inv_n_air * inv_t_9af89 * t_dd758)
-        } else {
-            0.0
-        })
-        * t_afc0b);
-    let t_37d8a = -(uf[1]
-        * pre.t_45daf
-        * t_679bd
-        * p.Cd
-        * p.rho
-        * (if t_dd1e8 > 0.0 {
-            let t_6cc44 = if p_ >= pre.PD { 0.0 } else { pre.t_733f7 };
-            let t_5305e = if p.air_content > 0.0 {
-                let t_e3f73 = -(t_6cc44 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-                (if t_3a736 > 40.0 {
-                        t_e3f73
-                    } else {
-                        if t_3a736 < -40.0 {
-                            0.0
-                        } else {
-                            (if t_3a736 >= 0.0 { t_e3f73 } else { 0.0 })
-                                + inv_t_e7c45 * t_6cc44 * t_8e46f * sign_t_3a736 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
-                        }
-                    })
-                    * p.dX_air
-            } else {
-                0.0
-            };
-            t_f5146 * (t_5305e - pre.inv_n_air * t_6cc44 * inv_t_f3716 * t_dd1e8)
-        } else {
-            0.0
-        })
-        * t_afc0b
-        * inv_t_10e2f_sq);
-    let t_39157 = uf[1] * pre.t_45daf * t_4b71e * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
-    let m_D = uf[1] * pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
-    let t_52f67 = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b * pre.inv_B;
-    let t_6e3fd = xf[1] - V * p.rho * t_afc0b * inv_t_c1258;
-    let t_7c316 = -(t_3c2f9
-        * (if t_dd758 > 0.0 {
-            let t_61d65 = if p_ >= pre.PS { 0.0 } else { pre.t_a96a6 };
-            let t_1e518 = if p.air_content > 0.0 {
-                let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-                (if t_7cd43 > 40.0 {
-                        t_41f44
-                    } else {
-                        if t_7cd43 < -40.0 {
-                            0.0
-                        } else {
-                            t_0449a * inv_t_c2b9b * t_61d65 * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
-                                + (if t_7cd43 >= 0.0 { t_41f44 } else { 0.0 })
-                        }
-                    })
-                    * p.dX_air
-            } else {
-                0.0
-            };
-            t_0a9e5 * (t_1e518 - t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758)
-        } else {
-            0.0
-        })
-        * pre.t_45daf
-        * inv_t_82d32_sq
-        * uf[0]
-        * p.Cd
-        * p.rho
-        * t_afc0b);
-    let t_b3861 = inv_t_82d32 * t_340b9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
-    let t_c6021 = inv_t_82d32 * pre.t_45daf * uf[0] * t_90f61 * p.Cd * p.rho * t_afc0b;
-    let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
-    let t_e3fa3 = uf[1] * pre.t_45daf * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f;
-    let t_f7111 = uf[1] * pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * pre.inv_B * inv_t_10e2f;
+        }));
     let m_port = m_D + m_S;
-    let t_87af0 = t_37d8a + t_39157;
-    let t_b7dc2 = t_7c316 + t_c6021;
-    let compressibility = pre.inv_B - t_3c0d9 * t_c0985 * inv_t_c1258;
-    let inv_compressibility = 1.0 / compressibility;
-    let sign_m_port = crate::sign(m_port);
+    let compressibility = pre.inv_B - t_75e1d * inv_t_d36ad * t_f8b4f;
+    let t_c9de7 = t_2458b + t_be34f;
+    let t_9893a = t_6d697 + t_c5b63;
     let abs_m_port = m_port.abs();
-    let t_fb71f = t_3c0d9
-            * (inv_t_c1258_sq * t_5eecd * t_c0985
-                - inv_t_c1258
-                    * (if t_43dd2 > 0.0 {
-                        let t_49b14 = t_2b16f * pre.inv_n_air * p.dp_vap / p_.powi(2)
+    let sign_m_port = crate::sign(m_port);
+    let inv_compressibility = 1.0 / compressibility;
+    let t_b8a7d = t_75e1d
+            * (t_43af6 * inv_t_d36ad_sq * t_f8b4f
+                - (if t_1ce88 > 0.0 {
+                        let t_07688 = pre.inv_n_air * t_7f473 * p.dp_vap / p_.powi(2)
                             + p.air_solubility
-                                * (t_7a918 * t_86ea0 * pre.inv_p_atm / t_43dd2.powi(2)
-                                    - (if t_80ad2 > 40.0 {
+                                * (t_1b26c * t_80967 * pre.inv_p_atm / t_1ce88.powi(2)
+                                    - inv_t_1ce88
+                                        * (if t_c2ecc > 40.0 {
                                             0.0
                                         } else {
-                                            if t_80ad2 < -40.0 {
+                                            if t_c2ecc < -40.0 {
                                                 0.0
                                             } else {
-                                                -(t_2b16f * t_4fb37 * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm / t_7ccfd.powi(2))
+                                                -(t_7f473 * p.dp_vap * p.air_solubility * t_da474 * pre.inv_dX_air * pre.inv_p_atm / t_179ca.powi(2))
                                             }
                                         })
-                                        * inv_t_43dd2
                                         * pre.inv_p_atm);
-                        gas_c * t_49b14 + t_5d56f * t_5eecd
+                        t_43af6 * t_facfc + t_07688 * gas_c
                     } else {
                         0.0
-                    }))
-        - (if t_a6fb9 > 40.0 {
+                    })
+                    * inv_t_d36ad)
+        - (if t_3e968 > 40.0 {
                 0.0
             } else {
-                if t_a6fb9 < -40.0 { 0.0 } else { t_29aa2 * pre.inv_dp_vap / t_a04dd.powi(2) }
+                if t_3e968 < -40.0 { 0.0 } else { pre.inv_dp_vap * t_f53bd / t_2cc46.powi(2) }
             })
-            * t_c0985
-            * inv_t_c1258;
+            * inv_t_d36ad
+            * t_f8b4f;
     let m_leak = if p.leakage_gaps > 0.0 {
-        Q_bore * inv_t_a5bce * p.rho * t_afc0b
+        p.rho * Q_bore * inv_t_95819 * t_e2618
     } else {
-        t_5d596 * abs_m_port
+        t_29734 * abs_m_port
     };
-    let t_00c2b = if p.leakage_gaps > 0.0 {
-        let t_4fff6 = -(Q_bore
-            * p.rho
-            * t_afc0b
-            * (if t_f948e > 0.0 {
-                let t_32da9 = if p_ >= p.p_case { t_d014e } else { 0.0 };
-                t_3e76a
+    let t_f3844 = if p.leakage_gaps > 0.0 {
+        let t_2bba9 = -(p.rho
+            * Q_bore
+            * t_e2618
+            * (if t_510dd > 0.0 {
+                let t_b4539 = if p_ >= p.p_case { t_268d9 } else { 0.0 };
+                t_71ec6
                     * ((if p.air_content > 0.0 {
-                            let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-                            let t_652cf = if t_bd965 > 40.0 {
-                                t_12e49
+                            let t_9a4e2 = -(t_b4539 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                            let t_e42b0 = if t_1ad79 > 40.0 {
+                                t_9a4e2
                             } else {
-                                if t_bd965 < -40.0 {
+                                if t_1ad79 < -40.0 {
                                     0.0
                                 } else {
-                                    (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
-                                        + t_32da9
-                                            * crate::sign(t_bd965)
-                                            * t_97efe
+                                    t_b4539
                                             * p.air_solubility
                                             * pre.inv_dX_air
+                                            * crate::sign(t_1ad79)
+                                            * t_f75f5
                                             * pre.inv_p_atm
-                                            / t_ff41f
+                                            / t_8bbfd
+                                        + (if t_1ad79 >= 0.0 { t_9a4e2 } else { 0.0 })
                                 }
                             };
-                            t_652cf * p.dX_air
+                            p.dX_air * t_e42b0
                         } else {
                             0.0
                         })
-                        - t_32da9 * inv_t_c87ed * pre.inv_n_air * t_f948e)
+                        - t_510dd * pre.inv_n_air * inv_t_24a46 * t_b4539)
             } else {
                 0.0
             })
-            / t_a5bce.powi(2));
-        t_4fff6
-            + t_afc0b
-                * (Q_bore * inv_t_a5bce * p.rho * pre.inv_B
-                    + 0.5235987755982988
+            / t_95819.powi(2));
+        t_e2618
+                * (0.5235987755982988
                         * p.rp
-                        * t_2b16f
                         * pre.inv_L_bore
-                        * inv_t_a5bce
+                        * t_7f473
                         * p.dp_vap
                         * pre.inv_nu_oil
+                        * inv_t_95819
                         * pre.t_b9144
-                        * h_bore_cube)
+                        * h_bore_cube
+                    + p.rho * Q_bore * inv_t_95819 * pre.inv_B)
+            + t_2bba9
     } else {
-        (t_01d3f + t_0db24 + t_52f67 + t_b3861 + t_e3fa3 + t_f7111)
-                * t_5d596
+        t_29734
+                * (t_1c4f4 + t_7e3a2 + t_88e7f + t_ac60e + t_cdd6f + t_f0d89)
                 * sign_m_port
-            - (if 1.0 <= t_13f6d {
+            - abs_m_port
+                * (if 1.0 <= t_65108 {
                     0.0
                 } else {
                     -(p.eta_b0
-                        * pre.t_2fef1
-                        * t_67b75
-                        * sign_t_b290a
-                        * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
+                        * t_2a249
+                        * sign_t_2b4e3
+                        * pre.t_ed833
+                        * (t_268d9 - (if A_port > 0.0 { 0.0 } else { t_268d9 })))
                 })
-                * abs_m_port
     };
-    let t_8c602 = if p.leakage_gaps > 0.0 {
+    let t_d9002 = if p.leakage_gaps > 0.0 {
         0.0
     } else {
-        t_5d596 * t_87af0 * sign_m_port
-            - (if 1.0 <= t_13f6d {
+        t_29734 * sign_m_port * t_c9de7
+            - (if 1.0 <= t_65108 {
                     0.0
                 } else {
                     p.eta_b0
-                        * pre.t_2fef1
+                        * t_2a249
                         * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
-                        * t_67b75
-                        * sign_t_b290a
+                        * sign_t_2b4e3
+                        * pre.t_ed833
                 })
                 * abs_m_port
     };
-    let t_e1239 = if p.leakage_gaps > 0.0 {
+    let t_5ec55 = if p.leakage_gaps > 0.0 {
         0.0
     } else {
-        t_5d596 * t_b7dc2 * sign_m_port
-            - (if 1.0 <= t_13f6d {
+        t_29734 * sign_m_port * t_9893a
+            - abs_m_port
+                * (if 1.0 <= t_65108 {
                     0.0
                 } else {
                     p.eta_b0
-                        * pre.t_2fef1
-                        * t_67b75
+                        * t_2a249
+                        * sign_t_2b4e3
                         * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
-                        * sign_t_b290a
+                        * pre.t_ed833
                 })
-                * abs_m_port
     };
-    let t_8bbe4 = m_D + m_S - m_leak;
-    let t_07dce = t_5eecd * t_8bbe4 * pre.inv_rho * inv_t_afc0b;
-    let t_6f1a0 = -(t_8bbe4 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
-    let t_950d0 = t_1abd9
-            * (t_c1258
-                    * (t_00c2b * pre.inv_rho * inv_t_afc0b
-                        - pre.inv_B * pre.inv_rho * m_leak * inv_t_afc0b)
-                + t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b)
-        + t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b;
-    let Q = t_8bbe4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_dfcd3 = t_37d8a + t_39157 - t_8c602;
-    let t_e89d3 = t_7c316 + t_c6021 - t_e1239;
-    let t_efc87 = t_01d3f
-        + t_0db24
-        + t_52f67
-        + t_b3861
-        + t_e3fa3
-        + t_f7111
-        - t_00c2b;
-    let t_0b1fc = pre.inv_rho * t_c1258 * inv_t_afc0b * t_efc87;
-    let t_d6965 = t_07dce
-        + t_0b1fc
-        + t_6e3fd
-            * (t_5eecd * pre.inv_tau_mass * pre.inv_rho * inv_t_afc0b
-                - pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b)
-        + t_6f1a0
-        + pre.inv_tau_mass
+    let t_96051 = m_D + m_S - m_leak;
+    let Q = t_96051 * inv_t_e2618 * pre.inv_rho * t_d36ad;
+    let t_22b74 = t_43af6 * t_96051 * inv_t_e2618 * pre.inv_rho;
+    let t_3f468 = -(t_96051 * inv_t_e2618 * pre.inv_B * pre.inv_rho * t_d36ad);
+    let t_8dcad = t_1c4f4
+        + t_7e3a2
+        + t_88e7f
+        + t_ac60e
+        + t_cdd6f
+        + t_f0d89
+        - t_f3844;
+    let t_4bd65 = t_2458b + t_be34f - t_d9002;
+    let t_4ffb0 = t_6d697 + t_c5b63 - t_5ec55;
+    let t_c49c2 = m_leak
+            * (t_3cf00
+                    * (t_43af6 * inv_t_e2618 * pre.inv_rho
+                        - inv_t_e2618 * pre.inv_B * pre.inv_rho * t_d36ad)
+                + t_7f473 * p.dp_vap * inv_t_e2618 * pre.inv_rho * t_d36ad)
+        + t_3cf00 * inv_t_e2618 * pre.inv_rho * t_d36ad * t_f3844;
+    let t_d1492 = t_8dcad * inv_t_e2618 * pre.inv_rho * t_d36ad;
+    let t_cab4c = t_22b74
+        + t_b1eeb
+            * (t_43af6 * pre.inv_tau_mass * inv_t_e2618 * pre.inv_rho
+                - pre.inv_tau_mass * inv_t_e2618 * pre.inv_B * pre.inv_rho * t_d36ad)
+        + V * p.rho * t_e2618 * (t_43af6 * inv_t_d36ad_sq - pre.inv_B * inv_t_d36ad)
+            * pre.inv_tau_mass
+            * inv_t_e2618
             * pre.inv_rho
-            * t_c1258
-            * inv_t_afc0b
-            * (V * p.rho * t_afc0b * (inv_t_c1258_sq * t_5eecd - pre.inv_B * inv_t_c1258));
+            * t_d36ad
+        + t_3f468
+        + t_d1492;
     (
         [
             [
-                inv_compressibility * t_d6965 * inv_V
-                    - (t_21b23
-                            + pre.inv_tau_mass * t_6e3fd * pre.inv_rho * t_c1258 * inv_t_afc0b
-                            + Q
-                            + pre.t_e8e37)
+                t_cab4c * inv_V * inv_compressibility
+                    - (pre.inv_tau_mass * t_b1eeb * inv_t_e2618 * pre.inv_rho * t_d36ad
+                            + t_cd558
+                            + Q)
+                        * t_b8a7d
                         * inv_V
-                        * t_fb71f
                         / compressibility.powi(2),
-                inv_compressibility * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b * inv_V,
+                pre.inv_tau_mass * inv_t_e2618 * pre.inv_rho * inv_V * inv_compressibility * t_d36ad,
             ],
-            [t_efc87, 0.0],
+            [t_8dcad, 0.0],
         ],
         [
             [
-                inv_compressibility * pre.inv_rho * t_c1258 * inv_t_afc0b * t_dfcd3 * inv_V,
-                inv_compressibility * pre.inv_rho * t_c1258 * inv_t_afc0b * inv_V * t_e89d3,
+                t_4bd65 * inv_t_e2618 * pre.inv_rho * inv_V * inv_compressibility * t_d36ad,
+                t_4ffb0 * inv_t_e2618 * pre.inv_rho * inv_V * inv_compressibility * t_d36ad,
             ],
-            [t_dfcd3, t_e89d3],
+            [t_4bd65, t_4ffb0],
         ],
         [
-            [uf[1] * pre.t_45daf * p.Cd * t_bea0f, 0.0],
-            [t_340b9 * pre.t_45daf * uf[0] * p.Cd, 0.0],
+            [t_208df * uf[1] * pre.t_45daf * p.Cd, 0.0],
+            [pre.t_45daf * uf[0] * p.Cd * t_ccba9, 0.0],
             [
-                t_c1258
-                        * (t_00c2b * pre.inv_rho * inv_t_afc0b
-                            - pre.inv_B * pre.inv_rho * m_leak * inv_t_afc0b)
-                    + t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b,
+                m_leak
+                        * (t_43af6 * inv_t_e2618 * pre.inv_rho
+                            - inv_t_e2618 * pre.inv_B * pre.inv_rho * t_d36ad)
+                    + inv_t_e2618 * pre.inv_rho * t_d36ad * t_f3844,
                 0.0,
             ],
-            [-(t_2b16f * (pre.t_15f82 + p.Ac * t_c3293) * p.dp_vap), 0.0],
+            [p.Ac * t_7f473 * p.dp_vap * t_9bb7b, 0.0],
             [
-                (t_07dce + t_0b1fc + t_6f1a0) * p_
-                    + (t_21b23 + Q + pre.t_e8e37) * t_2b16f * p.dp_vap,
+                (t_22b74 + t_3f468 + t_d1492) * p_
+                    + (t_cd558 + Q) * t_7f473 * p.dp_vap,
                 0.0,
             ],
-            [t_7e6a0, 0.0],
-            [t_950d0, 0.0],
-            [t_01d3f + t_e3fa3 + t_f7111, 0.0],
-            [t_0db24 + t_52f67 + t_b3861, 0.0],
-            [t_00c2b, 0.0],
+            [t_65dc1, 0.0],
+            [t_c49c2, 0.0],
+            [t_1c4f4 + t_ac60e + t_cdd6f, 0.0],
+            [t_7e3a2 + t_88e7f + t_f0d89, 0.0],
+            [t_f3844, 0.0],
         ],
         [
-            [uf[1] * pre.t_45daf * t_4b71e * p.Cd, 0.0],
-            [0.0, pre.t_45daf * uf[0] * t_90f61 * p.Cd],
+            [uf[1] * pre.t_45daf * t_7d1b3 * p.Cd, 0.0],
+            [0.0, pre.t_45daf * uf[0] * p.Cd * t_f3816],
             [
-                t_8c602 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                pre.inv_rho * t_c1258 * inv_t_afc0b * t_e1239,
+                inv_t_e2618 * pre.inv_rho * t_d36ad * t_d9002,
+                t_5ec55 * inv_t_e2618 * pre.inv_rho * t_d36ad,
             ],
             [0.0, 0.0],
             [
-                p_ * pre.inv_rho * t_c1258 * inv_t_afc0b * t_dfcd3,
-                p_ * pre.inv_rho * t_c1258 * inv_t_afc0b * t_e89d3,
+                p_ * t_4bd65 * inv_t_e2618 * pre.inv_rho * t_d36ad,
+                p_ * t_4ffb0 * inv_t_e2618 * pre.inv_rho * t_d36ad,
             ],
             [
-                uf[1] * pre.t_45daf * p.Cd * (t_1f790 * t_4b71e + t_679bd * pre.t_733f7),
-                pre.t_45daf * uf[0] * p.Cd * (t_90f61 * t_c94f0 + t_3c2f9 * pre.t_a96a6),
+                uf[1] * pre.t_45daf * p.Cd * (t_7d1b3 * t_cea4d + pre.t_733f7 * t_9da8d),
+                pre.t_45daf * uf[0] * p.Cd * (t_63937 * pre.t_a96a6 + t_5b7b5 * t_f3816),
             ],
             [
-                t_1abd9 * t_8c602 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                t_c1258
-                    * (t_1abd9 * pre.inv_rho * inv_t_afc0b * t_e1239
-                        - pre.t_a96a6 * pre.inv_rho * m_leak * inv_t_afc0b),
+                t_3cf00 * inv_t_e2618 * pre.inv_rho * t_d36ad * t_d9002,
+                t_d36ad
+                    * (t_3cf00 * t_5ec55 * inv_t_e2618 * pre.inv_rho
+                        - m_leak * pre.t_a96a6 * inv_t_e2618 * pre.inv_rho),
             ],
-            [t_87af0, 0.0],
-            [0.0, t_b7dc2],
-            [t_8c602, t_e1239],
+            [t_c9de7, 0.0],
+            [0.0, t_9893a],
+            [t_d9002, t_5ec55],
         ],
     )
 }
@@ -956,38 +952,38 @@ pub fn family_i_init(
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
+    let minus_Ry = -p.Ry;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_Ry = -p.Ry;
-    let R_sq = p.R.powi(2);
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_1a298 = -(cos_theta * rK_3);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3 = p.Ry + p.Lis;
+    let R_sq = p.R.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = half_theta.sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
+    let t_1a298 = -(cos_theta * rK_3);
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
+    let t_7774d = p.r - p.R * cos_theta;
+    let t_750c9 = half_theta.sin().powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let cos_phi_i = phi_i.cos();
     let t_e34f1 = if sin_phi_i >= 0.0 { p.PL0 } else { p.PH0 };
-    let t_bee27 = (t_365b2
-        + LCR_sq
+    let t_b9bc1 = (LCR_sq
+        + t_7774d * sin_theta * t_eded3
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq).sqrt();
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - t_bee27
+        - p.LC2
+        - t_b9bc1
         - p.R * sin_theta;
     let t_13fd0 = if p.air_content > 0.0 {
         let t_3bd43 = (p.air_content - p.air_solubility * t_e34f1 / p.p_atm) / p.dX_air;
@@ -1006,12 +1002,12 @@ pub fn family_i_init(
     };
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let phi_b = if cv_exact > 0.0 {
@@ -1026,43 +1022,43 @@ pub fn family_i_init(
         } else {
             phi
         };
-        let phi_bi = t_bf276 + phi_b;
-        let sin_phi_b = phi_b.sin();
         let cos_phi_b = phi_b.cos();
+        let sin_phi_b = phi_b.sin();
+        let phi_bi = t_bf276 + phi_b;
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - sin_phi_i * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - sin_phi_i * p.R;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1.powi(2);
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = t_365b2
-            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-            + t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+            + cos_phi_i * t_7774d * sin_theta * t_eded3
+            + t_365b2
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9)
+            + t_c40a0;
+        cos_phi_i * p.R * sin_theta + t_ea15e.sqrt() + minus_Ry + t_1a298
     };
-    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
+    let z = minus_Ry + t_b9bc1 + p.R * sin_theta + t_1a298 - s_E;
     let V = p.Ac * (z + LC1) + p.Vfixed + own.V_dead;
-    let t_7ceb8 = V
+    let t_0e71e = V
         * p.rho
         * ((t_e34f1 - p.p_atm) / p.B).exp()
         / (1.0
@@ -1071,7 +1067,7 @@ pub fn family_i_init(
             } else {
                 0.0
             }));
-    [t_e34f1, t_7ceb8]
+    [t_e34f1, t_0e71e]
 }
 /// Hydraulics `runtime-function arguments over i`, one of the family over `i`.
 ///
@@ -1087,8 +1083,8 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
     let inv_N = 1.0 / p.N;
     let abs_cv_offset = p.cv_offset.abs();
     let t_5b95a = std::f64::consts::TAU * inv_N;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let phi_b = if cv_exact > 0.0 {
         let beta1 = if abs_cv_offset > 0.0 {
             let L_KI = p.Ry + p.cv_offset;
@@ -1102,8 +1098,8 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
     } else {
         phi
     };
-    let phi_bi = t_bf276 + phi_b;
     let phi_port = own.port_timing + t_bf276 + phi_b;
+    let phi_bi = t_bf276 + phi_b;
     [phi_port, phi_port, phi_bi, t_5b95a, phi_bi, t_5b95a]
 }
 /// Hydraulics `global rates`.
@@ -1122,53 +1118,53 @@ pub fn global_rates(
     _rs: &[f64],
     _w: &[f64],
 ) -> [f64; 2] {
-    let inv_n_air = 1.0 / p.n_air;
-    let minus_p_atm = -p.p_atm;
-    let inv_B = 1.0 / p.B;
-    let inv_rho = 1.0 / p.rho;
-    let inv_dX_air = 1.0 / p.dX_air;
     let inv_p_atm = 1.0 / p.p_atm;
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
+    let inv_dX_air = 1.0 / p.dX_air;
+    let inv_n_air = 1.0 / p.n_air;
+    let inv_B = 1.0 / p.B;
+    let minus_p_atm = -p.p_atm;
+    let inv_rho = 1.0 / p.rho;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
     let P_H = if p.p_discharge > 0.0 {
         p.p_discharge
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
     let PDg = P_H + p.PlossH - p.p_case;
     let PD = P_H + p.PlossH;
+    let t_6b39b = P_H + p.PlossL + p.PlossH - P_L;
     let Q_land_D = 0.08333333333333333
         * p.leakage_gaps
-        * zeta_k
-        * PDg
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
         * inv_rho
+        * PDg
+        * zeta_k
         * p.h_leak.powi(3)
         / p.nu_oil;
-    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
-    let t_65d4f = ((minus_p_atm + P_H + p.PlossH) * inv_B).exp();
+    let t_885e9 = ((P_H + p.PlossH + minus_p_atm) * inv_B).exp();
     let Q_load = p.A_load
         * (2.0 * inv_rho).sqrt()
         * p.Cd
         * (if p.p_lam > 0.0 {
-            t_94fe6 / (t_94fe6.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
+            t_6b39b / (t_6b39b.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
         } else {
-            crate::sign(t_94fe6) * t_94fe6.abs().sqrt()
+            crate::sign(t_6b39b) * t_6b39b.abs().sqrt()
         });
-    let t_f7d33 = Q_load + Q_land_D;
-    let t_2b7b8 = if p.air_content > 0.0 {
-        let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
-        (if t_a093d > 40.0 {
-                t_a093d
+    let t_25c6e = Q_load + Q_land_D;
+    let t_19125 = if p.air_content > 0.0 {
+        let t_56c45 = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
+        (if t_56c45 > 40.0 {
+                t_56c45
             } else {
-                if t_a093d < -40.0 {
+                if t_56c45 < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_a093d.abs()).exp()).ln() + t_a093d.max(0.0)
+                    (1.0 + (-t_56c45.abs()).exp()).ln() + t_56c45.max(0.0)
                 }
             })
             * p.dX_air
@@ -1190,47 +1186,47 @@ pub fn global_rates(
     } else {
         0.0
     };
-    let t_aa596 = if p.air_content > 0.0 {
-        let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
-        (if t_23636 > 40.0 {
-                t_23636
+    let t_9a9c6 = if p.air_content > 0.0 {
+        let t_2d588 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
+        p.dX_air
+            * (if t_2d588 > 40.0 {
+                t_2d588
             } else {
-                if t_23636 < -40.0 {
+                if t_2d588 < -40.0 {
                     0.0
                 } else {
-                    t_23636.max(0.0) + (1.0 + (-t_23636.abs()).exp()).ln()
+                    (1.0 + (-t_2d588.abs()).exp()).ln() + t_2d588.max(0.0)
                 }
             })
-            * p.dX_air
     } else {
         0.0
     };
-    let t_3157e = 1.0
+    let t_42bae = 1.0
         / (1.0
-            + (if t_aa596 > 0.0 {
-                (p.p_atm / PD).powf(inv_n_air) * t_aa596
+            + (if t_9a9c6 > 0.0 {
+                (p.p_atm / PD).powf(inv_n_air) * t_9a9c6
             } else {
                 0.0
             }));
-    let t_5140a = (sums[7] + t_3157e * t_65d4f * p.rho * t_f7d33)
-        * (1.0
-            + (if t_2b7b8 > 0.0 {
-                (p.p_atm / P_H).powf(inv_n_air) * t_2b7b8
+    let t_1c737 = (1.0
+            + (if t_19125 > 0.0 {
+                (p.p_atm / P_H).powf(inv_n_air) * t_19125
             } else {
                 0.0
             }))
         * inv_rho
-        / ((minus_p_atm + P_H) * inv_B).exp();
-    let t_96fee = (1.0
+        * (sums[7] + t_25c6e * t_42bae * t_885e9 * p.rho)
+        / (inv_B * (P_H + minus_p_atm)).exp();
+    let t_c91ad = (1.0
             + (if t_76515 > 0.0 {
                 (p.p_atm / P_L).powf(inv_n_air) * t_76515
             } else {
                 0.0
             }))
-        * (sums[8] - sums[9] - t_3157e * t_65d4f * p.rho * t_f7d33)
         * inv_rho
+        * (sums[8] - sums[9] - t_25c6e * t_42bae * t_885e9 * p.rho)
         / (inv_B * (P_L + minus_p_atm)).exp();
-    [t_5140a, t_96fee]
+    [t_1c737, t_c91ad]
 }
 /// Hydraulics `global jacobian`.
 ///
@@ -1249,94 +1245,94 @@ pub fn global_jacobian(
     _rs: &[f64],
     _w: &[f64],
 ) -> ([[f64; 2]; 2], [[f64; 10]; 2]) {
+    let t_bf766 = 1.0 / xg[0];
+    let inv_p_atm = 1.0 / p.p_atm;
+    let inv_dX_air = 1.0 / p.dX_air;
     let inv_n_air = 1.0 / p.n_air;
+    let inv_B = 1.0 / p.B;
     let minus_p_atm = -p.p_atm;
+    let inv_rho = 1.0 / p.rho;
     let t_8806f = 1.0 / xg[1];
     let inv_nu_oil = 1.0 / p.nu_oil;
-    let inv_B = 1.0 / p.B;
-    let t_bf766 = 1.0 / xg[0];
-    let inv_rho = 1.0 / p.rho;
-    let inv_dX_air = 1.0 / p.dX_air;
     let h_leak_cube = p.h_leak.powi(3);
-    let inv_p_atm = 1.0 / p.p_atm;
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
+    let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
     let t_45daf = (2.0 * inv_rho).sqrt();
     let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
-    let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
-    let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
-    let t_733f7 = if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) };
     let P_H = if p.p_discharge > 0.0 { p.p_discharge } else { p.PminH * t_ed4f4 };
+    let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
     let t_a1a00 = 1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln();
+    let t_733f7 = if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) };
     let t_a96a6 = if p.p_suction > 0.0 { 0.0 } else { -(p.PminL * p.n_poly * t_8806f * t_9e3f0) };
     let inv_P_H = 1.0 / P_H;
     let PDg = P_H + p.PlossH - p.p_case;
-    let inv_P_L = 1.0 / P_L;
     let PD = P_H + p.PlossH;
     let t_e987c = -(t_733f7 * p.air_solubility * inv_dX_air * inv_p_atm);
+    let inv_P_L = 1.0 / P_L;
+    let t_6b39b = P_H + p.PlossL + p.PlossH - P_L;
     let Q_land_D = 0.08333333333333333
         * p.leakage_gaps
-        * zeta_k
-        * PDg
         * t_a1a00
         * inv_nu_oil
         * inv_rho
+        * PDg
+        * zeta_k
         * h_leak_cube;
-    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
     let inv_PD = 1.0 / PD;
-    let t_94fe6_sq = t_94fe6.powi(2);
-    let t_1334f = (inv_P_L * p.p_atm).powf(inv_n_air);
+    let t_56c45 = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_169a8 = (inv_P_H * p.p_atm).powf(inv_n_air);
-    let sign_t_94fe6 = crate::sign(t_94fe6);
-    let t_65d4f = ((minus_p_atm + P_H + p.PlossH) * inv_B).exp();
-    let abs_t_94fe6 = t_94fe6.abs();
-    let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_6b39b_sq = t_6b39b.powi(2);
+    let sign_t_6b39b = crate::sign(t_6b39b);
+    let abs_t_6b39b = t_6b39b.abs();
+    let t_885e9 = ((P_H + p.PlossH + minus_p_atm) * inv_B).exp();
     let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
-    let inv_sqrt_abs_t_94fe6 = 1.0 / abs_t_94fe6.sqrt();
-    let t_224b6 = 1.0 / ((minus_p_atm + P_H) * inv_B).exp();
-    let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_1334f = (inv_P_L * p.p_atm).powf(inv_n_air);
+    let t_7da17 = 1.0 / (inv_B * (P_H + minus_p_atm)).exp();
+    let t_18776 = t_6b39b_sq + p.p_lam.powi(2);
+    let t_2d588 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_3882d = (p.p_atm * inv_PD).powf(inv_n_air);
+    let sign_t_6b39b_sq = sign_t_6b39b.powi(2);
+    let inv_sqrt_abs_t_6b39b = 1.0 / abs_t_6b39b.sqrt();
     let t_6d12c = 1.0 / (inv_B * (P_L + minus_p_atm)).exp();
-    let sign_t_94fe6_sq = sign_t_94fe6.powi(2);
-    let t_eca80 = t_94fe6_sq + p.p_lam.powi(2);
-    let t_7f3af = 1.0 / t_eca80.sqrt().sqrt();
-    let t_1f600 = t_7f3af / t_eca80;
-    let t_9d258 = (-t_a093d.abs()).exp();
+    let t_0012c = 1.0 / t_18776.sqrt().sqrt();
+    let t_0b01c = (-t_56c45.abs()).exp();
     let t_c3e86 = (-t_cb904.abs()).exp();
-    let t_13e9c = 1.0 + t_9d258;
+    let t_11168 = t_0012c / t_18776;
+    let t_ac5af = 1.0 + t_0b01c;
+    let t_84873 = (-t_2d588.abs()).exp();
     let t_26531 = 1.0 + t_c3e86;
-    let t_d7181 = (-t_23636.abs()).exp();
     let Q_load = p.A_load
         * t_45daf
         * p.Cd
-        * (if p.p_lam > 0.0 { t_7f3af * t_94fe6 } else { sign_t_94fe6 * abs_t_94fe6.sqrt() });
-    let t_27b9d = 1.0 + t_d7181;
-    let t_85299 = if p.p_lam > 0.0 {
-        t_a96a6 * (0.5 * t_94fe6_sq * t_1f600 - t_7f3af)
+        * (if p.p_lam > 0.0 { t_0012c * t_6b39b } else { sign_t_6b39b * abs_t_6b39b.sqrt() });
+    let t_ffbb5 = 1.0 + t_84873;
+    let t_25c6e = Q_load + Q_land_D;
+    let t_e315d = if p.p_lam > 0.0 {
+        t_a96a6 * (0.5 * t_11168 * t_6b39b_sq - t_0012c)
     } else {
-        -(0.5 * inv_sqrt_abs_t_94fe6 * t_a96a6 * sign_t_94fe6_sq)
+        -(0.5 * sign_t_6b39b_sq * inv_sqrt_abs_t_6b39b * t_a96a6)
     };
-    let t_f7d33 = Q_load + Q_land_D;
-    let t_8fa75 = 0.08333333333333333
+    let t_d1f8b = 0.08333333333333333
             * p.leakage_gaps
             * t_733f7
-            * zeta_k
             * t_a1a00
             * inv_nu_oil
             * inv_rho
+            * zeta_k
             * h_leak_cube
         + p.A_load
             * t_45daf
             * p.Cd
             * (if p.p_lam > 0.0 {
-                t_733f7 * (t_7f3af - 0.5 * t_94fe6_sq * t_1f600)
+                t_733f7 * (t_0012c - 0.5 * t_11168 * t_6b39b_sq)
             } else {
-                0.5 * inv_sqrt_abs_t_94fe6 * t_733f7 * sign_t_94fe6_sq
+                0.5 * sign_t_6b39b_sq * t_733f7 * inv_sqrt_abs_t_6b39b
             });
-    let t_2b7b8 = if p.air_content > 0.0 {
-        (if t_a093d > 40.0 {
-                t_a093d
+    let t_19125 = if p.air_content > 0.0 {
+        (if t_56c45 > 40.0 {
+                t_56c45
             } else {
-                if t_a093d < -40.0 { 0.0 } else { t_13e9c.ln() + t_a093d.max(0.0) }
+                if t_56c45 < -40.0 { 0.0 } else { t_ac5af.ln() + t_56c45.max(0.0) }
             })
             * p.dX_air
     } else {
@@ -1352,51 +1348,81 @@ pub fn global_jacobian(
     } else {
         0.0
     };
-    let t_aa596 = if p.air_content > 0.0 {
-        (if t_23636 > 40.0 {
-                t_23636
+    let t_9a9c6 = if p.air_content > 0.0 {
+        p.dX_air
+            * (if t_2d588 > 40.0 {
+                t_2d588
             } else {
-                if t_23636 < -40.0 { 0.0 } else { t_23636.max(0.0) + t_27b9d.ln() }
+                if t_2d588 < -40.0 { 0.0 } else { t_ffbb5.ln() + t_2d588.max(0.0) }
             })
-            * p.dX_air
     } else {
         0.0
     };
-    let t_846bc = 1.0 + (if t_2b7b8 > 0.0 { t_169a8 * t_2b7b8 } else { 0.0 });
+    let t_14059 = 1.0 + (if t_19125 > 0.0 { t_169a8 * t_19125 } else { 0.0 });
     let t_b4036 = 1.0 + (if t_76515 > 0.0 { t_1334f * t_76515 } else { 0.0 });
-    let t_568fa = 1.0 + (if t_aa596 > 0.0 { t_3882d * t_aa596 } else { 0.0 });
-    let inv_t_568fa = 1.0 / t_568fa;
-    let t_75e3c = if t_aa596 > 0.0 {
+    let t_d5e76 = 1.0 + (if t_9a9c6 > 0.0 { t_3882d * t_9a9c6 } else { 0.0 });
+    let inv_t_d5e76 = 1.0 / t_d5e76;
+    let t_5a2d2 = if t_9a9c6 > 0.0 {
         t_3882d
             * ((if p.air_content > 0.0 {
-                    let t_cc258 = if t_23636 > 40.0 {
+                    let t_b44b0 = if t_2d588 > 40.0 {
                         t_e987c
                     } else {
-                        if t_23636 < -40.0 {
+                        if t_2d588 < -40.0 {
                             0.0
                         } else {
-                            (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
-                                + t_733f7
-                                    * crate::sign(t_23636)
-                                    * t_d7181
+                            crate::sign(t_2d588)
+                                    * t_733f7
+                                    * t_84873
                                     * p.air_solubility
                                     * inv_dX_air
                                     * inv_p_atm
-                                    / t_27b9d
+                                    / t_ffbb5
+                                + (if t_2d588 >= 0.0 { t_e987c } else { 0.0 })
                         }
                     };
-                    p.dX_air * t_cc258
+                    t_b44b0 * p.dX_air
                 } else {
                     0.0
                 })
-                - inv_n_air * t_733f7 * t_aa596 * inv_PD)
+                - inv_n_air * t_733f7 * t_9a9c6 * inv_PD)
     } else {
         0.0
     };
-    let inv_t_568fa_sq = 1.0 / t_568fa.powi(2);
-    let t_3e519 = sums[7] + inv_t_568fa * t_65d4f * p.rho * t_f7d33;
-    let t_be767 = sums[8] - sums[9] - inv_t_568fa * t_65d4f * p.rho * t_f7d33;
-    let t_1295b = t_6d12c
+    let inv_t_d5e76_sq = 1.0 / t_d5e76.powi(2);
+    let t_eee9e = sums[7] + t_25c6e * inv_t_d5e76 * t_885e9 * p.rho;
+    let t_c1db3 = sums[8] - sums[9] - t_25c6e * inv_t_d5e76 * t_885e9 * p.rho;
+    let t_af91b = (if t_19125 > 0.0 {
+            t_169a8
+                * ((if p.air_content > 0.0 {
+                        let t_aaf91 = if t_56c45 > 40.0 {
+                            t_e987c
+                        } else {
+                            if t_56c45 < -40.0 {
+                                0.0
+                            } else {
+                                t_0b01c
+                                        * t_733f7
+                                        * crate::sign(t_56c45)
+                                        * p.air_solubility
+                                        * inv_dX_air
+                                        * inv_p_atm
+                                        / t_ac5af
+                                    + (if t_56c45 >= 0.0 { t_e987c } else { 0.0 })
+                            }
+                        };
+                        t_aaf91 * p.dX_air
+                    } else {
+                        0.0
+                    })
+                    - t_19125 * inv_P_H * inv_n_air * t_733f7)
+        } else {
+            0.0
+        })
+        * t_7da17
+        * inv_rho
+        * t_eee9e;
+    let t_08247 = t_6d12c
         * (if t_76515 > 0.0 {
             t_1334f
                 * ((if p.air_content > 0.0 {
@@ -1425,73 +1451,43 @@ pub fn global_jacobian(
         } else {
             0.0
         })
-        * t_be767
-        * inv_rho;
-    let t_37378 = t_224b6
-        * t_3e519
         * inv_rho
-        * (if t_2b7b8 > 0.0 {
-            t_169a8
-                * ((if p.air_content > 0.0 {
-                        let t_bbc02 = if t_a093d > 40.0 {
-                            t_e987c
-                        } else {
-                            if t_a093d < -40.0 {
-                                0.0
-                            } else {
-                                crate::sign(t_a093d)
-                                        * t_733f7
-                                        * t_9d258
-                                        * p.air_solubility
-                                        * inv_dX_air
-                                        * inv_p_atm
-                                        / t_13e9c
-                                    + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
-                            }
-                        };
-                        t_bbc02 * p.dX_air
-                    } else {
-                        0.0
-                    })
-                    - t_2b7b8 * inv_P_H * inv_n_air * t_733f7)
-        } else {
-            0.0
-        });
-    let t_42035 = t_65d4f
+        * t_c1db3;
+    let t_bb43a = t_885e9
             * p.rho
-            * (t_f7d33 * (t_75e3c * inv_t_568fa_sq - inv_t_568fa * t_733f7 * inv_B)
-                - inv_t_568fa * t_8fa75)
+            * (t_25c6e * (t_5a2d2 * inv_t_d5e76_sq - inv_t_d5e76 * t_733f7 * inv_B)
+                - inv_t_d5e76 * t_d1f8b)
         * t_6d12c
         * t_b4036
         * inv_rho;
-    let t_c2f2b = t_37378
-        + t_846bc
-            * (t_224b6
-                    * (t_65d4f
+    let t_94d8a = t_14059
+            * (t_7da17
+                    * (t_885e9
                         * p.rho
-                        * (t_f7d33 * (inv_t_568fa * t_733f7 * inv_B - t_75e3c * inv_t_568fa_sq)
-                            + inv_t_568fa * t_8fa75))
+                        * (t_25c6e * (inv_t_d5e76 * t_733f7 * inv_B - t_5a2d2 * inv_t_d5e76_sq)
+                            + inv_t_d5e76 * t_d1f8b))
                     * inv_rho
-                - t_224b6 * t_3e519 * t_733f7 * inv_B * inv_rho);
+                - t_733f7 * t_7da17 * inv_B * inv_rho * t_eee9e)
+        + t_af91b;
     (
         [
             [
-                t_c2f2b,
-                p.A_load
-                    * t_224b6
-                    * inv_t_568fa
+                t_94d8a,
+                t_14059
+                    * p.A_load
+                    * inv_t_d5e76
                     * t_45daf
-                    * t_65d4f
-                    * t_846bc
-                    * t_85299
-                    * p.Cd,
+                    * t_7da17
+                    * t_885e9
+                    * p.Cd
+                    * t_e315d,
             ],
             [
-                t_42035,
-                t_1295b
+                t_bb43a,
+                t_08247
                     - t_b4036
-                        * (p.A_load * inv_t_568fa * t_45daf * t_65d4f * t_6d12c * t_85299 * p.Cd
-                            + t_6d12c * t_a96a6 * inv_B * t_be767 * inv_rho),
+                        * (p.A_load * inv_t_d5e76 * t_45daf * t_6d12c * t_885e9 * p.Cd * t_e315d
+                            + t_6d12c * t_a96a6 * inv_B * inv_rho * t_c1db3),
             ],
         ],
         [
@@ -1503,7 +1499,7 @@ pub fn global_jacobian(
                 0.0,
                 0.0,
                 0.0,
-                t_224b6 * t_846bc * inv_rho,
+                t_14059 * t_7da17 * inv_rho,
                 0.0,
                 0.0,
             ],

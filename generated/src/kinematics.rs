@@ -4,27 +4,23 @@
 //! Kinematics: the motion of every body and the model's outputs.
 /// Body `main_shaft`.
 ///
-/// From `body main_shaft`. Operations: 102.
+/// From `body main_shaft`. Operations: 87.
 #[must_use]
 pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
-    let phi_d_sq = phi_d.powi(2);
-    let t_78ff9 = p.shaft_unbalance_phase.cos();
-    let sin_phi = phi.sin();
-    let t_97fa5 = p.shaft_unbalance_phase.sin();
     let inv_MMS = 1.0 / p.MMS;
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let phi_d_sq = phi_d.powi(2);
     let cos_phi = phi.cos();
-    let t_a2bfe = p.rwmsz - p.r5z;
-    let t_87946 = phi_d * (t_78ff9 * cos_phi - sin_phi * t_97fa5);
-    let t_a2171 = phi_dd * (t_78ff9 * cos_phi - sin_phi * t_97fa5)
-        - phi_d_sq * (t_78ff9 * sin_phi + t_97fa5 * cos_phi);
-    let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
-    let t_b5017 = t_78ff9 * cos_phi - sin_phi * t_97fa5;
-    let t_b7a19 = -(phi_d * (t_97fa5 * cos_phi + t_78ff9 * sin_phi));
-    let t_d5304 = phi_d_sq * (sin_phi * t_97fa5 - t_78ff9 * cos_phi)
+    let sin_phi = phi.sin();
+    let t_bfdcd = p.rwmsz - p.r5z;
+    let t_b7fcf = phi_d_sq * (sin_phi * t_97fa5 - t_78ff9 * cos_phi)
         - phi_dd * (t_78ff9 * sin_phi + t_97fa5 * cos_phi);
+    let t_5e548 = phi_dd * (t_78ff9 * cos_phi - sin_phi * t_97fa5)
+        - phi_d_sq * (t_78ff9 * sin_phi + t_97fa5 * cos_phi);
     crate::BodyMotion {
         rotation: [
             [cos_phi, sin_phi, 0.0],
@@ -36,32 +32,36 @@ pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotio
         alpha: [0.0, 0.0, phi_dd],
         alpha_body: [0.0, 0.0, phi_dd],
         r_cg: [
-            p.shaft_unbalance * inv_MMS * t_b5017,
-            p.shaft_unbalance * inv_MMS * t_a8c0b,
-            t_a2bfe,
+            p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5),
+            p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi),
+            t_bfdcd,
         ],
-        v_cg: [p.shaft_unbalance * inv_MMS * t_b7a19, p.shaft_unbalance * t_87946 * inv_MMS, 0.0],
-        a_cg: [p.shaft_unbalance * inv_MMS * t_d5304, p.shaft_unbalance * inv_MMS * t_a2171, 0.0],
+        v_cg: [
+            p.shaft_unbalance * inv_MMS * -(phi_d * (t_97fa5 * cos_phi + t_78ff9 * sin_phi)),
+            p.shaft_unbalance * (phi_d * (t_78ff9 * cos_phi - sin_phi * t_97fa5)) * inv_MMS,
+            0.0,
+        ],
+        a_cg: [p.shaft_unbalance * inv_MMS * t_b7fcf, t_5e548 * p.shaft_unbalance * inv_MMS, 0.0],
         r_cg_body: [
-            p.shaft_unbalance * (sin_phi * inv_MMS * t_a8c0b + inv_MMS * cos_phi * t_b5017),
-            p.shaft_unbalance * (inv_MMS * t_a8c0b * cos_phi - sin_phi * inv_MMS * t_b5017),
-            t_a2bfe,
+            p.shaft_unbalance * t_78ff9 * inv_MMS,
+            p.shaft_unbalance * t_97fa5 * inv_MMS,
+            t_bfdcd,
         ],
         v_cg_body: [
-            p.shaft_unbalance * (t_87946 * sin_phi * inv_MMS + inv_MMS * cos_phi * t_b7a19),
-            p.shaft_unbalance * (t_87946 * inv_MMS * cos_phi - sin_phi * inv_MMS * t_b7a19),
+            -(phi_d * p.shaft_unbalance * t_97fa5 * inv_MMS),
+            phi_d * p.shaft_unbalance * t_78ff9 * inv_MMS,
             0.0,
         ],
         a_cg_body: [
-            p.shaft_unbalance * (inv_MMS * cos_phi * t_d5304 + sin_phi * inv_MMS * t_a2171),
-            p.shaft_unbalance * (inv_MMS * t_a2171 * cos_phi - sin_phi * inv_MMS * t_d5304),
+            p.shaft_unbalance * (t_5e548 * sin_phi * inv_MMS + inv_MMS * cos_phi * t_b7fcf),
+            p.shaft_unbalance * (t_5e548 * inv_MMS * cos_phi - sin_phi * inv_MMS * t_b7fcf),
             0.0,
         ],
     }
 }
 /// Body `cross_1`.
 ///
-/// From `body cross_1`. Operations: 520.
+/// From `body cross_1`. Operations: 415.
 #[must_use]
 pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -70,152 +70,122 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
+    let cos_theta = theta.cos();
+    let phi_d_sq = phi_d.powi(2);
     let cos_phi = phi.cos();
-    let sin_phi_sq = sin_phi.powi(2);
+    let sin_phi = phi.sin();
     let sin_theta_sq = sin_theta.powi(2);
     let L_KI_sq = L_KI.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
     let t_05160 = p.Ry + cos_theta * L_KI;
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
         0.5 * theta
     };
     let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let sin_beta1_sq = sin_beta1.powi(2);
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_58484 = if abs_cv_offset > 0.0 {
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let t_deffd = if abs_cv_offset > 0.0 {
         let theta_d_sq = theta_d.powi(2);
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                * t_316c8
+            - t_316c8
+                * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * p.Ry.powi(2)))
                 / t_a5265.powi(2)
     } else {
         0.5 * theta_dd
     };
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let t_93f5c_sq = t_93f5c.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let cos_delta_sq = cos_delta.powi(2);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let cos_delta_sq = cos_delta.powi(2);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_3cd49 = cos_beta1 * (phi_dd - sin_phi * cos_phi * t_93f5c_sq)
+        - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_deffd);
     let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
     let t_726e8 = phi_d * (cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi);
-    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
-        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
-        + cos_phi * t_e54b6
-        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-    let t_07d6f = cos_delta
-            * (sin_phi * (t_63466 * inv_t_b8a82 - phi_d * cos_beta1)
-                - sin_beta1 * t_93f5c * cos_phi)
-        + sin_delta * cos_phi * (phi_d - t_63466 * cos_beta1 * inv_t_b8a82);
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
         - sin_beta1 * cos_delta * t_93f5c;
-    let t_49f42 = sin_delta
-            * (cos_phi * (phi_d_sq - phi_d * t_63466 * cos_beta1 * inv_t_b8a82)
-                + phi_dd * sin_phi)
-        + cos_delta
-            * (cos_beta1 * (phi_dd * cos_phi - phi_d_sq * sin_phi)
-                + phi_d * (t_63466 * sin_phi * inv_t_b8a82 - sin_beta1 * t_93f5c * cos_phi));
-    let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1
-            * (phi_d * cos_delta * cos_phi
-                - t_63466 * sin_delta * sin_phi * inv_t_b8a82);
-    let t_5e13f = sin_beta1
-            * (phi_d * sin_phi * cos_delta
-                + t_63466 * sin_delta * cos_phi * inv_t_b8a82)
-        - cos_beta1 * cos_delta * t_93f5c * cos_phi;
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_07925 = cos_beta1
-            * (2.0 * phi_d * cos_delta * t_93f5c * cos_phi
-                + sin_phi * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82))
-        + sin_beta1
-            * (sin_phi
-                    * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                        - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq))
-                + cos_phi * (phi_dd * cos_delta - 2.0 * phi_d * t_63466 * sin_delta * inv_t_b8a82));
-    let t_2d5ea = cos_beta1
-            * (cos_delta * (2.0 * phi_d * sin_phi * t_93f5c - t_58484 * cos_phi)
-                + 2.0 * t_63466 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82)
-        + sin_beta1
-            * (sin_phi * (phi_dd * cos_delta - 2.0 * phi_d * t_63466 * sin_delta * inv_t_b8a82)
-                + cos_phi
-                    * (cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq)
-                        + sin_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)));
-    let t_3547f = sin_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+    let t_ac984 = cos_delta
+            * (cos_beta1 * (phi_dd * cos_phi - phi_d_sq * sin_phi)
+                + phi_d * (t_63466 * sin_phi * inv_t_b8a82 - sin_beta1 * t_93f5c * cos_phi))
+        + sin_delta
+            * (cos_phi * (phi_d_sq - phi_d * t_63466 * cos_beta1 * inv_t_b8a82)
+                + phi_dd * sin_phi);
+    let t_d5cea = sin_delta * cos_phi * (phi_d - t_63466 * cos_beta1 * inv_t_b8a82)
+        + cos_delta
+            * (sin_phi * (t_63466 * inv_t_b8a82 - phi_d * cos_beta1)
+                - sin_beta1 * t_93f5c * cos_phi);
+    let t_e7178 = cos_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
                 - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + cos_beta1 * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
-    let t_f8096 = cos_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_58484 * cos_delta);
-    let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
-    let t_e38a7 = t_69026 * t_b1141
+        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - cos_delta * t_deffd);
+    let t_06a1c = sin_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
+                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + cos_beta1 * (cos_delta * t_deffd - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
+    let t_2b9d9 = t_69026 * t_b1141
         - sin_beta1
             * (t_2d953 * cos_delta * cos_phi
                 + t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82);
-    let t_7047e = t_07925 * cos_phi
-        + phi_d * (t_5e13f * cos_phi - t_5ab77 * sin_phi)
-        + t_2d5ea * sin_phi;
-    let t_d7ef2 = t_07d6f * t_b1141
-        + t_3547f * t_69026
-        + sin_beta1
-            * (sin_phi
-                    * (cos_delta * (t_2d953 * phi_d + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
-                        + cos_delta_sq * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82))
-                + cos_phi
+    let t_4c3fc = phi_d
+            * (2.0 * sin_beta1 * cos_beta1 * cos_delta_sq * t_93f5c
+                - 2.0 * t_63466 * sin_delta * sin_beta1_sq * cos_delta * inv_t_b8a82)
+        + t_726e8 * t_d5cea
+        + t_69026 * t_ac984
+        + phi_dd * cos_delta_sq * sin_beta1_sq;
+    let t_8fbc3 = sin_beta1
+            * (cos_phi
                     * (t_63466 * (t_2d953 * sin_delta * inv_t_b8a82 - phi_d * cos_delta_sq * inv_t_b8a82)
-                        - cos_delta * t_f8096))
+                        - cos_delta * t_e7178)
+                + sin_phi
+                    * (cos_delta * (t_2d953 * phi_d + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
+                        + cos_delta_sq * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)))
+        + t_06a1c * t_69026
+        + t_b1141 * t_d5cea
         - cos_beta1
             * t_93f5c
             * (t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82
                 + t_2d953 * cos_delta * cos_phi);
-    let t_542f1 = t_63466
-            * sin_delta
-            * (sin_beta1 * t_726e8 * cos_phi * inv_t_b8a82
-                - cos_beta1 * inv_t_b8a82 * t_ceee7)
-        + cos_delta
-            * (cos_beta1 * (t_7047e - t_726e8 * t_93f5c * cos_phi)
-                + sin_beta1
-                    * (phi_d * t_726e8 * sin_phi
-                        - t_93f5c * t_ceee7
-                        - t_49f42 * cos_phi))
-        + sin_phi * t_d7ef2
-        + phi_d * cos_phi * t_e38a7;
-    let t_a3e77 = sin_beta1 * (t_7047e * cos_delta - t_63466 * sin_delta * inv_t_b8a82 * t_ceee7)
-        + t_49f42 * t_69026
-        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
-        + t_07d6f * t_726e8;
-    let t_b4bf1 = cos_delta
-            * (sin_beta1 * phi_d * t_726e8 * cos_phi
-                - t_63466 * inv_t_b8a82 * t_ceee7)
-        + sin_phi
-            * (sin_beta1 * (t_49f42 * cos_delta - t_63466 * t_726e8 * sin_delta * inv_t_b8a82)
-                + cos_beta1 * t_726e8 * cos_delta * t_93f5c
-                - phi_d * t_e38a7)
-        + cos_phi * t_d7ef2
-        - t_7047e * sin_delta;
+    let t_feb02 = sin_beta1
+            * (sin_phi * cos_delta * t_ac984
+                + phi_d
+                    * (t_726e8 * cos_delta * cos_phi
+                        + t_63466 * (sin_delta.powi(2) * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
+                - sin_delta * (phi_dd * cos_delta + t_63466 * t_726e8 * sin_phi * inv_t_b8a82))
+        + t_8fbc3 * cos_phi
+        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+        - phi_d * (t_2b9d9 * sin_phi + cos_beta1 * sin_delta * cos_delta * t_93f5c);
+    let t_5e09c = t_8fbc3 * sin_phi
+        + sin_beta1
+            * (cos_delta
+                    * (phi_d * (t_726e8 * sin_phi - 2.0 * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+                        - t_ac984 * cos_phi)
+                + t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
+                + phi_dd * cos_beta1 * cos_delta_sq)
+        + phi_d * (cos_delta_sq * t_93f5c * (cos_beta1_sq - sin_beta1_sq) + t_2b9d9 * cos_phi)
+        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi;
     crate::BodyMotion {
         rotation: [
             [cos_phi, sin_phi, 0.0],
@@ -227,21 +197,20 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             ],
         ],
         omega: [
-            sin_beta1 * t_726e8 * sin_phi * cos_delta
-                + cos_phi * t_e38a7
-                - sin_delta * t_ceee7,
-            cos_delta * (cos_beta1 * t_ceee7 - sin_beta1 * t_726e8 * cos_phi)
-                + sin_phi * t_e38a7,
-            sin_beta1 * cos_delta * t_ceee7 + t_69026 * t_726e8,
+            t_2b9d9 * cos_phi
+                + sin_beta1 * cos_delta * (t_726e8 * sin_phi - phi_d * sin_delta),
+            t_2b9d9 * sin_phi
+                + sin_beta1 * (phi_d * cos_beta1 * cos_delta_sq - t_726e8 * cos_delta * cos_phi),
+            phi_d * cos_delta_sq * sin_beta1_sq + t_69026 * t_726e8,
         ],
-        omega_body: [t_e38a7, t_ceee7, t_726e8],
-        alpha: [t_b4bf1, t_542f1, t_a3e77],
+        omega_body: [t_2b9d9, sin_beta1 * phi_d * cos_delta, t_726e8],
+        alpha: [t_feb02, t_5e09c, t_4c3fc],
         alpha_body: [
-            cos_phi * t_b4bf1 + t_542f1 * sin_phi,
-            cos_delta * (t_542f1 * cos_beta1 + sin_beta1 * t_a3e77)
-                - sin_delta * t_b4bf1,
-            sin_beta1 * cos_delta * (sin_phi * t_b4bf1 - t_542f1 * cos_phi)
-                + t_69026 * t_a3e77,
+            cos_phi * t_feb02 + t_5e09c * sin_phi,
+            cos_delta * (sin_beta1 * t_4c3fc + t_5e09c * cos_beta1)
+                - sin_delta * t_feb02,
+            t_4c3fc * t_69026
+                + sin_beta1 * cos_delta * (sin_phi * t_feb02 - t_5e09c * cos_phi),
         ],
         r_cg: [0.0, 0.0, p.Lis],
         v_cg: [0.0, 0.0, 0.0],
@@ -253,7 +222,7 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 }
 /// Body `cross_2`.
 ///
-/// From `body cross_2`. Operations: 938.
+/// From `body cross_2`. Operations: 918.
 #[must_use]
 pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -262,293 +231,292 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
     let cos_phi = phi.cos();
+    let theta_d_sq = theta_d.powi(2);
     let t_60f7c = cos_theta * L_KI;
-    let sin_phi_sq = sin_phi.powi(2);
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let L_KI_sq = L_KI.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_05160 = p.Ry + t_60f7c;
     let rI_3 = p.Ry + t_60f7c + p.Lis;
-    let t_d0f95 = L_KI * (theta_d_sq * sin_theta - cos_theta * theta_dd);
+    let t_7526d = L_KI * (theta_d_sq * sin_theta - cos_theta * theta_dd);
     let t_f7ffc = -(L_KI * (sin_theta * theta_dd + theta_d_sq * cos_theta));
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
         0.5 * theta
     };
     let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let sin_t_6bfe1 = t_6bfe1.sin();
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 {
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let t_deffd = if abs_cv_offset > 0.0 {
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                * t_316c8
+            - t_316c8
+                * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * p.Ry.powi(2)))
                 / t_a5265.powi(2)
     } else {
         0.5 * theta_dd
     };
-    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let t_93f5c_sq = t_93f5c.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let sin_t_24c23 = t_24c23.sin();
     let cos_t_24c23 = t_24c23.cos();
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_f8268 = theta_d - t_93f5c;
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let sin_t_24c23 = t_24c23.sin();
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
-        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
-        + cos_phi * t_e54b6
-        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let t_3cd49 = cos_beta1 * (phi_dd - sin_phi * cos_phi * t_93f5c_sq)
+        - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_deffd);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let t_63466_sq = t_63466.powi(2);
+    let sin_phi_b = phi_b.sin();
     let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
         - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
-        - sin_beta1 * cos_t_24c23 * t_93f5c;
-    let sin_phi_b = phi_b.sin();
+    let t_601cf = -(sin_beta1 * cos_t_24c23 * t_93f5c)
+        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82;
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_6dfe9 = cos_beta1 * (t_58484 * cos_t_24c23 - 2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82)
+    let t_1d957 = cos_beta1 * (cos_t_24c23 * t_deffd - 2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82)
         + sin_beta1
-            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
                 - cos_t_24c23 * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq));
-    let t_87983 = cos_beta1
-            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+    let t_0ef7a = cos_beta1
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
                 - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + sin_beta1 * (2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82 - t_58484 * cos_t_24c23);
-    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_56769 = cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
-    let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
+        + sin_beta1 * (2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82 - cos_t_24c23 * t_deffd);
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_ef642 = t_687c4 * t_bd797
-        + t_01351 * t_16a23
-        - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_005c6 = sin_t_24c23
-            * (cos_phi_b * (t_34a92 * cos_theta - t_63466 * cos_beta1 * inv_t_b8a82)
+    let t_79f00 = cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
+    let t_f2fcc = -(sin_phi_b * sin_t_24c23 * sin_theta) - sin_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let w_barrel = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_049a1 = t_01351 * t_16a23
+        + t_601cf * t_f2fcc
+        - t_63466 * cos_t_24c23 * t_79f00 * inv_t_b8a82;
+    let w_barrel_sq = w_barrel.powi(2);
+    let t_b7e9a = w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_04e05 = w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_44319 = cos_t_24c23
+            * (sin_phi_b * (w_barrel * sin_beta1 - t_63466 * sin_theta * inv_t_b8a82)
+                - cos_beta1 * t_93f5c * cos_phi_b)
+        + sin_t_24c23
+            * (cos_phi_b * (sin_beta1 * t_63466 * inv_t_b8a82 - w_barrel * sin_theta)
+                - theta_d * cos_theta * sin_phi_b);
+    let t_3d0bb = sin_t_24c23
+            * (cos_phi_b * (w_barrel * cos_theta - t_63466 * cos_beta1 * inv_t_b8a82)
                 - theta_d * sin_phi_b * sin_theta)
         + cos_t_24c23
-            * (sin_phi_b * (t_63466 * cos_theta * inv_t_b8a82 - t_34a92 * cos_beta1)
+            * (sin_phi_b * (t_63466 * cos_theta * inv_t_b8a82 - w_barrel * cos_beta1)
                 - sin_beta1 * t_93f5c * cos_phi_b);
-    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_1ee57 = if cv_exact > 0.0 {
-        let t_1d716 = cos_t_6bfe1
-                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
-            + sin_t_6bfe1
-                * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-                    - (theta_dd - t_58484) * cos_t_24c23);
-        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1
-                * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
-            - t_1d716 * sin_t_24c23
-            - t_63466
-                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
-                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
-        t_0a063 + t_950b4 * inv_t_a6fc5
-    } else {
-        phi_dd
-    };
-    let t_76ad6 = sin_t_24c23
-            * (cos_phi_b * (sin_beta1 * t_63466 * inv_t_b8a82 - t_34a92 * sin_theta)
-                - theta_d * cos_theta * sin_phi_b)
-        + cos_t_24c23
-            * (sin_phi_b * (t_34a92 * sin_beta1 - t_63466 * sin_theta * inv_t_b8a82)
-                - cos_beta1 * t_93f5c * cos_phi_b);
-    let t_97769 = cos_t_24c23
-            * (sin_phi_b
+    let t_1fccc = cos_t_24c23
+            * (w_barrel * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta)
+                + sin_phi_b
                     * (t_93f5c * (cos_beta1 * cos_theta + sin_beta1 * sin_theta)
-                        - theta_d * (sin_beta1 * sin_theta + cos_beta1 * cos_theta))
-                + t_34a92 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta))
+                        - theta_d * (cos_beta1 * cos_theta + sin_beta1 * sin_theta)))
         + t_63466
             * sin_phi_b
             * sin_t_24c23
             * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82);
-    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_0856f = t_56769
-            * (cos_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                + t_63466_sq * inv_t_b8a82_sq * sin_t_24c23)
-        + t_87983 * t_bd797
-        + t_005c6 * t_01351
-        + t_687c4 * t_76ad6
-        + t_16a23 * t_6dfe9
-        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
-    let t_0c0a4 = cos_phi_b * (2.0 * theta_d * t_34a92 * cos_theta + t_1ee57 * sin_theta)
-        + sin_phi_b * (cos_theta * theta_dd - sin_theta * (theta_d_sq + t_34a92_sq));
-    let t_0ef8c = sin_t_24c23
+    let t_904a8 = if cv_exact > 0.0 {
+        let t_f7576 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1
+                * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+                    - cos_t_24c23 * (theta_dd - t_deffd));
+        let t_e961f = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
+            - sin_t_24c23 * t_f7576
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
+        let t_2a2f6 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        inv_t_a6fc5 * t_e961f + t_2a2f6
+    } else {
+        phi_dd
+    };
+    let t_a0b78 = cos_t_24c23
+            * (t_63466 * (inv_t_b8a82_sq * t_6f898 * t_79f00 - t_1fccc * inv_t_b8a82)
+                - t_3cd49 * t_79f00 * inv_t_b8a82)
+        + t_16a23 * t_1d957
+        + t_01351 * t_3d0bb
+        + t_0ef7a * t_f2fcc
+        + t_44319 * t_601cf
+        + t_63466_sq * inv_t_b8a82_sq * t_79f00 * sin_t_24c23;
+    let t_49861 = cos_theta * (t_904a8 * cos_phi_b - sin_phi_b * (w_barrel_sq + theta_d_sq))
+        - sin_theta * (sin_phi_b * theta_dd + 2.0 * theta_d * w_barrel * cos_phi_b);
+    let t_b95f5 = sin_phi_b * (cos_theta * theta_dd - sin_theta * (w_barrel_sq + theta_d_sq))
+        + cos_phi_b * (t_904a8 * sin_theta + 2.0 * theta_d * w_barrel * cos_theta);
+    let t_b2642 = sin_t_24c23
             * (cos_phi_b
-                    * (t_63466 * (2.0 * sin_beta1 * t_93f5c * inv_t_b8a82 + inv_t_b8a82_sq * cos_beta1 * t_6f898)
-                        + t_1ee57 * cos_theta
-                        - 2.0 * theta_d * t_34a92 * sin_theta
-                        - cos_beta1 * t_91ed8 * inv_t_b8a82)
+                    * (sin_beta1 * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                        + 2.0 * t_63466 * cos_beta1 * t_93f5c * inv_t_b8a82
+                        - t_904a8 * sin_theta
+                        - 2.0 * theta_d * w_barrel * cos_theta)
                 + sin_phi_b
-                    * (2.0 * t_34a92 * t_63466 * cos_beta1 * inv_t_b8a82
-                        - sin_theta * theta_dd
-                        - cos_theta * (t_63466_sq * inv_t_b8a82_sq + theta_d_sq + t_34a92_sq)))
+                    * (sin_theta * (w_barrel_sq + t_63466_sq * inv_t_b8a82_sq + theta_d_sq)
+                        - cos_theta * theta_dd
+                        - 2.0 * w_barrel * sin_beta1 * t_63466 * inv_t_b8a82))
         + cos_t_24c23
             * (sin_phi_b
-                    * (2.0 * t_34a92 * sin_beta1 * t_93f5c
-                        + cos_theta * t_91ed8 * inv_t_b8a82
-                        - t_63466 * (2.0 * theta_d * sin_theta * inv_t_b8a82 + inv_t_b8a82_sq * t_6f898 * cos_theta)
-                        - t_1ee57 * cos_beta1)
+                    * (2.0 * w_barrel * cos_beta1 * t_93f5c
+                        + t_63466 * (inv_t_b8a82_sq * t_6f898 * sin_theta - 2.0 * theta_d * cos_theta * inv_t_b8a82)
+                        + sin_beta1 * t_904a8
+                        - t_3cd49 * sin_theta * inv_t_b8a82)
                 + cos_phi_b
-                    * (2.0 * t_34a92 * t_63466 * cos_theta * inv_t_b8a82
-                        - cos_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
-                        - sin_beta1 * t_58484));
-    let t_18fa1 = cos_theta * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
-        - sin_theta * (2.0 * theta_d * t_34a92 * cos_phi_b + sin_phi_b * theta_dd);
-    let t_639d0 = t_97769 * cos_phi_b
-        + sin_phi_b * (cos_theta * t_76ad6 + t_005c6 * sin_theta);
-    let t_6b19f = cos_t_24c23
-            * (sin_phi_b
-                    * (t_63466 * (inv_t_b8a82_sq * t_6f898 * sin_theta - 2.0 * theta_d * cos_theta * inv_t_b8a82)
-                        + t_1ee57 * sin_beta1
-                        + 2.0 * t_34a92 * cos_beta1 * t_93f5c
-                        - t_91ed8 * sin_theta * inv_t_b8a82)
-                + cos_phi_b
-                    * (sin_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
-                        - t_58484 * cos_beta1
-                        - 2.0 * t_34a92 * t_63466 * sin_theta * inv_t_b8a82))
-        + sin_t_24c23
-            * (sin_phi_b
-                    * (sin_theta * (t_34a92_sq + t_63466_sq * inv_t_b8a82_sq + theta_d_sq)
-                        - cos_theta * theta_dd
-                        - 2.0 * t_34a92 * sin_beta1 * t_63466 * inv_t_b8a82)
-                + cos_phi_b
-                    * (sin_beta1 * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                        + 2.0 * t_63466 * cos_beta1 * t_93f5c * inv_t_b8a82
-                        - 2.0 * theta_d * t_34a92 * cos_theta
-                        - t_1ee57 * sin_theta));
-    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
-        + cos_t_24c23 * (cos_beta1 * t_dce6b + t_04e05 * sin_beta1);
-    let t_daf23 = sin_phi_b
+                    * (sin_beta1 * (t_93f5c_sq + w_barrel_sq + t_63466_sq * inv_t_b8a82_sq)
+                        - cos_beta1 * t_deffd
+                        - 2.0 * w_barrel * t_63466 * sin_theta * inv_t_b8a82));
+    let t_bccf0 = sin_phi_b
             * (cos_t_24c23
                     * (sin_beta1
                             * (cos_theta
                                     * (2.0 * theta_d * t_93f5c
                                         - t_93f5c_sq
+                                        - t_63466_sq * inv_t_b8a82_sq
                                         - theta_d_sq
-                                        - t_34a92_sq
-                                        - t_63466_sq * inv_t_b8a82_sq)
-                                + sin_theta * (t_58484 - theta_dd))
+                                        - w_barrel_sq)
+                                + sin_theta * (t_deffd - theta_dd))
                         + cos_beta1
                             * (sin_theta
                                     * (t_63466_sq * inv_t_b8a82_sq
                                         + theta_d_sq
-                                        + t_34a92_sq
+                                        + w_barrel_sq
                                         + t_93f5c_sq
                                         - 2.0 * theta_d * t_93f5c)
-                                + cos_theta * (t_58484 - theta_dd)))
+                                + cos_theta * (t_deffd - theta_dd)))
                 + sin_t_24c23
                     * (t_63466
-                            * (cos_beta1
+                            * (sin_beta1
+                                    * (sin_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)
+                                        + inv_t_b8a82_sq * t_6f898 * cos_theta)
+                                + cos_beta1
                                     * (cos_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)
-                                        - inv_t_b8a82_sq * t_6f898 * sin_theta)
-                                + sin_beta1
-                                    * (inv_t_b8a82_sq * t_6f898 * cos_theta
-                                        + sin_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)))
-                        + t_91ed8 * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82)))
+                                        - inv_t_b8a82_sq * t_6f898 * sin_theta))
+                        + t_3cd49 * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82)))
         + cos_phi_b
-            * (t_34a92
+            * (w_barrel
                     * (t_63466
                             * sin_t_24c23
                             * (2.0 * cos_beta1 * sin_theta * inv_t_b8a82
                                 - 2.0 * sin_beta1 * cos_theta * inv_t_b8a82)
                         + cos_t_24c23
                             * (t_93f5c * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)
-                                - theta_d * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)))
-                + t_1ee57 * cos_t_24c23 * (sin_beta1 * cos_theta - cos_beta1 * sin_theta));
-    let t_1ee0e = sin_t_24c23
-            * (t_34a92_sq * cos_phi_b
-                + t_1ee57 * sin_phi_b
-                - t_63466 * (cos_beta1 * inv_t_b8a82 * t_dce6b + t_04e05 * sin_beta1 * inv_t_b8a82))
-        + cos_t_24c23
-            * (sin_beta1 * (t_0c0a4 - t_93f5c * t_dce6b)
-                + cos_beta1 * (t_04e05 * t_93f5c + t_18fa1)
-                + t_34a92 * t_63466 * sin_phi_b * inv_t_b8a82);
-    let t_faca7 = cos_phi_b * (t_34a92 * (t_005c6 * sin_theta + cos_theta * t_76ad6) + t_daf23)
-        + sin_phi_b
-            * (theta_d * (t_005c6 * cos_theta - t_76ad6 * sin_theta)
-                + t_0ef8c * sin_theta
-                + t_6b19f * cos_theta
-                - t_34a92 * t_97769);
-    let t_0452f = sin_beta1 * (cos_t_24c23 * t_faca7 - t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82)
-        + t_34a92 * sin_theta * cos_phi_b * t_ef642
-        + sin_phi_b * (theta_d * cos_theta * t_ef642 + t_0856f * sin_theta)
-        + t_16a23 * t_1ee0e
-        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_005c6 * t_af908;
-    let t_f3d8f = t_76ad6 * t_af908
-        + cos_theta * (t_34a92 * cos_phi_b * t_ef642 + t_0856f * sin_phi_b)
-        + cos_beta1 * cos_t_24c23 * t_faca7
-        + t_1ee0e * t_bd797
-        - t_639d0
+                                - theta_d * (2.0 * cos_beta1 * cos_theta + 2.0 * sin_beta1 * sin_theta)))
+                + cos_t_24c23 * t_904a8 * (sin_beta1 * cos_theta - cos_beta1 * sin_theta));
+    let t_3218a = cos_t_24c23
+            * (cos_phi_b
+                    * (2.0 * w_barrel * t_63466 * cos_theta * inv_t_b8a82
+                        - cos_beta1 * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + w_barrel_sq)
+                        - sin_beta1 * t_deffd)
+                + sin_phi_b
+                    * (t_3cd49 * cos_theta * inv_t_b8a82
+                        + 2.0 * w_barrel * sin_beta1 * t_93f5c
+                        - t_63466 * (2.0 * theta_d * sin_theta * inv_t_b8a82 + inv_t_b8a82_sq * t_6f898 * cos_theta)
+                        - cos_beta1 * t_904a8))
+        + sin_t_24c23
+            * (cos_phi_b
+                    * (t_63466 * (2.0 * sin_beta1 * t_93f5c * inv_t_b8a82 + inv_t_b8a82_sq * cos_beta1 * t_6f898)
+                        + cos_theta * t_904a8
+                        - t_3cd49 * cos_beta1 * inv_t_b8a82
+                        - 2.0 * theta_d * w_barrel * sin_theta)
+                + sin_phi_b
+                    * (2.0 * w_barrel * t_63466 * cos_beta1 * inv_t_b8a82
+                        - cos_theta * (theta_d_sq + t_63466_sq * inv_t_b8a82_sq + w_barrel_sq)
+                        - sin_theta * theta_dd));
+    let t_1c550 = sin_phi_b * (t_44319 * cos_theta + t_3d0bb * sin_theta)
+        + t_1fccc * cos_phi_b;
+    let t_c6858 = w_barrel * sin_phi_b * sin_t_24c23
+        + cos_t_24c23 * (cos_beta1 * t_b7e9a + t_04e05 * sin_beta1);
+    let t_3b435 = cos_t_24c23
+            * (cos_beta1 * (t_04e05 * t_93f5c + t_49861)
+                + sin_beta1 * (t_b95f5 - t_93f5c * t_b7e9a)
+                + w_barrel * t_63466 * sin_phi_b * inv_t_b8a82)
+        + sin_t_24c23
+            * (sin_phi_b * t_904a8
+                + w_barrel_sq * cos_phi_b
+                - t_63466 * (cos_beta1 * inv_t_b8a82 * t_b7e9a + t_04e05 * sin_beta1 * inv_t_b8a82));
+    let t_654fe = sin_phi_b
+            * (theta_d * (t_3d0bb * cos_theta - t_44319 * sin_theta)
+                + cos_theta * t_b2642
+                + t_3218a * sin_theta
+                - t_1fccc * w_barrel)
+        + cos_phi_b * (w_barrel * (t_44319 * cos_theta + t_3d0bb * sin_theta) + t_bccf0);
+    let t_6e759 = t_a0b78 * cos_phi_b
+        + t_3b435 * t_79f00
+        + t_1fccc * t_c6858
+        - t_1c550 * t_63466 * cos_t_24c23 * inv_t_b8a82
+        - t_654fe * sin_t_24c23
+        - t_049a1 * w_barrel * sin_phi_b;
+    let t_1b1e1 = cos_theta * sin_phi_b * t_a0b78
+        + t_654fe * cos_beta1 * cos_t_24c23
+        + t_049a1 * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+        + t_44319 * t_c6858
+        + t_3b435 * t_f2fcc
+        - t_1c550
             * (t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
-                + sin_beta1 * cos_t_24c23 * t_93f5c)
-        - theta_d * sin_phi_b * sin_theta * t_ef642;
-    let t_f69dc = t_0856f * cos_phi_b
-        + t_1ee0e * t_56769
-        + t_97769 * t_af908
-        - t_34a92 * sin_phi_b * t_ef642
-        - sin_t_24c23 * t_faca7
-        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
+                + sin_beta1 * cos_t_24c23 * t_93f5c);
+    let t_bdc18 = t_16a23 * t_3b435
+        + t_1c550
+            * (cos_beta1 * cos_t_24c23 * t_93f5c
+                - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82)
+        + t_049a1 * (theta_d * cos_theta * sin_phi_b + w_barrel * sin_theta * cos_phi_b)
+        + t_3d0bb * t_c6858
+        + sin_phi_b * sin_theta * t_a0b78
+        + sin_beta1 * t_654fe * cos_t_24c23;
     crate::BodyMotion {
         rotation: [
             [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
             [-sin_t_24c23, cos_beta1 * cos_t_24c23, sin_beta1 * cos_t_24c23],
-            [t_56769, t_bd797, t_16a23],
+            [t_79f00, t_f2fcc, t_16a23],
         ],
         omega: [
-            t_56769 * t_af908 + cos_phi_b * t_ef642 - t_639d0 * sin_t_24c23,
-            t_af908 * t_bd797
-                + t_639d0 * cos_beta1 * cos_t_24c23
-                + cos_theta * sin_phi_b * t_ef642,
-            sin_beta1 * t_639d0 * cos_t_24c23
-                + t_16a23 * t_af908
-                + sin_phi_b * sin_theta * t_ef642,
+            t_049a1 * cos_phi_b + t_79f00 * t_c6858 - t_1c550 * sin_t_24c23,
+            t_1c550 * cos_beta1 * cos_t_24c23
+                + t_c6858 * t_f2fcc
+                + t_049a1 * cos_theta * sin_phi_b,
+            t_1c550 * sin_beta1 * cos_t_24c23
+                + t_16a23 * t_c6858
+                + t_049a1 * sin_phi_b * sin_theta,
         ],
-        omega_body: [t_ef642, t_639d0, t_af908],
-        alpha: [t_f69dc, t_f3d8f, t_0452f],
+        omega_body: [t_049a1, t_1c550, t_c6858],
+        alpha: [t_6e759, t_1b1e1, t_bdc18],
         alpha_body: [
-            cos_phi_b * t_f69dc
-                + sin_phi_b * (cos_theta * t_f3d8f + t_0452f * sin_theta),
-            cos_t_24c23 * (t_0452f * sin_beta1 + cos_beta1 * t_f3d8f)
-                - sin_t_24c23 * t_f69dc,
-            t_56769 * t_f69dc + t_0452f * t_16a23 + t_bd797 * t_f3d8f,
+            sin_phi_b * (sin_theta * t_bdc18 + t_1b1e1 * cos_theta)
+                + t_6e759 * cos_phi_b,
+            cos_t_24c23 * (sin_beta1 * t_bdc18 + t_1b1e1 * cos_beta1)
+                - t_6e759 * sin_t_24c23,
+            t_1b1e1 * t_f2fcc + t_16a23 * t_bdc18 + t_6e759 * t_79f00,
         ],
         r_cg: [0.0, rI_2, rI_3],
         v_cg: [
@@ -556,27 +524,27 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             -(theta_d * cos_theta * L_KI),
             -(theta_d * L_KI * sin_theta),
         ],
-        a_cg: [0.0, t_d0f95, t_f7ffc],
+        a_cg: [0.0, t_7526d, t_f7ffc],
         r_cg_body: [
-            sin_phi_b * sin_theta * (rI_3 - cos_theta * L_KI),
+            sin_phi_b * sin_theta * (p.Ry + p.Lis),
             cos_t_24c23 * (sin_beta1 * rI_3 - cos_beta1 * L_KI * sin_theta),
-            t_16a23 * rI_3 - L_KI * sin_theta * t_bd797,
+            t_16a23 * rI_3 - L_KI * sin_theta * t_f2fcc,
         ],
         v_cg_body: [
             -(theta_d * sin_phi_b * L_KI),
             -(theta_d * cos_t_24c23 * L_KI * (sin_beta1 * sin_theta + cos_beta1 * cos_theta)),
-            -(theta_d * L_KI * (t_16a23 * sin_theta + cos_theta * t_bd797)),
+            -(theta_d * L_KI * (cos_theta * t_f2fcc + t_16a23 * sin_theta)),
         ],
         a_cg_body: [
-            sin_phi_b * (cos_theta * t_d0f95 + sin_theta * t_f7ffc),
-            cos_t_24c23 * (cos_beta1 * t_d0f95 + sin_beta1 * t_f7ffc),
-            t_bd797 * t_d0f95 + t_16a23 * t_f7ffc,
+            sin_phi_b * (cos_theta * t_7526d + sin_theta * t_f7ffc),
+            cos_t_24c23 * (cos_beta1 * t_7526d + sin_beta1 * t_f7ffc),
+            t_7526d * t_f2fcc + t_16a23 * t_f7ffc,
         ],
     }
 }
 /// Body `intermediate_shaft_1`.
 ///
-/// From `body intermediate_shaft_1`. Operations: 452.
+/// From `body intermediate_shaft_1`. Operations: 281.
 #[must_use]
 pub fn body_intermediate_shaft_1(
     p: &crate::Params,
@@ -588,149 +556,110 @@ pub fn body_intermediate_shaft_1(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
     let cos_phi = phi.cos();
-    let sin_phi_sq = sin_phi.powi(2);
     let sin_theta_sq = sin_theta.powi(2);
     let L_KI_sq = L_KI.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
     let t_05160 = p.Ry + cos_theta * L_KI;
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
         0.5 * theta
     };
     let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
     let cos_beta1 = beta1.cos();
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_fceb2 = p.Lis + p.rim1z * cos_beta1;
-    let t_58484 = if abs_cv_offset > 0.0 {
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let sin_delta = delta.sin();
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let cos_delta = delta.cos();
+    let t_deffd = if abs_cv_offset > 0.0 {
         let theta_d_sq = theta_d.powi(2);
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                * t_316c8
+            - t_316c8
+                * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * p.Ry.powi(2)))
                 / t_a5265.powi(2)
     } else {
         0.5 * theta_dd
     };
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let t_93f5c_sq = t_93f5c.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let sin_delta_sq = sin_delta.powi(2);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let cos_delta_sq = cos_delta.powi(2);
-    let sin_delta_sq = sin_delta.powi(2);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_6c7f4 = p.rim1z * (sin_beta1 * t_93f5c_sq - t_58484 * cos_beta1);
-    let t_aff57 = -(p.rim1z * (sin_beta1 * t_58484 + cos_beta1 * t_93f5c_sq));
-    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
-        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_3cd49 = cos_beta1 * (phi_dd - sin_phi * cos_phi * t_93f5c_sq)
+        - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_deffd);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
-        + cos_phi * t_e54b6
-        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
-        + cos_beta1 * sin_delta * t_93f5c;
-    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
-        - sin_beta1 * cos_delta * t_93f5c;
     let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
         - sin_beta1 * sin_delta * t_93f5c;
-    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_3547f = sin_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + cos_beta1 * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
-    let t_3d19b = cos_beta1
-            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        - sin_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
-    let t_5bf20 = sin_beta1
-            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
+        + cos_beta1 * sin_delta * t_93f5c;
+    let t_f5fa0 = cos_beta1
+            * (cos_delta * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
                 - sin_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + cos_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
-    let t_f8096 = cos_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_58484 * cos_delta);
+        - sin_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + sin_delta * t_deffd);
+    let t_235ab = sin_beta1
+            * (cos_delta * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + cos_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + sin_delta * t_deffd);
     let t_47912 = cos_delta * (t_434cb * cos_beta1 + t_21661 * sin_beta1)
         + t_63466 * sin_delta_sq * inv_t_b8a82;
-    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
-    let t_3861d = cos_delta
-            * (cos_beta1 * (t_21661 * t_93f5c + t_3d19b)
-                + sin_beta1 * (t_5bf20 - t_434cb * t_93f5c)
+    let t_50087 = cos_delta
+            * (cos_beta1 * (t_f5fa0 + t_21661 * t_93f5c)
+                + sin_beta1 * (t_235ab - t_434cb * t_93f5c)
                 + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
-        + t_91ed8 * sin_delta_sq * inv_t_b8a82
+        + t_3cd49 * sin_delta_sq * inv_t_b8a82
         - t_63466
             * (sin_delta * (t_434cb * cos_beta1 * inv_t_b8a82 + t_21661 * sin_beta1 * inv_t_b8a82)
                 + inv_t_b8a82_sq * t_6f898 * sin_delta_sq);
-    let t_70880 = cos_beta1 * (t_3547f - t_2d953 * t_93f5c)
-        - sin_beta1 * (t_f8096 + t_93f5c * t_b1141);
-    let t_0289f = t_63466 * sin_delta * (2.0 * cos_delta * t_93f5c * inv_t_b8a82 - inv_t_b8a82 * t_c0f6a)
-        + t_58484 * sin_delta_sq
-        + t_70880 * cos_delta;
-    let t_6cf59 = sin_beta1 * (sin_delta * (cos_delta * t_93f5c_sq - t_93f5c * t_c0f6a) - t_3861d)
-        + cos_beta1
-            * (sin_delta * (t_70880 - t_58484 * cos_delta)
-                + t_63466
-                    * (t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82)
-                        + cos_delta * inv_t_b8a82 * t_c0f6a)
-                - t_47912 * t_93f5c);
-    let t_e4543 = cos_beta1 * (sin_delta * (t_93f5c * t_c0f6a - cos_delta * t_93f5c_sq) + t_3861d)
-        + sin_beta1
-            * (t_63466
-                    * (cos_delta * inv_t_b8a82 * t_c0f6a
-                        + t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
-                + sin_delta * (t_70880 - t_58484 * cos_delta)
-                - t_47912 * t_93f5c);
+    let t_b7ce4 = -(sin_beta1 * t_50087) - t_47912 * cos_beta1 * t_93f5c;
+    let t_7376b = t_50087 * cos_beta1 - t_47912 * sin_beta1 * t_93f5c;
     crate::BodyMotion {
         rotation: [
             [cos_delta, cos_beta1 * sin_delta, sin_beta1 * sin_delta],
             [-sin_delta, cos_beta1 * cos_delta, sin_beta1 * cos_delta],
             [0.0, -sin_beta1, cos_beta1],
         ],
-        omega: [
-            t_93f5c * sin_delta_sq + cos_delta * t_c0f6a,
-            cos_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c)
-                - t_47912 * sin_beta1,
-            t_47912 * cos_beta1
-                + sin_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c),
-        ],
-        omega_body: [t_c0f6a, -(sin_delta * t_93f5c), t_47912],
-        alpha: [t_0289f, t_6cf59, t_e4543],
+        omega: [t_93f5c, -(t_47912 * sin_beta1), t_47912 * cos_beta1],
+        omega_body: [cos_delta * t_93f5c, -(sin_delta * t_93f5c), t_47912],
+        alpha: [t_deffd, t_b7ce4, t_7376b],
         alpha_body: [
-            t_0289f * cos_delta
-                + sin_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543),
-            cos_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543)
-                - t_0289f * sin_delta,
-            cos_beta1 * t_e4543 - sin_beta1 * t_6cf59,
+            cos_delta * t_deffd
+                + sin_delta * (cos_beta1 * t_b7ce4 + sin_beta1 * t_7376b),
+            cos_delta * (sin_beta1 * t_7376b + cos_beta1 * t_b7ce4)
+                - sin_delta * t_deffd,
+            cos_beta1 * t_7376b - sin_beta1 * t_b7ce4,
         ],
-        r_cg: [0.0, -(sin_beta1 * p.rim1z), t_fceb2],
+        r_cg: [0.0, -(sin_beta1 * p.rim1z), p.Lis + p.rim1z * cos_beta1],
         v_cg: [
             0.0,
             -(p.rim1z * cos_beta1 * t_93f5c),
             -(sin_beta1 * p.rim1z * t_93f5c),
         ],
-        a_cg: [0.0, t_6c7f4, t_aff57],
+        a_cg: [
+            0.0,
+            p.rim1z * (sin_beta1 * t_93f5c_sq - cos_beta1 * t_deffd),
+            -(p.rim1z * (sin_beta1 * t_deffd + cos_beta1 * t_93f5c_sq)),
+        ],
         r_cg_body: [
-            sin_beta1 * sin_delta * (t_fceb2 - p.rim1z * cos_beta1),
-            sin_beta1 * cos_delta * (t_fceb2 - p.rim1z * cos_beta1),
-            cos_beta1 * t_fceb2 + p.rim1z * sin_beta1.powi(2),
+            sin_beta1 * sin_delta * p.Lis,
+            sin_beta1 * p.Lis * cos_delta,
+            p.rim1z + cos_beta1 * p.Lis,
         ],
         v_cg_body: [
             -(p.rim1z * sin_delta * t_93f5c),
@@ -738,15 +667,15 @@ pub fn body_intermediate_shaft_1(
             0.0,
         ],
         a_cg_body: [
-            sin_delta * (cos_beta1 * t_6c7f4 + sin_beta1 * t_aff57),
-            cos_delta * (sin_beta1 * t_aff57 + cos_beta1 * t_6c7f4),
-            cos_beta1 * t_aff57 - sin_beta1 * t_6c7f4,
+            -(p.rim1z * sin_delta * t_deffd),
+            -(p.rim1z * cos_delta * t_deffd),
+            -(p.rim1z * t_93f5c_sq),
         ],
     }
 }
 /// Body `intermediate_shaft_2`.
 ///
-/// From `body intermediate_shaft_2`. Operations: 527.
+/// From `body intermediate_shaft_2`. Operations: 356.
 #[must_use]
 pub fn body_intermediate_shaft_2(
     p: &crate::Params,
@@ -758,188 +687,148 @@ pub fn body_intermediate_shaft_2(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let Ry_sq = p.Ry.powi(2);
-    let cos_phi = phi.cos();
+    let cos_theta = theta.cos();
     let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let theta_d_sq = theta_d.powi(2);
+    let Ry_sq = p.Ry.powi(2);
+    let minus_IP = -p.IP;
     let sin_theta_sq = sin_theta.powi(2);
     let L_KI_sq = L_KI.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let sin_half_theta = half_theta.sin();
     let t_05160 = p.Ry + cos_theta * L_KI;
-    let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
-    let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
+    let t_32a50 = 2.0 * p.Ry * cos_theta * L_KI + Ry_sq + L_KI_sq;
+    let inv_sqrt_t_32a50 = 1.0 / t_32a50.sqrt();
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
         half_theta
     };
-    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
     let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let t_17c41 = Lim - p.IP;
-    let inv_t_a5265 = 1.0 / t_a5265;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
+    let Lim = if abs_cv_offset > 0.0 { t_32a50.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
     let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let t_39de1 = Lim + minus_IP;
     let cos_beta1 = beta1.cos();
-    let t_6c905 = if abs_cv_offset > 0.0 {
-        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    let t_744ad = if abs_cv_offset > 0.0 {
+        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_32a50)
     } else {
         -(theta_d * p.Ry * sin_half_theta)
     };
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_813cf = if abs_cv_offset > 0.0 {
-        -(theta_d_sq
-                * (sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())
-                    + p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc))
-            - p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc * theta_dd
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_e02ae = if abs_cv_offset > 0.0 {
+        -(p.Ry * L_KI * sin_theta * inv_sqrt_t_32a50 * theta_dd)
+            - theta_d_sq
+                * (sin_theta_sq * Ry_sq * L_KI_sq / (t_32a50 * t_32a50.sqrt())
+                    + p.Ry * cos_theta * L_KI * inv_sqrt_t_32a50)
     } else {
         -(p.Ry * (sin_half_theta * theta_dd + 0.5 * theta_d_sq * cos_half_theta))
     };
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let t_983f9 = t_17c41 * cos_beta1 + p.Lis;
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_58484 = if abs_cv_offset > 0.0 {
+    let sin_delta = delta.sin();
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let cos_delta = delta.cos();
+    let t_deffd = if abs_cv_offset > 0.0 {
         inv_t_a5265
                 * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                     + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                * t_316c8
+            - t_316c8
+                * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * Ry_sq))
                 / t_a5265.powi(2)
     } else {
         0.5 * theta_dd
     };
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let t_93f5c_sq = t_93f5c.powi(2);
-    let t_64289 = cos_beta1 * t_6c905 - t_17c41 * sin_beta1 * t_93f5c;
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let sin_delta_sq = sin_delta.powi(2);
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-    let t_6a0dd = -(sin_beta1 * t_6c905) - t_17c41 * cos_beta1 * t_93f5c;
     let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let cos_delta_sq = cos_delta.powi(2);
-    let sin_delta_sq = sin_delta.powi(2);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_27f26 = cos_beta1 * t_813cf
-        - t_17c41 * (sin_beta1 * t_58484 + cos_beta1 * t_93f5c_sq)
-        - 2.0 * sin_beta1 * t_6c905 * t_93f5c;
-    let t_df672 = t_17c41 * (sin_beta1 * t_93f5c_sq - t_58484 * cos_beta1)
-        - sin_beta1 * t_813cf
-        - 2.0 * cos_beta1 * t_6c905 * t_93f5c;
-    let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c_sq + phi_d_sq))
-        - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_0f831 = -(t_39de1 * cos_beta1 * t_93f5c) - sin_beta1 * t_744ad;
+    let t_e27af = cos_beta1 * t_744ad - t_39de1 * sin_beta1 * t_93f5c;
+    let t_3cd49 = cos_beta1 * (phi_dd - sin_phi * cos_phi * t_93f5c_sq)
+        - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_deffd);
+    let t_726ce = t_39de1 * (sin_beta1 * t_93f5c_sq - cos_beta1 * t_deffd)
+        - sin_beta1 * t_e02ae
+        - 2.0 * cos_beta1 * t_744ad * t_93f5c;
+    let t_44b88 = cos_beta1 * t_e02ae
+        - t_39de1 * (sin_beta1 * t_deffd + cos_beta1 * t_93f5c_sq)
+        - 2.0 * sin_beta1 * t_744ad * t_93f5c;
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
-        + cos_phi * t_e54b6
-        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
-        + cos_beta1 * sin_delta * t_93f5c;
-    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
-        - sin_beta1 * cos_delta * t_93f5c;
     let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
         - sin_beta1 * sin_delta * t_93f5c;
-    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_3547f = sin_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + cos_beta1 * (t_58484 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
-    let t_3d19b = cos_beta1
-            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        - sin_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
-    let t_5bf20 = sin_beta1
-            * (cos_delta * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
+        + cos_beta1 * sin_delta * t_93f5c;
+    let t_f5fa0 = cos_beta1
+            * (cos_delta * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
                 - sin_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + cos_beta1 * (t_58484 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
-    let t_f8096 = cos_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
-                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_58484 * cos_delta);
+        - sin_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + sin_delta * t_deffd);
+    let t_235ab = sin_beta1
+            * (cos_delta * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + cos_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + sin_delta * t_deffd);
     let t_47912 = cos_delta * (t_434cb * cos_beta1 + t_21661 * sin_beta1)
         + t_63466 * sin_delta_sq * inv_t_b8a82;
-    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
-    let t_3861d = cos_delta
-            * (cos_beta1 * (t_21661 * t_93f5c + t_3d19b)
-                + sin_beta1 * (t_5bf20 - t_434cb * t_93f5c)
+    let t_50087 = cos_delta
+            * (cos_beta1 * (t_f5fa0 + t_21661 * t_93f5c)
+                + sin_beta1 * (t_235ab - t_434cb * t_93f5c)
                 + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
-        + t_91ed8 * sin_delta_sq * inv_t_b8a82
+        + t_3cd49 * sin_delta_sq * inv_t_b8a82
         - t_63466
             * (sin_delta * (t_434cb * cos_beta1 * inv_t_b8a82 + t_21661 * sin_beta1 * inv_t_b8a82)
                 + inv_t_b8a82_sq * t_6f898 * sin_delta_sq);
-    let t_70880 = cos_beta1 * (t_3547f - t_2d953 * t_93f5c)
-        - sin_beta1 * (t_f8096 + t_93f5c * t_b1141);
-    let t_0289f = t_63466 * sin_delta * (2.0 * cos_delta * t_93f5c * inv_t_b8a82 - inv_t_b8a82 * t_c0f6a)
-        + t_58484 * sin_delta_sq
-        + t_70880 * cos_delta;
-    let t_6cf59 = sin_beta1 * (sin_delta * (cos_delta * t_93f5c_sq - t_93f5c * t_c0f6a) - t_3861d)
-        + cos_beta1
-            * (sin_delta * (t_70880 - t_58484 * cos_delta)
-                + t_63466
-                    * (t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82)
-                        + cos_delta * inv_t_b8a82 * t_c0f6a)
-                - t_47912 * t_93f5c);
-    let t_e4543 = cos_beta1 * (sin_delta * (t_93f5c * t_c0f6a - cos_delta * t_93f5c_sq) + t_3861d)
-        + sin_beta1
-            * (t_63466
-                    * (cos_delta * inv_t_b8a82 * t_c0f6a
-                        + t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
-                + sin_delta * (t_70880 - t_58484 * cos_delta)
-                - t_47912 * t_93f5c);
+    let t_b7ce4 = -(sin_beta1 * t_50087) - t_47912 * cos_beta1 * t_93f5c;
+    let t_7376b = t_50087 * cos_beta1 - t_47912 * sin_beta1 * t_93f5c;
     crate::BodyMotion {
         rotation: [
             [cos_delta, cos_beta1 * sin_delta, sin_beta1 * sin_delta],
             [-sin_delta, cos_beta1 * cos_delta, sin_beta1 * cos_delta],
             [0.0, -sin_beta1, cos_beta1],
         ],
-        omega: [
-            t_93f5c * sin_delta_sq + cos_delta * t_c0f6a,
-            cos_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c)
-                - t_47912 * sin_beta1,
-            t_47912 * cos_beta1
-                + sin_beta1 * sin_delta * (t_c0f6a - cos_delta * t_93f5c),
-        ],
-        omega_body: [t_c0f6a, -(sin_delta * t_93f5c), t_47912],
-        alpha: [t_0289f, t_6cf59, t_e4543],
+        omega: [t_93f5c, -(t_47912 * sin_beta1), t_47912 * cos_beta1],
+        omega_body: [cos_delta * t_93f5c, -(sin_delta * t_93f5c), t_47912],
+        alpha: [t_deffd, t_b7ce4, t_7376b],
         alpha_body: [
-            t_0289f * cos_delta
-                + sin_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543),
-            cos_delta * (cos_beta1 * t_6cf59 + sin_beta1 * t_e4543)
-                - t_0289f * sin_delta,
-            cos_beta1 * t_e4543 - sin_beta1 * t_6cf59,
+            cos_delta * t_deffd
+                + sin_delta * (cos_beta1 * t_b7ce4 + sin_beta1 * t_7376b),
+            cos_delta * (sin_beta1 * t_7376b + cos_beta1 * t_b7ce4)
+                - sin_delta * t_deffd,
+            cos_beta1 * t_7376b - sin_beta1 * t_b7ce4,
         ],
-        r_cg: [0.0, -(t_17c41 * sin_beta1), t_983f9],
-        v_cg: [0.0, t_6a0dd, t_64289],
-        a_cg: [0.0, t_df672, t_27f26],
+        r_cg: [0.0, -(t_39de1 * sin_beta1), t_39de1 * cos_beta1 + p.Lis],
+        v_cg: [0.0, t_0f831, t_e27af],
+        a_cg: [0.0, t_726ce, t_44b88],
         r_cg_body: [
-            sin_beta1 * sin_delta * (t_983f9 - t_17c41 * cos_beta1),
-            sin_beta1 * cos_delta * (t_983f9 - t_17c41 * cos_beta1),
-            t_17c41 * sin_beta1.powi(2) + cos_beta1 * t_983f9,
+            sin_beta1 * sin_delta * p.Lis,
+            sin_beta1 * p.Lis * cos_delta,
+            Lim + minus_IP + cos_beta1 * p.Lis,
         ],
         v_cg_body: [
-            sin_delta * (sin_beta1 * t_64289 + cos_beta1 * t_6a0dd),
-            cos_delta * (sin_beta1 * t_64289 + cos_beta1 * t_6a0dd),
-            t_64289 * cos_beta1 - sin_beta1 * t_6a0dd,
+            sin_delta * (t_0f831 * cos_beta1 + sin_beta1 * t_e27af),
+            cos_delta * (t_0f831 * cos_beta1 + sin_beta1 * t_e27af),
+            t_744ad,
         ],
         a_cg_body: [
-            sin_delta * (t_27f26 * sin_beta1 + cos_beta1 * t_df672),
-            cos_delta * (cos_beta1 * t_df672 + t_27f26 * sin_beta1),
-            t_27f26 * cos_beta1 - sin_beta1 * t_df672,
+            sin_delta * (cos_beta1 * t_726ce + t_44b88 * sin_beta1),
+            cos_delta * (t_44b88 * sin_beta1 + cos_beta1 * t_726ce),
+            t_44b88 * cos_beta1 - sin_beta1 * t_726ce,
         ],
     }
 }
 /// Body `barrel`.
 ///
-/// From `body barrel`. Operations: 697.
+/// From `body barrel`. Operations: 475.
 #[must_use]
 pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -948,75 +837,65 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
-    let inv_Mos = 1.0 / p.Mos;
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
+    let sin_phi = phi.sin();
     let cos_phi = phi.cos();
-    let t_c3f30 = p.barrel_unbalance_phase.cos();
+    let theta_d_sq = theta_d.powi(2);
     let t_e2edd = p.barrel_unbalance_phase.sin();
-    let sin_phi_sq = sin_phi.powi(2);
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
+    let inv_Mos = 1.0 / p.Mos;
+    let cos_theta = theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let L_KI_sq = L_KI.powi(2);
-    let t_05160 = p.Ry + cos_theta * L_KI;
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
+    let t_05160 = p.Ry + cos_theta * L_KI;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
         0.5 * theta
     };
     let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let sin_t_6bfe1 = t_6bfe1.sin();
     let t_24c23 = delta + p.cv_phase_error;
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let sin_phi_b = phi_b.sin();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let cos_phi_b_sq = cos_phi_b.powi(2);
-    let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_6af55 = inv_Mos * p.barrel_unbalance * (cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))
-        - p.rOSz * sin_theta;
-    let t_89f48 = p.Ry
-        + p.Lis
-        + p.rOSz * cos_theta
-        + inv_Mos * (sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30)) * p.barrel_unbalance;
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_1ee57 = if cv_exact > 0.0 {
-        let phi_d_sq = phi_d.powi(2);
-        let t_58484 = if abs_cv_offset > 0.0 {
+    let w_barrel = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let w_barrel_sq = w_barrel.powi(2);
+    let t_904a8 = if cv_exact > 0.0 {
+        let t_deffd = if abs_cv_offset > 0.0 {
             inv_t_a5265
                     * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                         + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                    * t_316c8
+                - t_316c8
+                    * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * p.Ry.powi(2)))
                     / t_a5265.powi(2)
         } else {
             0.5 * theta_dd
@@ -1024,144 +903,108 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
         let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c.powi(2) + phi_d_sq))
-            - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
+        let t_3cd49 = cos_beta1 * (phi_dd - sin_phi * cos_phi * t_93f5c.powi(2))
+            - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_deffd);
         let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
-            + cos_phi * t_e54b6
-            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-        let t_1d716 = cos_t_6bfe1
-                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+        let t_f7576 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
                     - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
             + sin_t_6bfe1
                 * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-                    - (theta_dd - t_58484) * cos_t_24c23);
-        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1
-                * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - cos_t_24c23 * (theta_dd - t_deffd));
+        let t_e961f = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
                     - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
-            - t_1d716 * sin_t_24c23
+            - sin_t_24c23 * t_f7576
             - t_63466
                 * (cos_t_24c23 * t_97b2b * inv_t_b8a82
                     + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
-        t_0a063 + t_950b4 * inv_t_a6fc5
+        let t_2a2f6 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        inv_t_a6fc5 * t_e961f + t_2a2f6
     } else {
         phi_dd
     };
-    let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
-    let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
-    let t_d817b = -(t_34a92 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd));
-    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_01116 = (t_34a92 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+    let t_9ecf2 = (w_barrel * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
             - theta_d * sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30))
         * inv_Mos
         * p.barrel_unbalance;
-    let t_ecc96 = (t_34a92 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+    let t_ecc96 = (w_barrel * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
             + theta_d * cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))
         * inv_Mos
         * p.barrel_unbalance;
-    let t_0c0a4 = cos_phi_b * (2.0 * theta_d * t_34a92 * cos_theta + t_1ee57 * sin_theta)
-        + sin_phi_b * (cos_theta * theta_dd - sin_theta * (theta_d_sq + t_34a92_sq));
-    let t_18fa1 = cos_theta * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
-        - sin_theta * (2.0 * theta_d * t_34a92 * cos_phi_b + sin_phi_b * theta_dd);
-    let t_24a3c = t_ecc96 - theta_d * p.rOSz * sin_theta;
-    let t_26ad9 = cos_theta * (cos_phi_b * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_b)
-        - sin_theta * (cos_phi_b * (t_34a92_sq + theta_d_sq) + t_1ee57 * sin_phi_b);
-    let t_50e53 = sin_theta
-            * (cos_phi_b * (t_1ee57 * t_c3f30 - t_e2edd * (theta_d_sq + t_34a92_sq))
-                - sin_phi_b * (t_c3f30 * (theta_d_sq + t_34a92_sq) + t_1ee57 * t_e2edd))
+    let t_1ad6c = w_barrel_sq * (sin_phi_b * t_e2edd - cos_phi_b * t_c3f30)
+        - t_904a8 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd);
+    let t_4c624 = sin_theta
+            * (theta_d * w_barrel * (2.0 * sin_phi_b * t_e2edd - 2.0 * cos_phi_b * t_c3f30)
+                - theta_dd * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))
         + cos_theta
-            * (theta_dd * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)
-                + theta_d * t_34a92 * (2.0 * cos_phi_b * t_c3f30 - 2.0 * sin_phi_b * t_e2edd));
-    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
-    let t_60c1a = sin_theta * (2.0 * theta_d * t_34a92 * sin_phi_b - cos_phi_b * theta_dd)
-        - cos_theta * (cos_phi_b * (t_34a92_sq + theta_d_sq) + t_1ee57 * sin_phi_b);
-    let t_65364 = sin_theta
-            * (theta_d * t_34a92 * (2.0 * sin_phi_b * t_e2edd - 2.0 * cos_phi_b * t_c3f30)
-                - theta_dd * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30))
+            * (cos_phi_b * (t_904a8 * t_c3f30 - t_e2edd * (theta_d_sq + w_barrel_sq))
+                - sin_phi_b * (t_c3f30 * (theta_d_sq + w_barrel_sq) + t_904a8 * t_e2edd));
+    let t_0eb0e = sin_theta
+            * (cos_phi_b * (t_904a8 * t_c3f30 - t_e2edd * (theta_d_sq + w_barrel_sq))
+                - sin_phi_b * (t_c3f30 * (theta_d_sq + w_barrel_sq) + t_904a8 * t_e2edd))
         + cos_theta
-            * (cos_phi_b * (t_1ee57 * t_c3f30 - t_e2edd * (t_34a92_sq + theta_d_sq))
-                - sin_phi_b * (t_c3f30 * (theta_d_sq + t_34a92_sq) + t_1ee57 * t_e2edd));
-    let t_72307 = t_01116 - theta_d * p.rOSz * cos_theta;
-    let t_7dcce = t_34a92 * sin_phi_b_sq
-        + cos_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
-    let t_96263 = t_34a92_sq * (sin_phi_b * t_e2edd - cos_phi_b * t_c3f30)
-        - t_1ee57 * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30);
-    let t_5990b = cos_phi_b
-            * (t_18fa1 * cos_theta
-                + 2.0 * t_34a92_sq * sin_phi_b
-                + theta_d * (t_04e05 * cos_theta - sin_theta * t_dce6b)
-                + t_0c0a4 * sin_theta)
-        + t_1ee57 * sin_phi_b_sq
-        - t_34a92 * sin_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
-    let t_8f0bc = t_26ad9 * cos_theta
-        - theta_d * (t_40159 * sin_theta + t_61e55 * cos_theta)
-        - t_60c1a * sin_theta;
-    let t_f2d74 = inv_Mos * t_50e53 * p.barrel_unbalance
+            * (theta_d * w_barrel * (2.0 * cos_phi_b * t_c3f30 - 2.0 * sin_phi_b * t_e2edd)
+                + theta_dd * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd));
+    let t_0111a = t_9ecf2 - theta_d * p.rOSz * cos_theta;
+    let t_964f3 = t_ecc96 - theta_d * p.rOSz * sin_theta;
+    let t_5fcb9 = inv_Mos * t_4c624 * p.barrel_unbalance
+        + p.rOSz * (theta_d_sq * sin_theta - cos_theta * theta_dd);
+    let t_039ce = t_0eb0e * inv_Mos * p.barrel_unbalance
         - p.rOSz * (sin_theta * theta_dd + theta_d_sq * cos_theta);
-    let t_f877a = p.rOSz * (theta_d_sq * sin_theta - cos_theta * theta_dd)
-        + inv_Mos * t_65364 * p.barrel_unbalance;
-    let t_0dca1 = t_8f0bc * cos_phi_b
-        + t_34a92 * sin_phi_b * (2.0 * theta_d * cos_phi_b - t_5d015)
-        + sin_phi_b_sq * theta_dd;
-    let t_40710 = sin_theta
-            * (sin_phi_b * (t_8f0bc - cos_phi_b * theta_dd)
-                + theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
-                + t_34a92 * t_5d015 * cos_phi_b)
-        + cos_theta * (sin_phi_b * (theta_d * t_5d015 - theta_d_sq * cos_phi_b) + t_5990b);
-    let t_cf9e4 = sin_theta * (sin_phi_b * (theta_d_sq * cos_phi_b - theta_d * t_5d015) - t_5990b)
-        + cos_theta
-            * (theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
-                + sin_phi_b * (t_8f0bc - cos_phi_b * theta_dd)
-                + t_34a92 * t_5d015 * cos_phi_b);
     crate::BodyMotion {
         rotation: [
             [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
             [-sin_phi_b, cos_theta * cos_phi_b, sin_theta * cos_phi_b],
             [0.0, -sin_theta, cos_theta],
         ],
-        omega: [
-            t_5d015 * cos_phi_b + theta_d * sin_phi_b_sq,
-            cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
-                - t_7dcce * sin_theta,
-            sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
-                + cos_theta * t_7dcce,
+        omega: [theta_d, -(w_barrel * sin_theta), w_barrel * cos_theta],
+        omega_body: [theta_d * cos_phi_b, -(theta_d * sin_phi_b), w_barrel],
+        alpha: [
+            theta_dd,
+            -(theta_d * w_barrel * cos_theta) - t_904a8 * sin_theta,
+            cos_theta * t_904a8 - theta_d * w_barrel * sin_theta,
         ],
-        omega_body: [t_5d015, -(theta_d * sin_phi_b), t_7dcce],
-        alpha: [t_0dca1, t_cf9e4, t_40710],
         alpha_body: [
-            sin_phi_b * (cos_theta * t_cf9e4 + t_40710 * sin_theta)
-                + t_0dca1 * cos_phi_b,
-            cos_phi_b * (cos_theta * t_cf9e4 + t_40710 * sin_theta)
-                - t_0dca1 * sin_phi_b,
-            t_40710 * cos_theta - sin_theta * t_cf9e4,
+            cos_phi_b * theta_dd - theta_d * w_barrel * sin_phi_b,
+            -(sin_phi_b * theta_dd) - theta_d * w_barrel * cos_phi_b,
+            t_904a8,
         ],
-        r_cg: [t_3ef71 * inv_Mos * p.barrel_unbalance, t_6af55, t_89f48],
-        v_cg: [inv_Mos * p.barrel_unbalance * t_d817b, t_72307, t_24a3c],
-        a_cg: [inv_Mos * t_96263 * p.barrel_unbalance, t_f877a, t_f2d74],
+        r_cg: [
+            (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd) * inv_Mos * p.barrel_unbalance,
+            inv_Mos * p.barrel_unbalance * (cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))
+                - p.rOSz * sin_theta,
+            p.Ry
+                + p.Lis
+                + p.rOSz * cos_theta
+                + inv_Mos * (sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30)) * p.barrel_unbalance,
+        ],
+        v_cg: [
+            inv_Mos * p.barrel_unbalance * -(w_barrel * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)),
+            t_0111a,
+            t_964f3,
+        ],
+        a_cg: [t_1ad6c * inv_Mos * p.barrel_unbalance, t_5fcb9, t_039ce],
         r_cg_body: [
-            sin_phi_b * (t_6af55 * cos_theta + t_89f48 * sin_theta)
-                + t_3ef71 * inv_Mos * cos_phi_b * p.barrel_unbalance,
-            cos_phi_b * (t_6af55 * cos_theta + t_89f48 * sin_theta)
-                - t_3ef71 * inv_Mos * sin_phi_b * p.barrel_unbalance,
-            cos_theta * t_89f48 - t_6af55 * sin_theta,
+            inv_Mos * p.barrel_unbalance * t_c3f30 + sin_phi_b * sin_theta * (p.Ry + p.Lis),
+            sin_theta * cos_phi_b * (p.Ry + p.Lis) + inv_Mos * p.barrel_unbalance * t_e2edd,
+            cos_theta * (p.Ry + p.Lis) + p.rOSz,
         ],
         v_cg_body: [
-            sin_phi_b * (t_24a3c * sin_theta + t_72307 * cos_theta)
-                + inv_Mos * cos_phi_b * p.barrel_unbalance * t_d817b,
-            cos_phi_b * (t_24a3c * sin_theta + t_72307 * cos_theta)
-                - inv_Mos * sin_phi_b * p.barrel_unbalance * t_d817b,
-            t_24a3c * cos_theta - t_72307 * sin_theta,
+            -(w_barrel * inv_Mos * p.barrel_unbalance * t_e2edd)
+                - theta_d * p.rOSz * sin_phi_b,
+            w_barrel * inv_Mos * p.barrel_unbalance * t_c3f30 - theta_d * p.rOSz * cos_phi_b,
+            cos_theta * t_964f3 - t_0111a * sin_theta,
         ],
         a_cg_body: [
-            sin_phi_b * (sin_theta * t_f2d74 + cos_theta * t_f877a)
-                + inv_Mos * t_96263 * cos_phi_b * p.barrel_unbalance,
-            cos_phi_b * (sin_theta * t_f2d74 + cos_theta * t_f877a)
-                - inv_Mos * sin_phi_b * t_96263 * p.barrel_unbalance,
-            cos_theta * t_f2d74 - sin_theta * t_f877a,
+            sin_phi_b * (t_5fcb9 * cos_theta + t_039ce * sin_theta)
+                + t_1ad6c * inv_Mos * cos_phi_b * p.barrel_unbalance,
+            cos_phi_b * (t_5fcb9 * cos_theta + t_039ce * sin_theta)
+                - t_1ad6c * inv_Mos * sin_phi_b * p.barrel_unbalance,
+            t_039ce * cos_theta - t_5fcb9 * sin_theta,
         ],
     }
 }
@@ -1182,49 +1025,49 @@ pub fn body_piston(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let t_50f1b = mem.t_10aec + mot.t_5dbd8 + pre.t_e9976;
-    let t_5ad08 = mem.t_06729
+    let t_768e2 = pre.t_9a51a + mem.t_b90a4;
+    let t_07e95 = mem.t_4ed78
+        + mem.t_6924d
+        + pre.t_a7a95
+        + mem.t_5d6f5
+        + mem.t_9abe8
+        + pre.t_eb8ef
+        - theta_d * pre.cos_theta * own.rWP;
+    let t_e48b1 = mem.t_87762
         + mem.t_3e707
         + mem.t_619ca
         + pre.t_aba6c
-        + mem.t_c75c7
+        + mem.t_ed8ae
         + pre.t_f670a
         - theta_d * pre.sin_theta * own.rWP;
-    let t_6537c = mot.t_148d8
-        + pre.t_1f474
+    let t_bd667 = mot.t_5dbd8 + mem.t_884ec + pre.t_c7f8e;
+    let t_f4015 = mot.t_148d8
         + mem.t_34bac
-        + mem.t_3c038
-        + mem.t_4a45b
-        + pre.t_5f9e5
+        + mot.t_44b53
+        + mem.t_e7add
         + mot.t_6e161
-        + mem.t_8e8af
-        + mot.t_8e9ca
         + pre.t_96d0b
-        + mot.t_a2066
+        + mot.t_bdc33
         + mot.t_bef76
-        + mot.t_cf5cc
+        + mot.t_a2066
+        + mem.t_c67a8
+        + pre.t_d0045
+        + pre.t_1f474
+        + mem.t_8824e
         - pre.cos_theta * own.rWP * theta_dd;
-    let t_768e2 = pre.t_9a51a + mem.t_b90a4;
-    let t_cbb62 = pre.t_269b7
-        + mem.t_38a06
-        + mem.t_6924d
-        + mem.t_9abe8
-        + pre.t_a7a95
-        + mem.t_c170c
-        - theta_d * pre.cos_theta * own.rWP;
-    let t_ddc4b = mot.t_103d5
-        + mem.t_1daaf
-        + pre.t_2af67
+    let t_955d8 = mem.t_0a92e
+        + mem.t_a48e0
+        + mot.t_103d5
         + mot.t_43655
-        + mem.t_4ca9e
-        + mot.t_5edac
-        + mem.t_62f2f
-        + mot.t_65bd2
-        + pre.t_6c72d
-        + pre.t_89106
-        + mot.t_a1565
         + mot.t_cea7c
-        + mem.t_fb0df
+        + mem.t_87054
+        + pre.t_2af67
+        + mot.t_65bd2
+        + mem.t_1daaf
+        + mot.t_1f131
+        + pre.t_6c72d
+        + mot.t_91c5d
+        + pre.t_fd141
         - pre.sin_theta * own.rWP * theta_dd;
     crate::BodyMotion {
         rotation: [
@@ -1232,33 +1075,33 @@ pub fn body_piston(
             [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b],
             [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
-        omega: [mem.t_fbc76, mem.t_1225b, mem.t_292ed],
-        omega_body: [mem.t_39ba4, mem.t_163b8, mem.t_7921a],
-        alpha: [mem.t_5f68a, mem.t_cfb99, mem.t_bb3e1],
-        alpha_body: [mem.t_21597, mem.t_3f519, mem.t_0ea6b],
-        r_cg: [mem.rE_1, mem.t_df2fa, mem.t_fe5ae],
-        v_cg: [t_768e2, t_cbb62, t_5ad08],
-        a_cg: [t_50f1b, t_6537c, t_ddc4b],
+        omega: [theta_d, pre.t_ba021, pre.t_c95fa],
+        omega_body: [mem.t_26f29, mem.t_163b8, pre.w_barrel],
+        alpha: [theta_dd, pre.t_46e29, pre.t_54eeb],
+        alpha_body: [mem.t_fb41b, mem.t_df119, pre.t_904a8],
+        r_cg: [mem.rE_1, mem.t_3ed7e, mem.t_f8837],
+        v_cg: [t_768e2, t_07e95, t_e48b1],
+        a_cg: [t_bd667, t_f4015, t_955d8],
         r_cg_body: [
-            mot.t_cfc17 * (pre.sin_theta * mem.t_fe5ae + pre.cos_theta * mem.t_df2fa)
+            mot.t_cfc17 * (mem.t_3ed7e * pre.cos_theta + pre.sin_theta * mem.t_f8837)
                 + mot.t_b0c6a * mem.rE_1,
-            mot.t_b0c6a * (pre.cos_theta * mem.t_df2fa + pre.sin_theta * mem.t_fe5ae)
+            mot.t_b0c6a * (pre.sin_theta * mem.t_f8837 + mem.t_3ed7e * pre.cos_theta)
                 - mem.rE_1 * mot.t_cfc17,
-            pre.cos_theta * mem.t_fe5ae - pre.sin_theta * mem.t_df2fa,
+            pre.cos_theta * mem.t_f8837 - mem.t_3ed7e * pre.sin_theta,
         ],
         v_cg_body: [
-            mot.t_cfc17 * (pre.cos_theta * t_cbb62 + t_5ad08 * pre.sin_theta)
+            mot.t_cfc17 * (t_07e95 * pre.cos_theta + pre.sin_theta * t_e48b1)
                 + t_768e2 * mot.t_b0c6a,
-            mot.t_b0c6a * (pre.cos_theta * t_cbb62 + t_5ad08 * pre.sin_theta)
+            mot.t_b0c6a * (t_07e95 * pre.cos_theta + pre.sin_theta * t_e48b1)
                 - t_768e2 * mot.t_cfc17,
-            t_5ad08 * pre.cos_theta - pre.sin_theta * t_cbb62,
+            pre.cos_theta * t_e48b1 - t_07e95 * pre.sin_theta,
         ],
         a_cg_body: [
-            t_50f1b * mot.t_b0c6a
-                + mot.t_cfc17 * (t_6537c * pre.cos_theta + pre.sin_theta * t_ddc4b),
-            mot.t_b0c6a * (t_6537c * pre.cos_theta + pre.sin_theta * t_ddc4b)
-                - t_50f1b * mot.t_cfc17,
-            pre.cos_theta * t_ddc4b - t_6537c * pre.sin_theta,
+            mot.t_cfc17 * (pre.sin_theta * t_955d8 + pre.cos_theta * t_f4015)
+                + mot.t_b0c6a * t_bd667,
+            mot.t_b0c6a * (pre.cos_theta * t_f4015 + pre.sin_theta * t_955d8)
+                - t_bd667 * mot.t_cfc17,
+            pre.cos_theta * t_955d8 - pre.sin_theta * t_f4015,
         ],
     }
 }
@@ -1277,465 +1120,465 @@ pub fn body_conrod(
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
     let own = p.member_i(i);
-    let inv_t_92daf_sq = 1.0 / mem.t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / mem.t_92daf;
-    let t_45bdf = 1.0 / mem.t_92daf.powi(3);
-    let t_4b05f = mem.t_10d79
-        + pre.t_269b7
-        + mem.t_38a06
-        + pre.t_3c8eb
+    let t_297d7 = mot.t_233cc * mem.t_3678c * mot.w_E_1 - mem.t_177df * mot.t_233cc * mot.t_adcc8;
+    let inv_t_06d1c = 1.0 / mem.t_06d1c;
+    let t_6fb24 = mem.t_87762 + mem.t_3e707 + mem.t_619ca + pre.t_aba6c + mem.t_ed8ae + pre.t_f670a;
+    let t_89980 = mem.t_4ed78
         + mem.t_6924d
-        + mem.t_9abe8
         + pre.t_a7a95
-        + mem.t_c170c;
-    let t_cf1d0 = mem.t_06729 + mem.t_3e707 + mem.t_619ca + pre.t_aba6c + mem.t_c75c7 + pre.t_f670a;
-    let t_f07e9 = mot.t_103d5
-        + mem.t_1daaf
-        + pre.t_2af67
+        + mem.t_5d6f5
+        + mem.t_9abe8
+        + mem.t_10d79
+        + pre.t_eb8ef
+        + pre.t_3c8eb;
+    let inv_t_06d1c_sq = 1.0 / mem.t_06d1c.powi(2);
+    let t_1f82a = mem.t_0a92e
+        + mem.t_a48e0
+        + mot.t_103d5
         + mot.t_43655
-        + mem.t_4ca9e
-        + mot.t_5edac
-        + mem.t_62f2f
-        + pre.t_6c72d
-        + pre.t_89106
-        + mot.t_a1565
         + mot.t_cea7c
-        + mem.t_fb0df;
-    let t_23572 = mot.t_3bcce / mem.t_92daf.powi(2);
-    let t_793e0 = mot.t_148d8
-        + pre.t_1f474
+        + mem.t_87054
+        + pre.t_2af67
+        + mem.t_1daaf
+        + mot.t_1f131
+        + pre.t_6c72d
+        + mot.t_91c5d
+        + pre.t_fd141;
+    let t_1bfb8 = 1.0 / mem.t_06d1c.powi(3);
+    let t_5e586 = pre.e_flange_1 + mem.t_50621 + mot.t_b02ab;
+    let t_e4527 = pre.e_flange_2 + mot.t_7a5a7 + mem.t_0bd70;
+    let t_4e53d = mot.t_233cc / mem.t_06d1c;
+    let t_6fb24_sq = t_6fb24.powi(2);
+    let t_04e5d = pre.t_e740c
+        + mot.t_148d8
         + mem.t_34bac
-        + mem.t_3c038
-        + mem.t_4a45b
-        + pre.t_5f9e5
-        + pre.t_64963
-        + mem.t_8e8af
-        + mot.t_8e9ca
-        + pre.t_96d0b
-        + mot.t_a2066
-        + mot.t_bef76
         + mem.t_c9f9e
-        + mot.t_cf5cc
-        + mem.t_f252b;
-    let t_9f9fd = mot.t_3bcce / mem.t_92daf;
-    let t_cf1d0_sq = t_cf1d0.powi(2);
-    let t_497b2 = mem.t_3678c * mot.t_3bcce * mot.w_E_1 - mem.t_177df * mot.t_3bcce * mot.t_90b05;
-    let t_6e171 = 2.0 * t_4b05f * mot.t_90b05
-        + 2.0 * mem.t_796d0 * mot.w_E_1
-        + 2.0 * mot.rE_3 * t_cf1d0;
-    let t_9a642 = pre.e_flange_1 + mem.t_50621 + mot.t_fadb0;
-    let t_e5477 = mem.t_0bd70 + pre.e_flange_2 + mot.t_9864b;
-    let t_01443 = 2.0 * mot.rE_3 * t_f07e9
-        + 2.0 * mem.t_796d0_sq
-        + 2.0 * t_4b05f.powi(2)
-        + 2.0 * t_793e0 * mot.t_90b05
-        + 2.0 * t_cf1d0_sq
-        + 2.0 * mem.t_e72ad * mot.w_E_1;
-    let t_6e171_sq = t_6e171.powi(2);
-    let t_18298 = mot.t_3bcce * mem.t_796d0 - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1;
-    let t_3e9ba = mem.t_177df * phi_d * p.R
-        + own.rCR * (mot.t_3bcce * mem.t_796d0 - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1)
-        + pre.t_ff93c;
-    let t_499a6 = mot.t_3bcce * t_4b05f - 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd;
-    let t_61f90 = mot.t_3bcce * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * mot.rE_3;
-    let t_63522 = t_497b2.powi(2) + mem.rE_3_sq * inv_t_92daf;
-    let t_651ee = mem.t_177df
-            * (mot.t_3bcce * phi_d * mot.w_E_1
-                + 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd
-                - mot.t_3bcce * t_4b05f)
+        + mot.t_44b53
+        + mem.t_e7add
+        + pre.t_96d0b
+        + mem.t_f252b
+        + mot.t_bdc33
+        + mot.t_bef76
+        + mot.t_a2066
+        + mem.t_c67a8
+        + pre.t_d0045
+        + pre.t_1f474
+        + mem.t_8824e;
+    let t_7ecf2 = mot.t_233cc / mem.t_06d1c.powi(2);
+    let t_4f304 = mem.rE_3_sq * inv_t_06d1c + t_297d7.powi(2);
+    let t_6fb71 = 2.0 * t_6fb24 * mot.rE_3
+        + 2.0 * t_89980 * mot.t_adcc8
+        + 2.0 * mot.w_E_1 * mem.t_ff0db;
+    let inv_sqrt_t_4f304 = 1.0 / t_4f304.sqrt();
+    let t_96453 = 2.0 * t_6fb24_sq
+        + 2.0 * mem.t_ff0db_sq
+        + 2.0 * t_1f82a * mot.rE_3
+        + 2.0 * t_89980.powi(2)
+        + 2.0 * t_04e5d * mot.t_adcc8
+        + 2.0 * mem.t_f0267 * mot.w_E_1;
+    let t_6fb71_sq = t_6fb71.powi(2);
+    let t_c68e9 = mem.t_177df
+            * (mot.t_233cc * phi_d * mot.w_E_1
+                + 0.5 * t_4e53d * t_6fb71 * mot.t_adcc8
+                - mot.t_233cc * t_89980)
         + mem.t_3678c
-            * (mot.t_3bcce * phi_d * mot.t_90b05
-                + mot.t_3bcce * mem.t_796d0
-                - 0.5 * t_6e171 * t_9f9fd * mot.w_E_1);
-    let t_80af9 = own.rCR * (mot.t_3bcce * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * mot.rE_3);
-    let t_b9892 = own.rCR * (mot.t_3bcce * t_4b05f - 0.5 * t_6e171 * mot.t_90b05 * t_9f9fd)
+            * (mot.t_233cc * mem.t_ff0db
+                + mot.t_233cc * phi_d * mot.t_adcc8
+                - 0.5 * t_4e53d * t_6fb71 * mot.w_E_1);
+    let t_d36a4 = mot.t_233cc * t_89980 - 0.5 * t_4e53d * t_6fb71 * mot.t_adcc8;
+    let t_bcd40 = mot.t_233cc * t_6fb24 - 0.5 * t_4e53d * t_6fb71 * mot.rE_3;
+    let t_8c1f3 = mot.t_233cc * mem.t_ff0db - 0.5 * t_4e53d * t_6fb71 * mot.w_E_1;
+    let n_rod_1 = -(mot.t_233cc * mem.t_3678c * mot.rE_3 * inv_sqrt_t_4f304);
+    let n_rod_2 = mem.t_177df * mot.t_233cc * mot.rE_3 * inv_sqrt_t_4f304;
+    let n_rod_3 = t_297d7 * inv_sqrt_t_4f304;
+    let t_7a24e = pre.t_02de3
+        + mem.t_177df * phi_d * p.R
+        + own.rCR * (mot.t_233cc * mem.t_ff0db - 0.5 * t_4e53d * t_6fb71 * mot.w_E_1);
+    let t_11c2c = own.rCR * (mot.t_233cc * t_89980 - 0.5 * t_4e53d * t_6fb71 * mot.t_adcc8)
         + mem.t_3678c * phi_d * p.R
         + pre.t_f97c4;
-    let t_0492d = mot.t_0ebc1
-        + own.rCR * (mot.t_3bcce * t_f07e9 - 0.5 * t_01443 * t_9f9fd * mot.rE_3)
-        + mot.t_724af;
-    let t_09441 = mot.t_2ce32
-        + own.rCR * (mot.t_3bcce * mem.t_e72ad - 0.5 * t_01443 * t_9f9fd * mot.w_E_1)
-        + mot.t_3f3f1
+    let t_fff58 = own.rCR * (mot.t_233cc * t_6fb24 - 0.5 * t_4e53d * t_6fb71 * mot.rE_3);
+    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
+    let t_b5a1d = inv_sqrt_t_4f304 / t_4f304.powi(2);
+    let t_4eb91 = mem.t_177df
+            * (phi_d * (2.0 * mot.t_233cc * mem.t_ff0db - t_4e53d * t_6fb71 * mot.w_E_1)
+                + mot.t_adcc8
+                    * (mot.t_233cc * pre.phi_d_sq
+                        + 0.5 * t_4e53d * t_96453
+                        - 0.75 * t_6fb71_sq * t_7ecf2)
+                + mot.t_233cc * phi_dd * mot.w_E_1
+                + t_4e53d * t_6fb71 * t_89980
+                - t_04e5d * mot.t_233cc)
+        + mem.t_3678c
+            * (phi_d * (2.0 * mot.t_233cc * t_89980 - t_4e53d * t_6fb71 * mot.t_adcc8)
+                + mot.t_233cc * phi_dd * mot.t_adcc8
+                + mot.w_E_1
+                    * (0.75 * t_6fb71_sq * t_7ecf2
+                        - 0.5 * t_4e53d * t_96453
+                        - mot.t_233cc * pre.phi_d_sq)
+                + mot.t_233cc * mem.t_f0267
+                - t_4e53d * t_6fb71 * mem.t_ff0db);
+    let t_e3b0f = mem.rE_3_sq * mem.t_177df * inv_t_06d1c * inv_sqrt_t_4f304
+        - mot.t_233cc * t_297d7 * mot.t_adcc8 * inv_sqrt_t_4f304;
+    let t_e473b = mem.rE_3_sq * mem.t_3678c * inv_t_06d1c * inv_sqrt_t_4f304
+        + mot.t_233cc * t_297d7 * inv_sqrt_t_4f304 * mot.w_E_1;
+    let t_9bb75 = -(mot.rE_3
+        * (mem.t_3678c * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304
+            + mem.t_177df * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1));
+    let t_c221b = own.rCR * (mot.t_233cc * mem.t_f0267 - 0.5 * t_4e53d * t_96453 * mot.w_E_1)
         + mem.t_177df * p.R * phi_dd
         + pre.t_8e7bc
+        + mot.t_6cd5e
+        + mot.t_59893
         + mot.t_f50dc;
-    let t_42cc1 = mem.t_177df
-            * (mot.t_90b05
-                    * (pre.phi_d_sq * mot.t_3bcce
-                        + 0.5 * t_01443 * t_9f9fd
-                        - 0.75 * t_23572 * t_6e171_sq)
-                + phi_d * (2.0 * mot.t_3bcce * mem.t_796d0 - t_6e171 * t_9f9fd * mot.w_E_1)
-                + t_4b05f * t_6e171 * t_9f9fd
-                + mot.t_3bcce * phi_dd * mot.w_E_1
-                - mot.t_3bcce * t_793e0)
-        + mem.t_3678c
-            * (phi_d * (2.0 * mot.t_3bcce * t_4b05f - t_6e171 * mot.t_90b05 * t_9f9fd)
-                + mot.t_3bcce * mem.t_e72ad
-                + mot.w_E_1
-                    * (0.75 * t_23572 * t_6e171_sq
-                        - pre.phi_d_sq * mot.t_3bcce
-                        - 0.5 * t_01443 * t_9f9fd)
-                + mot.t_3bcce * phi_dd * mot.t_90b05
-                - t_6e171 * mem.t_796d0 * t_9f9fd);
-    let t_5515e = own.rCR * (mot.t_3bcce * t_793e0 - 0.5 * t_01443 * mot.t_90b05 * t_9f9fd)
-        + pre.t_35f1c
-        + mot.t_3730e
+    let t_90fec = pre.t_07a5e
+        + mot.t_dfbf4
         + mem.t_3678c * p.R * phi_dd
-        + mot.t_92dff
+        + own.rCR * (t_04e5d * mot.t_233cc - 0.5 * t_4e53d * t_96453 * mot.t_adcc8)
+        + mot.t_ad70f
         + mot.t_9cb66;
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
-    let n_rod_3 = t_497b2 * inv_sqrt_t_63522;
-    let n_rod_2 = mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3;
-    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
-        + 2.0 * inv_t_92daf * mot.rE_3 * t_cf1d0
-        - mem.rE_3_sq * inv_t_92daf_sq * t_6e171;
-    let n_rod_1 = -(mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(mot.rE_3
-        * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-            + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05));
-    let t_d4ea7_sq = t_d4ea7.powi(2);
-    let t_b144c = mem.rE_3_sq * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522
-        - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05;
-    let t_e9057 = mem.rE_3_sq * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522
-        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.w_E_1;
-    let t_fa38f = mem.rE_3_sq * (2.0 * t_45bdf * t_6e171_sq - t_01443 * inv_t_92daf_sq)
-        + 2.0 * inv_t_92daf * t_cf1d0_sq
-        + mot.rE_3 * (2.0 * inv_t_92daf * t_f07e9 - 4.0 * inv_t_92daf_sq * t_6e171 * t_cf1d0)
-        + 2.0 * t_42cc1 * t_497b2
-        + 2.0 * t_651ee.powi(2);
-    let t_0587a = mem.t_177df
-            * (mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
+    let t_ee542 = mot.t_af806
+        + own.rCR * (t_1f82a * mot.t_233cc - 0.5 * t_4e53d * t_96453 * mot.rE_3)
+        + mot.t_2eae5;
+    let t_c3ee6 = 2.0 * t_297d7 * t_c68e9
+        + 2.0 * t_6fb24 * inv_t_06d1c * mot.rE_3
+        - inv_t_06d1c_sq * mem.rE_3_sq * t_6fb71;
+    let t_c3ee6_sq = t_c3ee6.powi(2);
+    let t_ed2b8 = 2.0 * t_c68e9.powi(2)
+        + mot.rE_3 * (2.0 * t_1f82a * inv_t_06d1c - 4.0 * inv_t_06d1c_sq * t_6fb24 * t_6fb71)
+        + mem.rE_3_sq * (2.0 * t_6fb71_sq * t_1bfb8 - inv_t_06d1c_sq * t_96453)
+        + 2.0 * t_297d7 * t_4eb91
+        + 2.0 * t_6fb24_sq * inv_t_06d1c;
+    let t_4f16a = t_d36a4 * t_e473b + t_9bb75 * t_bcd40 + t_8c1f3 * t_e3b0f;
+    let t_3b097 = t_c68e9 * inv_sqrt_t_4f304 - 0.5 * t_297d7 * t_4528c * t_c3ee6;
+    let t_526de = mem.t_3678c
+            * (mot.rE_3
+                    * (0.5 * mot.t_233cc * t_4528c * t_c3ee6
+                        + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                - mot.t_233cc * t_6fb24 * inv_sqrt_t_4f304)
+        - mem.t_177df * mot.t_233cc * phi_d * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_79d25 = mem.t_177df
+            * (mot.t_233cc * t_6fb24 * inv_sqrt_t_4f304
                 - mot.rE_3
-                    * (0.5 * mot.t_3bcce * t_d4ea7 * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
-        - mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3;
-    let t_2beed = mot.rE_3
-            * (mem.t_3678c
-                    * (mot.t_90b05 * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                        + inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.w_E_1
-                        - inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
-                + mem.t_177df
-                    * (mot.w_E_1 * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
-                        - inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05
-                        - inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0))
-        - t_cf1d0
-            * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-                + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05);
-    let t_41ad2 = mem.rE_3_sq
-            * (mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522
-                - mem.t_3678c * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
-        + t_497b2
-            * (mot.t_3bcce * inv_sqrt_t_63522 * mem.t_796d0
+                    * (0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304
+                        + 0.5 * mot.t_233cc * t_4528c * t_c3ee6))
+        - mot.t_233cc * mem.t_3678c * phi_d * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_fcc54 = t_297d7
+            * (mot.t_233cc * inv_sqrt_t_4f304 * mem.t_ff0db
                 - mot.w_E_1
-                    * (0.5 * mot.t_3bcce * t_d4ea7 * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
-        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
-        + mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.w_E_1;
-    let t_41f7a = mem.t_3678c
-            * (mot.rE_3
-                    * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                        + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
-                - mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
-        - mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3;
-    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_6373e = t_497b2
-            * (mot.t_90b05
-                    * (0.5 * mot.t_3bcce * t_d4ea7 * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - mot.t_3bcce * t_4b05f * inv_sqrt_t_63522)
-        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0
+                    * (0.5 * mot.t_233cc * t_4528c * t_c3ee6
+                        + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304))
+        + mot.t_233cc * t_c68e9 * inv_sqrt_t_4f304 * mot.w_E_1
+        + mem.rE_3_sq
+            * (mem.t_177df * phi_d * inv_t_06d1c * inv_sqrt_t_4f304
+                - mem.t_3678c * (inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + 0.5 * t_4528c * inv_t_06d1c * t_c3ee6))
+        + 2.0 * mem.t_3678c * t_6fb24 * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_b16c6 = mot.rE_3
+            * (mem.t_177df
+                    * (mot.w_E_1 * (0.5 * t_4528c * inv_t_06d1c * t_c3ee6 + inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        - inv_t_06d1c * inv_sqrt_t_4f304 * mem.t_ff0db
+                        - phi_d * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304)
+                + mem.t_3678c
+                    * (mot.t_adcc8 * (0.5 * t_4528c * inv_t_06d1c * t_c3ee6 + inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        + phi_d * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1
+                        - inv_t_06d1c * t_89980 * inv_sqrt_t_4f304))
+        - t_6fb24
+            * (mem.t_3678c * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304
+                + mem.t_177df * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1);
+    let t_cc46b = t_297d7
+            * (mot.t_adcc8
+                    * (0.5 * mot.t_233cc * t_4528c * t_c3ee6
+                        + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                - mot.t_233cc * t_89980 * inv_sqrt_t_4f304)
+        + 2.0 * mem.t_177df * t_6fb24 * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304
         - mem.rE_3_sq
-            * (mem.t_177df * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
-                + inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522)
-        - mot.t_3bcce * t_651ee * inv_sqrt_t_63522 * mot.t_90b05;
-    let t_22ddc = t_497b2
-            * (mot.w_E_1
-                    * (0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        + 0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq
-                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
-                        - 0.5 * mot.t_3bcce * t_d7532 * t_fa38f)
-                + mot.t_3bcce * inv_sqrt_t_63522 * mem.t_e72ad
-                - mem.t_796d0 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
-        + mem.t_3678c
-            * (mem.rE_3_sq
-                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
-                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                        - t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
-                        - 0.5 * inv_t_92daf * t_d7532 * t_fa38f
-                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522)
+            * (mem.t_177df * (0.5 * t_4528c * inv_t_06d1c * t_c3ee6 + inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                + mem.t_3678c * phi_d * inv_t_06d1c * inv_sqrt_t_4f304)
+        - mot.t_233cc * mot.t_adcc8 * t_c68e9 * inv_sqrt_t_4f304;
+    let t_de012 = mem.t_3678c
+            * (t_6fb24 * (mot.t_233cc * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
                 + mot.rE_3
-                    * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9
-                        - t_cf1d0
-                            * (4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171
-                                + 2.0 * inv_t_92daf * t_d4ea7 * t_d7532))
-                + 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq)
-        + mem.t_177df
-            * (mem.rE_3_sq
-                    * (inv_t_92daf * phi_dd * inv_sqrt_t_63522
-                        - phi_d * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
-                + 4.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0)
-        + t_651ee
-            * (2.0 * mot.t_3bcce * inv_sqrt_t_63522 * mem.t_796d0
-                - mot.w_E_1 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + mot.t_3bcce * t_d4ea7 * t_d7532))
-        + mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.w_E_1;
-    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_3a9a9 = mot.rE_3
-            * (mem.t_177df
-                    * (mem.t_796d0 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
-                        + mot.w_E_1
-                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
-                                + t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
-                                + 0.5 * inv_t_92daf * t_d7532 * t_fa38f
-                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
-                        + phi_d
-                            * (mot.t_90b05 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
-                                - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
-                        - inv_t_92daf * inv_sqrt_t_63522 * mem.t_e72ad
-                        - inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mot.t_90b05)
-                + mem.t_3678c
-                    * (mot.t_90b05
-                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
-                                + 0.5 * inv_t_92daf * t_d7532 * t_fa38f
-                                + t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
-                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
-                        + inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mot.w_E_1
-                        + phi_d
-                            * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0
-                                - mot.w_E_1 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532))
-                        + t_4b05f * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_793e0))
-        + t_cf1d0
-            * (mem.t_177df
-                    * (mot.w_E_1 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                        - 2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.t_90b05
-                        - 2.0 * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0)
-                + mem.t_3678c
-                    * (2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.w_E_1
-                        + mot.t_90b05 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                        - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522))
-        - t_f07e9
-            * (mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-                + inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mot.t_90b05);
-    let t_5e543 = mem.t_177df
-            * (mem.rE_3_sq
-                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
-                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                        - t_01443 * inv_t_92daf_sq * inv_sqrt_t_63522
-                        - 0.5 * inv_t_92daf * t_d7532 * t_fa38f
-                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522)
-                + 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-                + mot.rE_3
-                    * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9
-                        - t_cf1d0
-                            * (2.0 * inv_t_92daf * t_d4ea7 * t_d7532
-                                + 4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)))
-        + t_497b2
-            * (mot.t_90b05
-                    * (0.5 * mot.t_3bcce * t_d7532 * t_fa38f
-                        + 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
-                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        - 0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq)
-                + t_4b05f * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - mot.t_3bcce * inv_sqrt_t_63522 * t_793e0)
-        + mem.t_3678c
-            * (mem.rE_3_sq
-                    * (phi_d * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                        - inv_t_92daf * phi_dd * inv_sqrt_t_63522)
-                - 4.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mot.rE_3 * t_cf1d0)
-        + t_651ee
-            * (mot.t_90b05 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + mot.t_3bcce * t_d4ea7 * t_d7532)
-                - 2.0 * mot.t_3bcce * t_4b05f * inv_sqrt_t_63522)
-        - mot.t_3bcce * t_42cc1 * inv_sqrt_t_63522 * mot.t_90b05;
-    let t_89bc8 = mem.t_177df
-            * (mot.rE_3
-                    * (0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq
-                        + 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
-                        - 0.5 * mot.t_3bcce * t_d7532 * t_fa38f
-                        - pre.phi_d_sq * mot.t_3bcce * inv_sqrt_t_63522)
-                + mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9
-                - t_cf1d0 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
-        + mem.t_3678c
-            * (phi_d
-                    * (mot.rE_3 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                        - 2.0 * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
-                - mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3);
-    let t_8b482 = mem.t_3678c
-            * (mot.rE_3
-                    * (pre.phi_d_sq * mot.t_3bcce * inv_sqrt_t_63522
-                        + 0.5 * mot.t_3bcce * t_d7532 * t_fa38f
-                        + 0.5 * t_01443 * inv_sqrt_t_63522 * t_9f9fd
-                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        - 0.75 * mot.t_3bcce * t_72554 * t_d4ea7_sq)
-                + t_cf1d0 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - mot.t_3bcce * inv_sqrt_t_63522 * t_f07e9)
+                    * (mot.t_233cc * pre.phi_d_sq * inv_sqrt_t_4f304
+                        + 0.5 * t_4e53d * t_96453 * inv_sqrt_t_4f304
+                        + 0.5 * mot.t_233cc * t_4528c * t_ed2b8
+                        - 0.75 * mot.t_233cc * t_b5a1d * t_c3ee6_sq
+                        - 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304)
+                - t_1f82a * mot.t_233cc * inv_sqrt_t_4f304)
         + mem.t_177df
             * (phi_d
-                    * (mot.rE_3 * (mot.t_3bcce * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                        - 2.0 * mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
-                - mot.t_3bcce * phi_dd * inv_sqrt_t_63522 * mot.rE_3);
-    let t_797b0 = (mot.w_E_1 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_01443 * t_9f9fd)
-                + mot.t_3bcce * mem.t_e72ad
-                - t_6e171 * mem.t_796d0 * t_9f9fd)
-            * t_b144c
-        + t_18298 * t_6373e
-        + t_41ad2 * t_499a6
-        + t_0270f
-            * (mot.t_3bcce * t_f07e9
-                + mot.rE_3 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_01443 * t_9f9fd)
-                - t_6e171 * t_9f9fd * t_cf1d0)
-        + (mot.t_90b05 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_01443 * t_9f9fd)
-                + mot.t_3bcce * t_793e0
-                - t_4b05f * t_6e171 * t_9f9fd)
-            * t_e9057
-        + t_2beed * t_61f90;
-    let t_e4ede = mot.t_3bcce * t_41f7a * mot.w_E_1
-        + t_0587a * mot.t_3bcce * mot.t_90b05
-        + mot.t_3bcce * t_4df74 * mot.rE_3;
-    let t_fd013 = mot.rE_3
-            * (mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522
-                - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522)
-        + t_2beed * t_497b2 * inv_sqrt_t_63522;
-    let t_7477b = mot.rE_3
+                    * (mot.rE_3 * (mot.t_233cc * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                        - 2.0 * mot.t_233cc * t_6fb24 * inv_sqrt_t_4f304)
+                - mot.t_233cc * phi_dd * mot.rE_3 * inv_sqrt_t_4f304);
+    let t_470c0 = mem.t_177df
+            * (mot.rE_3
+                    * (0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304
+                        + 0.75 * mot.t_233cc * t_b5a1d * t_c3ee6_sq
+                        + 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.5 * t_4e53d * t_96453 * inv_sqrt_t_4f304
+                        - 0.5 * mot.t_233cc * t_4528c * t_ed2b8
+                        - mot.t_233cc * pre.phi_d_sq * inv_sqrt_t_4f304)
+                + t_1f82a * mot.t_233cc * inv_sqrt_t_4f304
+                - t_6fb24 * (mot.t_233cc * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304))
+        + mem.t_3678c
+            * (phi_d
+                    * (mot.rE_3 * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + mot.t_233cc * t_4528c * t_c3ee6)
+                        - 2.0 * mot.t_233cc * t_6fb24 * inv_sqrt_t_4f304)
+                - mot.t_233cc * phi_dd * mot.rE_3 * inv_sqrt_t_4f304);
+    let t_aff7d = t_297d7
+            * (mot.t_233cc * inv_sqrt_t_4f304 * mem.t_f0267
+                + mot.w_E_1
+                    * (0.75 * mot.t_233cc * t_b5a1d * t_c3ee6_sq
+                        + 0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304
+                        + 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.5 * t_4e53d * t_96453 * inv_sqrt_t_4f304
+                        - 0.5 * mot.t_233cc * t_4528c * t_ed2b8)
+                - mem.t_ff0db * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + mot.t_233cc * t_4528c * t_c3ee6))
+        + mem.t_177df
+            * (mem.rE_3_sq
+                    * (phi_dd * inv_t_06d1c * inv_sqrt_t_4f304
+                        - phi_d * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6))
+                + 4.0 * phi_d * t_6fb24 * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304)
+        + mem.t_3678c
+            * (mem.rE_3_sq
+                    * (inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6
+                        + 2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304
+                        + 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                        - 0.5 * t_4528c * inv_t_06d1c * t_ed2b8
+                        - pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                        - inv_t_06d1c_sq * t_96453 * inv_sqrt_t_4f304)
+                + 2.0 * t_6fb24_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                + mot.rE_3
+                    * (2.0 * t_1f82a * inv_t_06d1c * inv_sqrt_t_4f304
+                        - t_6fb24
+                            * (2.0 * t_4528c * inv_t_06d1c * t_c3ee6
+                                + 4.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)))
+        + mot.t_233cc * t_4eb91 * inv_sqrt_t_4f304 * mot.w_E_1
+        + t_c68e9
+            * (2.0 * mot.t_233cc * inv_sqrt_t_4f304 * mem.t_ff0db
+                - mot.w_E_1 * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + mot.t_233cc * t_4528c * t_c3ee6));
+    let t_dac29 = t_297d7
+            * (t_89980 * (mot.t_233cc * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                + mot.t_adcc8
+                    * (0.5 * t_4e53d * t_96453 * inv_sqrt_t_4f304
+                        + 0.5 * mot.t_233cc * t_4528c * t_ed2b8
+                        - 0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304
+                        - 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.75 * mot.t_233cc * t_b5a1d * t_c3ee6_sq)
+                - t_04e5d * mot.t_233cc * inv_sqrt_t_4f304)
+        + mot.t_adcc8
+            * (t_c68e9 * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + mot.t_233cc * t_4528c * t_c3ee6)
+                - mot.t_233cc * t_4eb91 * inv_sqrt_t_4f304)
+        + mem.t_177df
+            * (mem.rE_3_sq
+                    * (2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304
+                        + inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6
+                        + 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                        - pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                        - 0.5 * t_4528c * inv_t_06d1c * t_ed2b8
+                        - inv_t_06d1c_sq * t_96453 * inv_sqrt_t_4f304)
+                + mot.rE_3
+                    * (2.0 * t_1f82a * inv_t_06d1c * inv_sqrt_t_4f304
+                        - t_6fb24
+                            * (4.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304
+                                + 2.0 * t_4528c * inv_t_06d1c * t_c3ee6))
+                + 2.0 * t_6fb24_sq * inv_t_06d1c * inv_sqrt_t_4f304)
+        + mem.t_3678c
+            * (mem.rE_3_sq
+                    * (phi_d * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        - phi_dd * inv_t_06d1c * inv_sqrt_t_4f304)
+                - 4.0 * phi_d * t_6fb24 * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304)
+        - 2.0 * mot.t_233cc * t_89980 * t_c68e9 * inv_sqrt_t_4f304;
+    let t_6e6e0 = mot.rE_3
             * (mem.t_3678c
-                    * (t_6373e
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
-                        - mot.t_3bcce * t_41ad2 * phi_d * inv_sqrt_t_63522
-                        - mot.t_3bcce * t_5e543 * inv_sqrt_t_63522)
+                    * (mot.t_adcc8
+                            * (0.5 * t_4528c * inv_t_06d1c * t_ed2b8
+                                + inv_t_06d1c_sq * t_96453 * inv_sqrt_t_4f304
+                                + pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                                - 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                                - 2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304
+                                - inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6)
+                        + phi_d
+                            * (2.0 * inv_t_06d1c * inv_sqrt_t_4f304 * mem.t_ff0db
+                                - mot.w_E_1 * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6))
+                        + t_89980 * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        + phi_dd * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1
+                        - t_04e5d * inv_t_06d1c * inv_sqrt_t_4f304)
                 + mem.t_177df
-                    * (t_22ddc * mot.t_3bcce * inv_sqrt_t_63522
-                        - t_41ad2
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
-                        - mot.t_3bcce * phi_d * t_6373e * inv_sqrt_t_63522))
-        + t_3a9a9 * t_497b2 * inv_sqrt_t_63522
-        + t_cf1d0
-            * (mem.t_177df * mot.t_3bcce * t_41ad2 * inv_sqrt_t_63522
-                - mem.t_3678c * mot.t_3bcce * t_6373e * inv_sqrt_t_63522)
-        + t_2beed * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532);
-    let t_baaa6 = mot.t_3bcce * t_4df74 * t_cf1d0
-        + t_0587a * mot.t_3bcce * t_4b05f
-        + mot.t_3bcce * t_8b482 * mot.w_E_1
-        + mot.t_3bcce * t_89bc8 * mot.t_90b05
-        + mot.t_3bcce * t_41f7a * mem.t_796d0
-        + mot.t_3bcce
+                    * (phi_d
+                            * (mot.t_adcc8 * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                                - 2.0 * inv_t_06d1c * t_89980 * inv_sqrt_t_4f304)
+                        + mot.w_E_1
+                            * (inv_t_06d1c_sq * t_96453 * inv_sqrt_t_4f304
+                                + 0.5 * t_4528c * inv_t_06d1c * t_ed2b8
+                                + pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                                - 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                                - inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6
+                                - 2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304)
+                        + mem.t_ff0db * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6)
+                        - inv_t_06d1c * inv_sqrt_t_4f304 * mem.t_f0267
+                        - phi_dd * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304))
+        + t_6fb24
+            * (mem.t_177df
+                    * (mot.w_E_1 * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6)
+                        - 2.0 * phi_d * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304
+                        - 2.0 * inv_t_06d1c * inv_sqrt_t_4f304 * mem.t_ff0db)
+                + mem.t_3678c
+                    * (mot.t_adcc8 * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        + 2.0 * phi_d * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1
+                        - 2.0 * inv_t_06d1c * t_89980 * inv_sqrt_t_4f304))
+        - t_1f82a
+            * (mem.t_3678c * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304
+                + mem.t_177df * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1);
+    let t_d52c6 = t_8c1f3 * t_cc46b
+        + t_9bb75
+            * (mot.rE_3 * (0.75 * t_6fb71_sq * t_7ecf2 - 0.5 * t_4e53d * t_96453)
+                + t_1f82a * mot.t_233cc
+                - t_4e53d * t_6fb24 * t_6fb71)
+        + t_b16c6 * t_bcd40
+        + (mot.t_233cc * mem.t_f0267
+                + mot.w_E_1 * (0.75 * t_6fb71_sq * t_7ecf2 - 0.5 * t_4e53d * t_96453)
+                - t_4e53d * t_6fb71 * mem.t_ff0db)
+            * t_e3b0f
+        + (mot.t_adcc8 * (0.75 * t_6fb71_sq * t_7ecf2 - 0.5 * t_4e53d * t_96453)
+                + t_04e5d * mot.t_233cc
+                - t_4e53d * t_6fb71 * t_89980)
+            * t_e473b
+        + t_d36a4 * t_fcc54;
+    let t_1cfee = mot.t_233cc * t_3b097 * mot.rE_3
+        + mot.t_233cc * t_526de * mot.w_E_1
+        + mot.t_233cc * t_79d25 * mot.t_adcc8;
+    let t_3b27b = mot.rE_3
+            * (mem.t_177df * mot.t_233cc * inv_sqrt_t_4f304 * t_fcc54
+                - mot.t_233cc * mem.t_3678c * t_cc46b * inv_sqrt_t_4f304)
+        + t_297d7 * t_b16c6 * inv_sqrt_t_4f304;
+    let t_e99f9 = mot.t_233cc * t_de012 * mot.w_E_1
+        + mot.t_233cc
+            * (t_4eb91 * inv_sqrt_t_4f304
+                + t_297d7 * (0.75 * t_b5a1d * t_c3ee6_sq - 0.5 * t_4528c * t_ed2b8)
+                - t_4528c * t_c3ee6 * t_c68e9)
             * mot.rE_3
-            * (t_497b2 * (0.75 * t_72554 * t_d4ea7_sq - 0.5 * t_d7532 * t_fa38f)
-                + t_42cc1 * inv_sqrt_t_63522
-                - t_651ee * t_d4ea7 * t_d7532)
-        - t_6e171
-            * (0.5 * t_0587a * mot.t_90b05 * t_9f9fd
-                + 0.5 * t_41f7a * t_9f9fd * mot.w_E_1
-                + 0.5 * t_4df74 * t_9f9fd * mot.rE_3);
-    let t_5baaa = t_289bf
-            * (mem.t_3678c
+        + mot.t_233cc * t_470c0 * mot.t_adcc8
+        + mot.t_233cc * t_526de * mem.t_ff0db
+        + mot.t_233cc * t_3b097 * t_6fb24
+        + mot.t_233cc * t_79d25 * t_89980
+        - t_6fb71
+            * (0.5 * t_4e53d * t_79d25 * mot.t_adcc8
+                + 0.5 * t_4e53d * t_526de * mot.w_E_1
+                + 0.5 * t_3b097 * t_4e53d * mot.rE_3);
+    let t_7193b = t_6fb24
+            * (mem.t_177df * mot.t_233cc * inv_sqrt_t_4f304 * t_fcc54
+                - mot.t_233cc * mem.t_3678c * t_cc46b * inv_sqrt_t_4f304)
+        + mot.rE_3
+            * (mem.t_177df
+                    * (mot.t_233cc * t_aff7d * inv_sqrt_t_4f304
+                        - t_fcc54
+                            * (0.5 * mot.t_233cc * t_4528c * t_c3ee6
+                                + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                        - mot.t_233cc * phi_d * t_cc46b * inv_sqrt_t_4f304)
+                + mem.t_3678c
+                    * (t_cc46b
+                            * (0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304
+                                + 0.5 * mot.t_233cc * t_4528c * t_c3ee6)
+                        - mot.t_233cc * t_dac29 * inv_sqrt_t_4f304
+                        - mot.t_233cc * phi_d * inv_sqrt_t_4f304 * t_fcc54))
+        + t_b16c6 * t_c68e9 * inv_sqrt_t_4f304
+        + t_297d7 * (t_6e6e0 * inv_sqrt_t_4f304 - 0.5 * t_4528c * t_b16c6 * t_c3ee6);
+    let t_b1020 = t_e3b0f * t_e99f9
+        + mem.t_3678c
+            * (t_4f16a
                     * (mot.rE_3
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532)
-                        - mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0)
-                - mem.t_177df * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3)
-        + mot.w_E_1 * (mot.t_3bcce * t_7477b - 0.5 * t_6e171 * t_9f9fd * t_fd013)
-        + mot.t_3bcce * mem.t_796d0 * t_fd013
-        + t_6373e * t_e4ede
-        + t_b144c * t_baaa6
-        - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_797b0 * mot.rE_3;
-    let t_5c555 = mot.t_90b05 * (mot.t_3bcce * t_7477b - 0.5 * t_6e171 * t_9f9fd * t_fd013)
+                            * (0.5 * mot.t_233cc * t_4528c * t_c3ee6
+                                + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                        - mot.t_233cc * t_6fb24 * inv_sqrt_t_4f304)
+                - mot.t_233cc * mot.rE_3 * t_d52c6 * inv_sqrt_t_4f304)
+        + mot.t_233cc * t_7193b * mot.w_E_1
+        + t_3b27b * (mot.t_233cc * mem.t_ff0db - 0.5 * t_4e53d * t_6fb71 * mot.w_E_1)
+        + t_1cfee * t_cc46b
+        - mem.t_177df * mot.t_233cc * phi_d * t_4f16a * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_3b562 = t_3b27b * (mot.t_233cc * t_89980 - 0.5 * t_4e53d * t_6fb71 * mot.t_adcc8)
         + mem.t_177df
-            * (t_289bf
-                    * (mot.t_3bcce * inv_sqrt_t_63522 * t_cf1d0
+            * (t_4f16a
+                    * (mot.t_233cc * t_6fb24 * inv_sqrt_t_4f304
                         - mot.rE_3
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * mot.t_3bcce * t_d4ea7 * t_d7532))
-                + mot.t_3bcce * inv_sqrt_t_63522 * t_797b0 * mot.rE_3)
-        + t_baaa6 * t_e9057
-        + mot.t_3bcce * t_4b05f * t_fd013
-        + t_41ad2 * t_e4ede
-        - t_289bf * mem.t_3678c * mot.t_3bcce * phi_d * inv_sqrt_t_63522 * mot.rE_3;
-    let t_a7ece = t_289bf * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532)
-        + t_0270f * t_baaa6
-        + t_2beed * t_e4ede
-        + mot.rE_3 * (mot.t_3bcce * t_7477b - 0.5 * t_6e171 * t_9f9fd * t_fd013)
-        + t_497b2 * inv_sqrt_t_63522 * t_797b0
-        + mot.t_3bcce * t_cf1d0 * t_fd013;
+                            * (0.5 * mot.t_233cc * t_4528c * t_c3ee6
+                                + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304))
+                + mot.t_233cc * mot.rE_3 * t_d52c6 * inv_sqrt_t_4f304)
+        + t_e473b * t_e99f9
+        + t_1cfee * t_fcc54
+        + mot.t_233cc * t_7193b * mot.t_adcc8
+        - mot.t_233cc * mem.t_3678c * phi_d * t_4f16a * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_fc769 = t_3b27b * (mot.t_233cc * t_6fb24 - 0.5 * t_4e53d * t_6fb71 * mot.rE_3)
+        + t_9bb75 * t_e99f9
+        + t_4f16a * t_c68e9 * inv_sqrt_t_4f304
+        + t_297d7 * (t_d52c6 * inv_sqrt_t_4f304 - 0.5 * t_4528c * t_4f16a * t_c3ee6)
+        + mot.t_233cc * t_7193b * mot.rE_3
+        + t_1cfee * t_b16c6;
     crate::BodyMotion {
         rotation: [
-            [t_b144c, t_e9057, t_0270f],
+            [t_e3b0f, t_e473b, t_9bb75],
             [n_rod_1, n_rod_2, n_rod_3],
             [mot.u_rod_1, mot.u_rod_2, mot.u_rod_3],
         ],
         omega: [
             mot.w_cup_1,
             mot.w_cup_2,
-            t_0270f * t_e4ede
-                + t_289bf * t_497b2 * inv_sqrt_t_63522
-                + mot.t_3bcce * mot.rE_3 * t_fd013,
+            t_1cfee * t_9bb75
+                + t_297d7 * t_4f16a * inv_sqrt_t_4f304
+                + mot.t_233cc * t_3b27b * mot.rE_3,
         ],
-        omega_body: [t_e4ede, t_289bf, t_fd013],
-        alpha: [t_5baaa, t_5c555, t_a7ece],
+        omega_body: [t_1cfee, t_4f16a, t_3b27b],
+        alpha: [t_b1020, t_3b562, t_fc769],
         alpha_body: [
-            t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c,
+            t_b1020 * t_e3b0f + t_9bb75 * t_fc769 + t_3b562 * t_e473b,
             mot.rE_3
-                    * (mem.t_177df * mot.t_3bcce * t_5c555 * inv_sqrt_t_63522
-                        - mem.t_3678c * mot.t_3bcce * t_5baaa * inv_sqrt_t_63522)
-                + t_497b2 * inv_sqrt_t_63522 * t_a7ece,
-            mot.t_3bcce * t_a7ece * mot.rE_3
-                + mot.t_3bcce * t_5baaa * mot.w_E_1
-                + mot.t_3bcce * t_5c555 * mot.t_90b05,
+                    * (mem.t_177df * mot.t_233cc * t_3b562 * inv_sqrt_t_4f304
+                        - mot.t_233cc * mem.t_3678c * t_b1020 * inv_sqrt_t_4f304)
+                + t_297d7 * inv_sqrt_t_4f304 * t_fc769,
+            mot.t_233cc * t_3b562 * mot.t_adcc8
+                + mot.t_233cc * mot.rE_3 * t_fc769
+                + mot.t_233cc * t_b1020 * mot.w_E_1,
         ],
-        r_cg: [t_9a642, t_e5477, mot.t_dbd14],
-        v_cg: [t_3e9ba, t_b9892, t_80af9],
-        a_cg: [t_09441, t_5515e, t_0492d],
+        r_cg: [t_5e586, t_e4527, mot.t_fa740],
+        v_cg: [t_7a24e, t_11c2c, t_fff58],
+        a_cg: [t_c221b, t_90fec, t_ee542],
         r_cg_body: [
-            t_e5477 * t_e9057
-                + t_9a642 * t_b144c
-                + t_0270f * mot.t_3bcce * own.rCR * mot.rE_3,
+            t_e4527 * t_e473b
+                + t_5e586 * t_e3b0f
+                + mot.t_233cc * own.rCR * t_9bb75 * mot.rE_3,
             mot.rE_3
-                * (mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_e5477
-                    + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * own.rCR
-                    - mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522 * t_9a642),
-            mot.t_3bcce * t_9a642 * mot.w_E_1
-                + mem.rE_3_sq * inv_t_92daf * own.rCR
-                + mot.t_3bcce * mot.t_90b05 * t_e5477,
+                * (mem.t_177df * mot.t_233cc * inv_sqrt_t_4f304 * t_e4527
+                    + mot.t_233cc * t_297d7 * own.rCR * inv_sqrt_t_4f304
+                    - mot.t_233cc * mem.t_3678c * t_5e586 * inv_sqrt_t_4f304),
+            mem.rE_3_sq * own.rCR * inv_t_06d1c
+                + mot.t_233cc * t_5e586 * mot.w_E_1
+                + mot.t_233cc * mot.t_adcc8 * t_e4527,
         ],
         v_cg_body: [
-            t_b9892 * t_e9057 + t_0270f * t_80af9 + t_3e9ba * t_b144c,
+            t_11c2c * t_e473b + t_9bb75 * t_fff58 + t_7a24e * t_e3b0f,
             mot.rE_3
-                    * (mem.t_177df * mot.t_3bcce * inv_sqrt_t_63522 * t_b9892
-                        - mem.t_3678c * mot.t_3bcce * t_3e9ba * inv_sqrt_t_63522)
-                + t_497b2 * inv_sqrt_t_63522 * t_80af9,
-            mot.t_3bcce * t_3e9ba * mot.w_E_1
-                + mot.t_3bcce * t_80af9 * mot.rE_3
-                + mot.t_3bcce * mot.t_90b05 * t_b9892,
+                    * (t_11c2c * mem.t_177df * mot.t_233cc * inv_sqrt_t_4f304
+                        - mot.t_233cc * mem.t_3678c * t_7a24e * inv_sqrt_t_4f304)
+                + t_297d7 * inv_sqrt_t_4f304 * t_fff58,
+            mot.t_233cc * mot.rE_3 * t_fff58
+                + t_11c2c * mot.t_233cc * mot.t_adcc8
+                + mot.t_233cc * t_7a24e * mot.w_E_1,
         ],
         a_cg_body: [
-            t_5515e * t_e9057 + t_09441 * t_b144c + t_0270f * t_0492d,
-            t_0492d * t_497b2 * inv_sqrt_t_63522
+            t_9bb75 * t_ee542 + t_90fec * t_e473b + t_c221b * t_e3b0f,
+            t_297d7 * inv_sqrt_t_4f304 * t_ee542
                 + mot.rE_3
-                    * (mem.t_177df * mot.t_3bcce * t_5515e * inv_sqrt_t_63522
-                        - t_09441 * mem.t_3678c * mot.t_3bcce * inv_sqrt_t_63522),
-            t_0492d * mot.t_3bcce * mot.rE_3
-                + mot.t_3bcce * t_5515e * mot.t_90b05
-                + t_09441 * mot.t_3bcce * mot.w_E_1,
+                    * (mem.t_177df * mot.t_233cc * t_90fec * inv_sqrt_t_4f304
+                        - mot.t_233cc * mem.t_3678c * t_c221b * inv_sqrt_t_4f304),
+            mot.t_233cc * t_90fec * mot.t_adcc8
+                + mot.t_233cc * t_c221b * mot.w_E_1
+                + mot.t_233cc * mot.rE_3 * t_ee542,
         ],
     }
 }
 /// Body `yoke`.
 ///
-/// From `body yoke`. Operations: 43.
+/// From `body yoke`. Operations: 37.
 #[must_use]
 pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
@@ -1744,9 +1587,6 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta_d_sq = theta_d.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let t_58762 = -(p.rvpz * (sin_theta * theta_dd + theta_d_sq * cos_theta));
-    let t_6c80a = p.Ry + p.Lis + cos_theta * p.rvpz;
-    let t_d6323 = p.rvpz * (theta_d_sq * sin_theta - cos_theta * theta_dd);
     crate::BodyMotion {
         rotation: [
             [1.0, 0.0, 0.0],
@@ -1757,20 +1597,20 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         omega_body: [theta_d, 0.0, 0.0],
         alpha: [theta_dd, 0.0, 0.0],
         alpha_body: [theta_dd, 0.0, 0.0],
-        r_cg: [p.rvpx, -(sin_theta * p.rvpz), t_6c80a],
+        r_cg: [p.rvpx, -(sin_theta * p.rvpz), p.Ry + p.Lis + cos_theta * p.rvpz],
         v_cg: [0.0, -(theta_d * cos_theta * p.rvpz), -(theta_d * sin_theta * p.rvpz)],
-        a_cg: [0.0, t_d6323, t_58762],
+        a_cg: [
+            0.0,
+            p.rvpz * (theta_d_sq * sin_theta - cos_theta * theta_dd),
+            -(p.rvpz * (theta_d_sq * cos_theta + sin_theta * theta_dd)),
+        ],
         r_cg_body: [
             p.rvpx,
-            sin_theta * (t_6c80a - cos_theta * p.rvpz),
-            sin_theta.powi(2) * p.rvpz + t_6c80a * cos_theta,
+            sin_theta * (p.Ry + p.Lis),
+            cos_theta * (p.Ry + p.Lis) + p.rvpz,
         ],
         v_cg_body: [0.0, -(theta_d * p.rvpz), 0.0],
-        a_cg_body: [
-            0.0,
-            cos_theta * t_d6323 + t_58762 * sin_theta,
-            t_58762 * cos_theta - sin_theta * t_d6323,
-        ],
+        a_cg_body: [0.0, -(theta_dd * p.rvpz), -(theta_d_sq * p.rvpz)],
     }
 }
 /// Body `actuating_link`.
@@ -1781,107 +1621,107 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
+    let inv_Lac = 1.0 / p.Lac;
+    let alpha_y = theta + p.eps + p.gamma5;
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
     let theta_d_sq = theta_d.powi(2);
     let L3_sq = p.L3.powi(2);
-    let cos_theta = theta.cos();
-    let alpha_y = theta + p.eps + p.gamma5;
-    let sin_theta = theta.sin();
-    let inv_Lac = 1.0 / p.Lac;
     let t_b41f1 = 1.0 / p.Lac.powi(3);
+    let sin_theta = theta.sin();
     let cos_gamma5 = p.gamma5.cos();
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
-    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let t_75ba8 = p.Lac - p.DG;
     let sin_alpha_y = alpha_y.sin();
     let cos_alpha_y = alpha_y.cos();
+    let t_75ba8 = p.Lac - p.DG;
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
     let gamma8 = -(inv_Lac * t_f360f).asin();
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let t_4548e = gamma8 - p.eps;
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let cos_t_4548e = t_4548e.cos();
+    let sin_t_4548e = t_4548e.sin();
     let t_6d653 = theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3;
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
-    let sin_t_9ec79 = t_9ec79.sin();
-    let cos_t_9ec79 = t_9ec79.cos();
-    let t_0186c = theta_d
+    let t_c179a = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
+        - theta_d_sq
+            * (L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f
+                + inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3);
+    let t_20f92 = sin_t_4548e * t_75ba8
+        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5);
+    let t_da4be = p.Ry
+        + p.Lis
+        + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
+        - cos_t_4548e * t_75ba8;
+    let t_ecd03 = theta_d
         * p.L3
-        * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79
-            - cos_theta * sin_gamma5
-            - sin_theta * cos_gamma5);
-    let t_46017 = p.L3
+        * (cos_t_4548e * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac
+            + sin_theta * sin_gamma5
+            - cos_theta * cos_gamma5);
+    let t_f6bc2 = theta_d
+        * p.L3
+        * (inv_sqrt_t_7bcf5 * sin_t_4548e * t_75ba8 * cos_alpha_y * inv_Lac
+            - sin_theta * cos_gamma5
+            - cos_theta * sin_gamma5);
+    let t_5efa2 = p.L3
             * (theta_dd
                     * (sin_theta * sin_gamma5
-                        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * cos_t_9ec79
+                        + cos_t_4548e * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac
                         - cos_theta * cos_gamma5)
                 + theta_d_sq
                     * (sin_theta * cos_gamma5
                         + cos_theta * sin_gamma5
-                        - inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * cos_t_9ec79))
+                        - cos_t_4548e * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac))
         - theta_d_sq
             * L3_sq
             * t_75ba8
             * cos_alpha_y_sq
-            * (t_a4d04 * t_b41f1 * cos_t_9ec79 * t_f360f
-                + inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq);
-    let t_5b9e8 = t_75ba8 * sin_t_9ec79
-        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5);
-    let t_a19de = p.Ry
-        + p.Lis
-        + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
-        - t_75ba8 * cos_t_9ec79;
-    let t_aafcf = theta_d
-        * p.L3
-        * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * cos_t_9ec79
-            + sin_theta * sin_gamma5
-            - cos_theta * cos_gamma5);
-    let t_ce2c3 = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-        - theta_d_sq
-            * (inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-                + L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
-    let t_f7b79 = theta_d_sq
+            * (sin_t_4548e * inv_t_7bcf5 * inv_Lac_sq
+                + cos_t_4548e * t_a4d04 * t_b41f1 * t_f360f);
+    let t_281f3 = theta_d_sq
             * L3_sq
             * t_75ba8
             * cos_alpha_y_sq
-            * (inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
-                - t_a4d04 * t_b41f1 * sin_t_9ec79 * t_f360f)
+            * (cos_t_4548e * inv_t_7bcf5 * inv_Lac_sq
+                - sin_t_4548e * t_a4d04 * t_b41f1 * t_f360f)
         + p.L3
             * (theta_dd
-                    * (inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79
-                        - cos_theta * sin_gamma5
-                        - sin_theta * cos_gamma5)
+                    * (inv_sqrt_t_7bcf5 * sin_t_4548e * t_75ba8 * cos_alpha_y * inv_Lac
+                        - sin_theta * cos_gamma5
+                        - cos_theta * sin_gamma5)
                 + theta_d_sq
                     * (sin_theta * sin_gamma5
-                        - inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79
-                        - cos_theta * cos_gamma5));
+                        - cos_theta * cos_gamma5
+                        - inv_sqrt_t_7bcf5 * sin_t_4548e * t_75ba8 * sin_alpha_y * inv_Lac));
     crate::BodyMotion {
         rotation: [
             [1.0, 0.0, 0.0],
-            [0.0, cos_t_9ec79, sin_t_9ec79],
-            [0.0, -sin_t_9ec79, cos_t_9ec79],
+            [0.0, cos_t_4548e, sin_t_4548e],
+            [0.0, -sin_t_4548e, cos_t_4548e],
         ],
         omega: [t_6d653, 0.0, 0.0],
         omega_body: [t_6d653, 0.0, 0.0],
-        alpha: [t_ce2c3, 0.0, 0.0],
-        alpha_body: [t_ce2c3, 0.0, 0.0],
-        r_cg: [0.0, t_5b9e8, t_a19de],
-        v_cg: [0.0, t_aafcf, t_0186c],
-        a_cg: [0.0, t_46017, t_f7b79],
+        alpha: [t_c179a, 0.0, 0.0],
+        alpha_body: [t_c179a, 0.0, 0.0],
+        r_cg: [0.0, t_20f92, t_da4be],
+        v_cg: [0.0, t_ecd03, t_f6bc2],
+        a_cg: [0.0, t_5efa2, t_281f3],
         r_cg_body: [
             0.0,
-            t_a19de * sin_t_9ec79 + t_5b9e8 * cos_t_9ec79,
-            t_a19de * cos_t_9ec79 - t_5b9e8 * sin_t_9ec79,
+            t_20f92 * cos_t_4548e + sin_t_4548e * t_da4be,
+            cos_t_4548e * t_da4be - t_20f92 * sin_t_4548e,
         ],
         v_cg_body: [
             0.0,
-            t_aafcf * cos_t_9ec79 + t_0186c * sin_t_9ec79,
-            t_0186c * cos_t_9ec79 - t_aafcf * sin_t_9ec79,
+            cos_t_4548e * t_ecd03 + sin_t_4548e * t_f6bc2,
+            cos_t_4548e * t_f6bc2 - sin_t_4548e * t_ecd03,
         ],
         a_cg_body: [
             0.0,
-            sin_t_9ec79 * t_f7b79 + t_46017 * cos_t_9ec79,
-            cos_t_9ec79 * t_f7b79 - t_46017 * sin_t_9ec79,
+            cos_t_4548e * t_5efa2 + t_281f3 * sin_t_4548e,
+            t_281f3 * cos_t_4548e - sin_t_4548e * t_5efa2,
         ],
     }
 }
@@ -1895,85 +1735,85 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
-    let L3_sq = p.L3.powi(2);
-    let cos_theta = theta.cos();
+    let inv_Lac = 1.0 / p.Lac;
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
-    let inv_Lac = 1.0 / p.Lac;
     let cos_gamma5 = p.gamma5.cos();
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let L3_sq = p.L3.powi(2);
     let sin_alpha_y = alpha_y.sin();
     let cos_alpha_y = alpha_y.cos();
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
     let gamma8 = -(inv_Lac * t_f360f).asin();
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let t_4548e = gamma8 - p.eps;
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let sin_t_4548e = t_4548e.sin();
+    let cos_t_4548e = t_4548e.cos();
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
-    let sin_t_9ec79 = t_9ec79.sin();
-    let cos_t_9ec79 = t_9ec79.cos();
-    let t_2ba35 = p.L3
+    let t_8db8e = sin_t_4548e * p.Lac
+        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5)
+        - p.rRAMz * p.eps.sin();
+    let t_d0ae8 = p.Ry
+        + p.Lis
+        + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
+        - cos_t_4548e * p.Lac
+        - p.rRAMz * p.eps.cos();
+    let t_64def = theta_d
+        * p.L3
+        * (cos_t_4548e * inv_sqrt_t_7bcf5 * cos_alpha_y
+            + sin_theta * sin_gamma5
+            - cos_theta * cos_gamma5);
+    let t_4d513 = theta_d
+        * p.L3
+        * (inv_sqrt_t_7bcf5 * sin_t_4548e * cos_alpha_y
+            - sin_theta * cos_gamma5
+            - cos_theta * sin_gamma5);
+    let t_64e2c = p.L3
             * (theta_dd
                     * (sin_theta * sin_gamma5
-                        + inv_sqrt_t_7bcf5 * cos_alpha_y * cos_t_9ec79
+                        + cos_t_4548e * inv_sqrt_t_7bcf5 * cos_alpha_y
                         - cos_theta * cos_gamma5)
                 + theta_d_sq
                     * (sin_theta * cos_gamma5
                         + cos_theta * sin_gamma5
-                        - inv_sqrt_t_7bcf5 * sin_alpha_y * cos_t_9ec79))
+                        - cos_t_4548e * inv_sqrt_t_7bcf5 * sin_alpha_y))
         - theta_d_sq
             * L3_sq
             * cos_alpha_y_sq
-            * (inv_t_7bcf5 * inv_Lac * sin_t_9ec79
-                + t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq);
-    let t_31618 = theta_d
-        * p.L3
-        * (sin_theta * sin_gamma5
-            + inv_sqrt_t_7bcf5 * cos_alpha_y * cos_t_9ec79
-            - cos_theta * cos_gamma5);
-    let t_480bc = theta_d
-        * p.L3
-        * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79
-            - cos_theta * sin_gamma5
-            - sin_theta * cos_gamma5);
-    let t_824ef = p.L3
-            * (theta_dd
-                    * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79
-                        - cos_theta * sin_gamma5
-                        - sin_theta * cos_gamma5)
-                + theta_d_sq
-                    * (sin_theta * sin_gamma5
-                        - inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79
-                        - cos_theta * cos_gamma5))
-        + theta_d_sq
+            * (sin_t_4548e * inv_t_7bcf5 * inv_Lac
+                + cos_t_4548e * t_a4d04 * t_f360f * inv_Lac_sq);
+    let t_5959f = theta_d_sq
             * L3_sq
             * cos_alpha_y_sq
-            * (inv_t_7bcf5 * inv_Lac * cos_t_9ec79
-                - t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq);
-    let t_e038b = p.Ry
-        + p.Lis
-        + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
-        - p.rRAMz * p.eps.cos()
-        - p.Lac * cos_t_9ec79;
-    let t_f75d8 = sin_t_9ec79 * p.Lac
-        - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5)
-        - p.rRAMz * p.eps.sin();
+            * (cos_t_4548e * inv_t_7bcf5 * inv_Lac
+                - sin_t_4548e * t_a4d04 * t_f360f * inv_Lac_sq)
+        + p.L3
+            * (theta_dd
+                    * (inv_sqrt_t_7bcf5 * sin_t_4548e * cos_alpha_y
+                        - sin_theta * cos_gamma5
+                        - cos_theta * sin_gamma5)
+                + theta_d_sq
+                    * (sin_theta * sin_gamma5
+                        - cos_theta * cos_gamma5
+                        - inv_sqrt_t_7bcf5 * sin_t_4548e * sin_alpha_y));
     crate::BodyMotion {
         rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         omega: [0.0, 0.0, 0.0],
         omega_body: [0.0, 0.0, 0.0],
         alpha: [0.0, 0.0, 0.0],
         alpha_body: [0.0, 0.0, 0.0],
-        r_cg: [0.0, t_f75d8, t_e038b],
-        v_cg: [0.0, t_31618, t_480bc],
-        a_cg: [0.0, t_2ba35, t_824ef],
-        r_cg_body: [0.0, t_f75d8, t_e038b],
-        v_cg_body: [0.0, t_31618, t_480bc],
-        a_cg_body: [0.0, t_2ba35, t_824ef],
+        r_cg: [0.0, t_8db8e, t_d0ae8],
+        v_cg: [0.0, t_64def, t_4d513],
+        a_cg: [0.0, t_64e2c, t_5959f],
+        r_cg_body: [0.0, t_8db8e, t_d0ae8],
+        v_cg_body: [0.0, t_64def, t_4d513],
+        a_cg_body: [0.0, t_64e2c, t_5959f],
     }
 }
 /// Body `oil`, one of the family over `i`.
@@ -1981,71 +1821,69 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 /// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the
 /// bore's radius.
 ///
-/// From `family i / body oil`. Operations: 76.
+/// From `family i / body oil`. Operations: 66.
 #[must_use]
 pub fn body_oil(
     p: &crate::Params,
-    _q: &crate::Coords,
+    q: &crate::Coords,
     pre: &crate::PreludeIFrame,
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> crate::BodyMotion {
-    let t_054b7 = mem.t_3e707 + mem.t_619ca + pre.t_77d7e + pre.t_eb25b;
-    let t_7f899 = mot.t_148d8
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let t_83a09 = mem.t_6924d + pre.t_8d8f5 + mem.t_9abe8 + pre.t_cd873;
+    let t_8718c = pre.t_77d7e + mem.t_3e707 + mem.t_619ca + pre.t_eb25b;
+    let t_c7ff8 = mot.t_5dbd8 + mem.t_884ec;
+    let t_ab30b = mot.t_148d8
         + pre.t_1b855
         + mem.t_34bac
         + pre.t_61c5e
-        + pre.t_8b067
-        + mem.t_8e8af
-        + mot.t_a2066
         + mot.t_bef76
-        + pre.t_c8dbd;
-    let t_83a09 = mem.t_6924d + pre.t_8d8f5 + mem.t_9abe8 + pre.t_cd873;
-    let t_8c3af = mem.t_10aec + mot.t_5dbd8;
-    let t_e250a = mot.t_103d5
-        + mem.t_1daaf
+        + mot.t_a2066
+        + mem.t_c67a8
+        + pre.t_c8dbd
+        + pre.t_8b067;
+    let t_bde86 = pre.t_5aae9
+        + mem.t_0a92e
+        + mot.t_103d5
         + mot.t_43655
-        + mem.t_4ca9e
-        + pre.t_5aae9
+        + mot.t_cea7c
         + pre.t_8339c
         + pre.t_a59ba
         + pre.t_a5b1c
-        + mot.t_cea7c;
+        + mem.t_1daaf;
     crate::BodyMotion {
         rotation: [
             [mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8],
             [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b],
             [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
-        omega: [mem.t_fbc76, mem.t_1225b, mem.t_292ed],
-        omega_body: [mem.t_39ba4, mem.t_163b8, mem.t_7921a],
-        alpha: [mem.t_5f68a, mem.t_cfb99, mem.t_bb3e1],
-        alpha_body: [mem.t_21597, mem.t_3f519, mem.t_0ea6b],
+        omega: [theta_d, pre.t_ba021, pre.t_c95fa],
+        omega_body: [mem.t_26f29, mem.t_163b8, pre.w_barrel],
+        alpha: [theta_dd, pre.t_46e29, pre.t_54eeb],
+        alpha_body: [mem.t_fb41b, mem.t_df119, pre.t_904a8],
         r_cg: [mem.port_1, mem.oil_cg_2, mem.oil_cg_3],
-        v_cg: [mem.t_b90a4, t_83a09, t_054b7],
-        a_cg: [t_8c3af, t_7f899, t_e250a],
+        v_cg: [mem.t_b90a4, t_83a09, t_8718c],
+        a_cg: [t_c7ff8, t_ab30b, t_bde86],
         r_cg_body: [
-            mot.t_cfc17 * (mot.t_b0c6a * p.r + mem.oil_cg_3 * pre.sin_theta + pre.cos_theta * mem.oil_cg_2),
-            mot.t_b0c6a * (pre.cos_theta * mem.oil_cg_2 + mem.oil_cg_3 * pre.sin_theta)
-                - mem.t_cfc17_sq * p.r,
-            mem.oil_cg_3 * pre.cos_theta - pre.sin_theta * mem.oil_cg_2,
+            pre.sin_theta * mot.t_cfc17 * (p.Ry + p.Lis),
+            pre.sin_theta * mot.t_b0c6a * (p.Lis + p.Ry) + pre.minus_r,
+            pre.cos_theta * mem.oil_cg_3 - mem.oil_cg_2 * pre.sin_theta,
         ],
         v_cg_body: [
-            mot.t_cfc17 * (t_054b7 * pre.sin_theta + pre.cos_theta * t_83a09)
-                + pre.t_34a92 * mem.t_b0c6a_sq * p.r,
-            mot.t_b0c6a
-                * (t_054b7 * pre.sin_theta
-                    + pre.cos_theta * t_83a09
-                    - pre.t_34a92 * p.r * mot.t_cfc17),
-            t_054b7 * pre.cos_theta - t_83a09 * pre.sin_theta,
+            mot.t_cfc17 * (pre.cos_theta * t_83a09 + t_8718c * pre.sin_theta)
+                + pre.w_barrel * mot.t_b0c6a.powi(2) * p.r,
+            theta_d * mot.t_b0c6a * (p.LC2 - p.LYtoVP),
+            -(theta_d * mot.t_b0c6a * p.r),
         ],
         a_cg_body: [
-            mot.t_cfc17 * (pre.sin_theta * t_e250a + pre.cos_theta * t_7f899)
-                + t_8c3af * mot.t_b0c6a,
-            mot.t_b0c6a * (pre.sin_theta * t_e250a + pre.cos_theta * t_7f899)
-                - t_8c3af * mot.t_cfc17,
-            pre.cos_theta * t_e250a - t_7f899 * pre.sin_theta,
+            mot.t_cfc17 * (pre.sin_theta * t_bde86 + pre.cos_theta * t_ab30b)
+                + mot.t_b0c6a * t_c7ff8,
+            mot.t_b0c6a * (pre.cos_theta * t_ab30b + pre.sin_theta * t_bde86)
+                - t_c7ff8 * mot.t_cfc17,
+            pre.cos_theta * t_bde86 - pre.sin_theta * t_ab30b,
         ],
     }
 }
@@ -2057,33 +1895,33 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let minus_Ry = -p.Ry;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_Ry = -p.Ry;
-    let R_sq = p.R.powi(2);
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_1a298 = -(cos_theta * rK_3);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3 = p.Ry + p.Lis;
+    let R_sq = p.R.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_1a298 = -(cos_theta * rK_3);
+    let t_7774d = p.r - p.R * cos_theta;
     let t_750c9 = half_theta.sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let phi_b = if cv_exact > 0.0 {
@@ -2098,54 +1936,54 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         } else {
             phi
         };
-        let phi_bi = t_bf276 + phi_b;
-        let sin_phi_b = phi_b.sin();
         let cos_phi_b = phi_b.cos();
+        let sin_phi_b = phi_b.sin();
+        let phi_bi = t_bf276 + phi_b;
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - phi_i.sin() * p.R;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1.powi(2);
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = t_365b2
-            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-            + t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+            + cos_phi_i * t_7774d * sin_theta * t_eded3
+            + t_365b2
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9)
+            + t_c40a0;
+        cos_phi_i * p.R * sin_theta + t_ea15e.sqrt() + minus_Ry + t_1a298
     };
-    t_1a298
-        + (t_365b2
-            + LCR_sq
+    minus_Ry
+        + (LCR_sq
+            + t_7774d * sin_theta * t_eded3
             + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-            + t_3ae81 * sin_theta * t_a8240
-            + t_c40a0
-            + (sin_theta_sq - 1.0) * R_sq).sqrt()
-        + minus_Ry
+            + t_365b2
+            + (sin_theta_sq - 1.0) * R_sq
+            + t_c40a0).sqrt()
         + p.R * sin_theta
+        + t_1a298
         - s_E
 }
 /// Output `stroke_rate`, one of the family over `i`.
 ///
-/// From `family i / output stroke_rate`. Operations: 425.
+/// From `family i / output stroke_rate`. Operations: 424.
 #[must_use]
 pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2153,50 +1991,49 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
+    let cos_theta = theta.cos();
+    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let LCR_sq = p.LCR.powi(2);
+    let R_sq = p.R.powi(2);
     let t_3ae9a = theta_d * sin_theta * rK_3;
-    let rK_3_sq = rK_3.powi(2);
+    let sin_theta_sq = sin_theta.powi(2);
     let sin_half_theta = half_theta.sin();
     let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
+    let rK_3_sq = rK_3.powi(2);
     let t_c40a0 = -p.r.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_7774d = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d
-            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                + 2.0 * cos_theta * sin_theta * R_sq
-                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
-        + t_e69ad;
     let sin_phi_i = phi_i.sin();
-    let t_1c046 = 0.5
-        * t_18fd7
-        / (t_365b2
-            + LCR_sq
+    let t_ac738 = theta_d
+            * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                + cos_theta * (2.0 * sin_theta * R_sq + t_7774d * t_eded3))
+        + t_e69ad;
+    let t_e03b7 = 0.5
+        * t_ac738
+        / (LCR_sq
+            + t_7774d * sin_theta * t_eded3
             + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-            + t_3ae81 * sin_theta * t_a8240
-            + t_c40a0
-            + (sin_theta_sq - 1.0) * R_sq).sqrt();
-    let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
+            + t_365b2
+            + (sin_theta_sq - 1.0) * R_sq
+            + t_c40a0).sqrt();
+    let t_9bb7b = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let t_05160 = p.Ry + t_60f7c;
@@ -2207,11 +2044,11 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         };
         let cos_beta1 = beta1.cos();
         let t_6bfe1 = theta - beta1;
-        let cos_t_6bfe1 = t_6bfe1.cos();
         let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+        let cos_t_6bfe1 = t_6bfe1.cos();
         let t_24c23 = delta + p.cv_phase_error;
-        let cos_t_24c23 = t_24c23.cos();
         let sin_t_24c23 = t_24c23.sin();
+        let cos_t_24c23 = t_24c23.cos();
         let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
         let phi_bi = t_bf276 + phi_b;
         let sin_phi_b = phi_b.sin();
@@ -2219,10 +2056,11 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         let cos_phi_bi = phi_bi.cos();
         let sin_phi_bi = phi_bi.sin();
         let port_1 = p.r * sin_phi_bi;
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let t_34a92 = if cv_exact > 0.0 {
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_barrel = if cv_exact > 0.0 {
             let sin_phi_sq = sin_phi.powi(2);
             let t_93f5c = if abs_cv_offset > 0.0 {
                 let L_KI_sq = L_KI.powi(2);
@@ -2243,82 +2081,81 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         } else {
             phi_d
         };
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - sin_phi_i * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-        let t_269b7 = p.ecc_barrel
-            * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-                - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
-        let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - sin_phi_i * p.R;
+        let t_71fde = cos_theta * w_E_3 - w_E_2 * sin_theta;
+        let t_eb8ef = p.ecc_barrel
+            * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
+        let t_32537 = w_barrel * sin_theta * p.r * sin_phi_bi
             + p.ecc_barrel
-                * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                    + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
+                * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                    + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta))
             - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
-        let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
-            + t_34a92 * cos_phi_bi * p.r
-            - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
-            - cos_phi_i * phi_d * p.R;
-        let t_e8005 = t_269b7
-            + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
-            + t_34a92 * cos_theta * p.r * sin_phi_bi
+        let t_f68fd = theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
+            + w_barrel * cos_theta * p.r * sin_phi_bi
+            + t_eb8ef
             - sin_phi_i * phi_d * p.R
             - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_b6cce = 2.0
+        let t_ff0db = p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
+            + w_barrel * cos_phi_bi * p.r
+            - -(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi)) * p.ecc_flange
+            - cos_phi_i * phi_d * p.R;
+        let t_e6233 = 2.0
+                * t_71fde
                 * (t_32537 * cos_theta
-                    - sin_theta * t_e8005
-                    - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2))
-                * t_f021f
+                    - theta_d * (sin_theta * w_E_3 + w_E_2 * cos_theta)
+                    - sin_theta * t_f68fd)
             - 2.0 * t_32537 * w_E_3
-            - 2.0 * t_796d0 * w_E_1
-            - 2.0 * w_E_2 * t_e8005;
-        let t_27964 = 0.5
-            * t_b6cce
-            / (t_f021f.powi(2)
-                + LCR_sq
-                - w_E_1.powi(2)
+            - 2.0 * w_E_2 * t_f68fd
+            - 2.0 * w_E_1 * t_ff0db;
+        let t_ae98c = 0.5
+            * t_e6233
+            / (LCR_sq
+                + t_71fde.powi(2)
                 - w_E_2.powi(2)
-                - w_E_3.powi(2)).sqrt();
-        theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2)
-            + t_27964
-            + sin_theta * t_e8005
+                - w_E_3.powi(2)
+                - w_E_1.powi(2)).sqrt();
+        theta_d * (sin_theta * w_E_3 + w_E_2 * cos_theta)
+            + t_ae98c
+            + sin_theta * t_f68fd
             - t_32537 * cos_theta
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_81a0f = 2.0
+        let t_1975f = 2.0
                 * p.R
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                     - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-            + t_3ae81
-                * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                    - sin_phi_i * phi_d * sin_theta * t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                 * R_sq
+            + t_eded3
+                * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_7774d)
+                    - sin_phi_i * phi_d * t_7774d * sin_theta)
             + t_e69ad;
-        let t_b2ff6 = t_365b2
-            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-            + t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+            + cos_phi_i * t_7774d * sin_theta * t_eded3
+            + t_365b2
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+            + t_c40a0;
         t_3ae9a
             + p.R * (theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta)
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            + 0.5 * t_1975f / t_ea15e.sqrt()
     };
-    t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_3f4f3
+    t_3ae9a + theta_d * p.R * cos_theta + t_e03b7 - t_9bb7b
 }
 /// Output `stroke_accel`, one of the family over `i`.
 ///
-/// From `family i / output stroke_accel`. Operations: 966.
+/// From `family i / output stroke_accel`. Operations: 947.
 #[must_use]
 pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2328,139 +2165,137 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
+    let cos_theta = theta.cos();
+    let abs_cv_offset = p.cv_offset.abs();
+    let sin_theta = theta.sin();
+    let half_theta = 0.5 * theta;
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let cos_theta_sq = cos_theta.powi(2);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let R_sq = p.R.powi(2);
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_75c8b = theta_d_sq * cos_theta * rK_3;
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let rK_3_sq = rK_3.powi(2);
     let sin_half_theta = half_theta.sin();
-    let t_75c8b = theta_d_sq * cos_theta * rK_3;
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c183b = sin_theta * rK_3 * theta_dd;
     let t_c40a0 = -p.r.powi(2);
+    let cos_theta_sq = cos_theta.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let t_c183b = sin_theta * rK_3 * theta_dd;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let t_45584 = -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd);
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
+    let t_7774d = p.r - p.R * cos_theta;
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_d35e1 = -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq);
     let t_e4e39 = 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq;
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let t_45584 = -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd);
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d
-            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                + 2.0 * cos_theta * sin_theta * R_sq
-                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
-        + t_e69ad;
     let sin_phi_i = phi_i.sin();
-    let t_b8607 = theta_dd
-            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                + 2.0 * cos_theta * sin_theta * R_sq
-                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+    let t_ac738 = theta_d
+            * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                + cos_theta * (2.0 * sin_theta * R_sq + t_7774d * t_eded3))
+        + t_e69ad;
+    let t_62e29 = t_d35e1
         + theta_d_sq
             * (p.R
-                    * (3.0 * t_3ae81 * cos_theta * sin_theta
+                    * (3.0 * cos_theta * sin_theta * t_eded3
                         + p.r * (2.0 * sin_half_theta_sq - 2.0 * cos_half_theta_sq))
                 + R_sq * (2.0 * cos_theta_sq - 2.0 * sin_theta_sq)
-                - t_3ae81 * sin_theta * t_a8240)
-        + t_45584
-        + t_d35e1
-        + t_e4e39;
-    let t_e6b40 = t_365b2
-        + LCR_sq
+                - t_7774d * sin_theta * t_eded3)
+        + t_e4e39
+        + theta_dd
+            * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                + cos_theta * (t_7774d * t_eded3 + 2.0 * sin_theta * R_sq))
+        + t_45584;
+    let t_e5262 = LCR_sq
+        + t_7774d * sin_theta * t_eded3
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq;
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0;
     p.R * (cos_theta * theta_dd - theta_d_sq * sin_theta)
-        + 0.5 * t_b8607 / t_e6b40.sqrt()
         + t_75c8b
+        + 0.5 * t_62e29 / t_e5262.sqrt()
         + t_c183b
-        - 0.25 * t_18fd7.powi(2) / (t_e6b40 * t_e6b40.sqrt())
         - (if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
             let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-            let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-            let sin_phi = phi.sin();
             let L_KI = p.Ry + p.cv_offset;
-            let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+            let sin_phi = phi.sin();
             let cos_phi = phi.cos();
             let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+            let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+            let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
             let t_60f7c = cos_theta * L_KI;
-            let sin_phi_sq = sin_phi.powi(2);
             let rI_2 = -(L_KI * sin_theta);
             let L_KI_sq = L_KI.powi(2);
+            let sin_phi_sq = sin_phi.powi(2);
+            let cos_phi_sq = cos_phi.powi(2);
             let t_05160 = p.Ry + t_60f7c;
-            let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
             let beta1 = if abs_cv_offset > 0.0 {
                 (L_KI * sin_theta).atan2(t_05160)
             } else {
                 half_theta
             };
             let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-            let inv_t_a5265 = 1.0 / t_a5265;
-            let sin_beta1 = beta1.sin();
+            let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
             let cos_beta1 = beta1.cos();
+            let sin_beta1 = beta1.sin();
+            let inv_t_a5265 = 1.0 / t_a5265;
             let t_6bfe1 = theta - beta1;
             let cos_beta1_sq = cos_beta1.powi(2);
-            let sin_t_6bfe1 = t_6bfe1.sin();
+            let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
             let cos_t_6bfe1 = t_6bfe1.cos();
             let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-            let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+            let sin_t_6bfe1 = t_6bfe1.sin();
             let t_24c23 = delta + p.cv_phase_error;
             let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-            let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-            let cos_t_24c23 = t_24c23.cos();
+            let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
             let sin_t_24c23 = t_24c23.sin();
+            let cos_t_24c23 = t_24c23.cos();
             let inv_t_b8a82 = 1.0 / t_b8a82;
-            let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
             let t_f8268 = theta_d - t_93f5c;
             let cos_t_24c23_sq = cos_t_24c23.powi(2);
-            let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-            let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+            let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+                + phi_d * cos_beta1 * sin_phi_sq;
             let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-            let phi_bi = t_bf276 + phi_b;
+            let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+            let cos_phi_b = phi_b.cos();
             let sin_phi_b = phi_b.sin();
+            let phi_bi = t_bf276 + phi_b;
+            let inv_t_a6fc5 = 1.0 / t_a6fc5;
             let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
                 - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-            let cos_phi_b = phi_b.cos();
-            let inv_t_a6fc5 = 1.0 / t_a6fc5;
             let cos_phi_bi = phi_bi.cos();
             let sin_phi_bi = phi_bi.sin();
-            let port_1 = p.r * sin_phi_bi;
             let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+            let port_1 = p.r * sin_phi_bi;
             let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-            let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
             let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-            let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-            let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+            let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
             let w_E_2 = e_barrel_2
                 + cos_phi_i * p.R
                 + rI_2
-                - cos_theta * cos_phi_bi * p.r
-                - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+                - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+                - cos_theta * cos_phi_bi * p.r;
+            let w_barrel = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+            let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
             let w_E_1 = port_1
                 + e_barrel_1
-                - sin_phi_i * p.R
-                - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-            let t_34a92_sq = t_34a92.powi(2);
-            let t_1ee57 = if cv_exact > 0.0 {
-                let t_58484 = if abs_cv_offset > 0.0 {
+                - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+                - sin_phi_i * p.R;
+            let w_barrel_sq = w_barrel.powi(2);
+            let t_904a8 = if cv_exact > 0.0 {
+                let t_deffd = if abs_cv_offset > 0.0 {
                     inv_t_a5265
                             * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                                 + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-                        - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                            * t_316c8
+                        - t_316c8
+                            * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * p.Ry.powi(2)))
                             / t_a5265.powi(2)
                 } else {
                     0.5 * theta_dd
@@ -2468,191 +2303,189 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
                 let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
                 let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
                     - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-                let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c.powi(2) + phi_d_sq))
-                    - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
+                let t_3cd49 = cos_beta1 * (phi_dd - sin_phi * cos_phi * t_93f5c.powi(2))
+                    - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_deffd);
                 let t_63466_sq = t_63466.powi(2);
-                let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
-                    + cos_phi * t_e54b6
-                    - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-                let t_1d716 = cos_t_6bfe1
-                        * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+                let t_f7576 = cos_t_6bfe1
+                        * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
                             - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
                     + sin_t_6bfe1
                         * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-                            - (theta_dd - t_58484) * cos_t_24c23);
-                let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
-                        - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
-                    * t_dc0e1
-                    / t_a6fc5.powi(2));
-                let t_950b4 = cos_t_6bfe1
-                        * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                            - cos_t_24c23 * (theta_dd - t_deffd));
+                let t_e961f = cos_t_6bfe1
+                        * (cos_t_24c23_sq * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
                             - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
-                    - t_1d716 * sin_t_24c23
+                    - sin_t_24c23 * t_f7576
                     - t_63466
                         * (cos_t_24c23 * t_97b2b * inv_t_b8a82
                             + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
-                t_0a063 + t_950b4 * inv_t_a6fc5
+                let t_2a2f6 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                        - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
+                    * t_dc0e1
+                    / t_a6fc5.powi(2));
+                inv_t_a6fc5 * t_e961f + t_2a2f6
             } else {
                 phi_dd
             };
-            let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-            let t_269b7 = p.ecc_barrel
-                * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-                    - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
-            let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
-                + p.ecc_barrel
-                    * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                        + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
-                - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
-            let t_4983b = t_f021f.powi(2)
-                + LCR_sq
-                - w_E_1.powi(2)
-                - w_E_2.powi(2)
-                - w_E_3.powi(2);
-            let t_67cb6 = cos_theta
-                    * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (t_34a92_sq + theta_d_sq))
-                        - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
-                + sin_theta
-                    * (sin_ecc_barrel_phase * (2.0 * theta_d * t_34a92 * sin_phi_b - cos_phi_b * theta_dd)
-                        - cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
-            let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
-                + t_34a92 * cos_phi_bi * p.r
-                - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
-                - cos_phi_i * phi_d * p.R;
-            let t_e3b24 = sin_theta
-                    * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
-                        - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
+            let t_71fde = cos_theta * w_E_3 - w_E_2 * sin_theta;
+            let t_eb8ef = p.ecc_barrel
+                * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                    - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
+            let t_0d02e = sin_theta
+                    * (cos_ecc_barrel_phase * (t_904a8 * cos_phi_b - sin_phi_b * (w_barrel_sq + theta_d_sq))
+                        - sin_ecc_barrel_phase * (sin_phi_b * t_904a8 + cos_phi_b * (theta_d_sq + w_barrel_sq)))
                 + cos_theta
-                    * (sin_ecc_barrel_phase * (cos_phi_b * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_b)
-                        + cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
-            let t_e8005 = t_269b7
-                + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
-                + t_34a92 * cos_theta * p.r * sin_phi_bi
+                    * (sin_ecc_barrel_phase * (cos_phi_b * theta_dd - 2.0 * theta_d * w_barrel * sin_phi_b)
+                        + cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * w_barrel * cos_phi_b));
+            let t_e7bc9 = sin_theta
+                    * (sin_ecc_barrel_phase * (2.0 * theta_d * w_barrel * sin_phi_b - cos_phi_b * theta_dd)
+                        - cos_ecc_barrel_phase * (2.0 * theta_d * w_barrel * cos_phi_b + sin_phi_b * theta_dd))
+                + cos_theta
+                    * (cos_ecc_barrel_phase * (t_904a8 * cos_phi_b - sin_phi_b * (theta_d_sq + w_barrel_sq))
+                        - sin_ecc_barrel_phase * (sin_phi_b * t_904a8 + cos_phi_b * (w_barrel_sq + theta_d_sq)));
+            let t_f68fd = theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
+                + w_barrel * cos_theta * p.r * sin_phi_bi
+                + t_eb8ef
                 - sin_phi_i * phi_d * p.R
                 - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-            let t_26672 = p.r
-                    * (cos_theta * (cos_phi_bi * (t_34a92_sq + theta_d_sq) + t_1ee57 * sin_phi_bi)
-                        + sin_theta * (cos_phi_bi * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_bi))
+            let t_32537 = w_barrel * sin_theta * p.r * sin_phi_bi
+                + p.ecc_barrel
+                    * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                        + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta))
+                - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
+            let t_7ffd1 = LCR_sq
+                + t_71fde.powi(2)
+                - w_E_2.powi(2)
+                - w_E_3.powi(2)
+                - w_E_1.powi(2);
+            let t_ff0db = p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
+                + w_barrel * cos_phi_bi * p.r
+                - -(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi)) * p.ecc_flange
+                - cos_phi_i * phi_d * p.R;
+            let t_37a1a = p.r
+                    * (sin_theta * (t_904a8 * sin_phi_bi + cos_phi_bi * (theta_d_sq + w_barrel_sq))
+                        + cos_theta * (2.0 * theta_d * w_barrel * sin_phi_bi - cos_phi_bi * theta_dd))
+                + t_0d02e * p.ecc_barrel
+                - L_KI * (sin_theta * theta_dd + theta_d_sq * cos_theta);
+            let t_67d2f = p.r
+                    * (cos_theta * (cos_phi_bi * (w_barrel_sq + theta_d_sq) + t_904a8 * sin_phi_bi)
+                        + sin_theta * (cos_phi_bi * theta_dd - 2.0 * theta_d * w_barrel * sin_phi_bi))
                 + L_KI * (theta_d_sq * sin_theta - cos_theta * theta_dd)
-                + p.ecc_barrel * t_67cb6
+                + p.ecc_barrel * t_e7bc9
                 - (phi_dd * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)
                         - phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))
                     * p.ecc_flange
                 - p.R * (sin_phi_i * phi_dd + cos_phi_i * phi_d_sq);
-            let t_5faad = t_32537 * cos_theta
-                - sin_theta * t_e8005
-                - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2);
-            let t_bcbd4 = p.r
-                    * (sin_theta * (cos_phi_bi * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_bi)
-                        + cos_theta * (2.0 * theta_d * t_34a92 * sin_phi_bi - cos_phi_bi * theta_dd))
-                + p.ecc_barrel * t_e3b24
-                - L_KI * (sin_theta * theta_dd + theta_d_sq * cos_theta);
-            let t_e72ad = p.r * (t_1ee57 * cos_phi_bi - t_34a92_sq * sin_phi_bi)
+            let t_c62b6 = t_32537 * cos_theta
+                - theta_d * (sin_theta * w_E_3 + w_E_2 * cos_theta)
+                - sin_theta * t_f68fd;
+            let t_f0267 = p.r * (t_904a8 * cos_phi_bi - w_barrel_sq * sin_phi_bi)
                 + p.R * (phi_d_sq * sin_phi_i - cos_phi_i * phi_dd)
-                + p.ecc_barrel
-                    * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - t_1ee57 * cos_phi_b)
-                        - cos_ecc_barrel_phase * (t_34a92_sq * cos_phi_b + t_1ee57 * sin_phi_b))
+                + (sin_ecc_barrel_phase * (w_barrel_sq * sin_phi_b - t_904a8 * cos_phi_b)
+                        - cos_ecc_barrel_phase * (sin_phi_b * t_904a8 + w_barrel_sq * cos_phi_b))
+                    * p.ecc_barrel
                 - (phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi)
                         - phi_dd * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi))
                     * p.ecc_flange;
-            let t_2d8b0 = sin_theta
-                    * (theta_d_sq * w_E_2
-                        - w_E_3 * theta_dd
-                        - 2.0 * theta_d * t_32537
-                        - t_26672)
-                + cos_theta
-                    * (t_bcbd4
+            let t_e89af = cos_theta
+                    * (t_37a1a
                         - w_E_2 * theta_dd
                         - theta_d_sq * w_E_3
-                        - 2.0 * theta_d * t_e8005);
-            let t_29d69 = 2.0 * t_5faad.powi(2)
-                + 2.0 * t_2d8b0 * t_f021f
-                - 2.0 * t_e72ad * w_E_1
+                        - 2.0 * theta_d * t_f68fd)
+                + sin_theta
+                    * (w_E_2 * theta_d_sq
+                        - t_67d2f
+                        - w_E_3 * theta_dd
+                        - 2.0 * theta_d * t_32537);
+            let t_a6cd4 = 2.0 * t_c62b6.powi(2)
+                + 2.0 * t_71fde * t_e89af
+                - 2.0 * t_ff0db.powi(2)
+                - 2.0 * t_37a1a * w_E_3
+                - 2.0 * w_E_2 * t_67d2f
                 - 2.0 * t_32537.powi(2)
-                - 2.0 * t_26672 * w_E_2
-                - 2.0 * t_e8005.powi(2)
-                - 2.0 * t_796d0.powi(2)
-                - 2.0 * w_E_3 * t_bcbd4;
-            sin_theta
-                    * (w_E_3 * theta_dd
-                        + 2.0 * theta_d * t_32537
-                        + t_26672
-                        - theta_d_sq * w_E_2)
-                + cos_theta
+                - 2.0 * t_f68fd.powi(2)
+                - 2.0 * t_f0267 * w_E_1;
+            cos_theta
                     * (w_E_2 * theta_dd
                         + theta_d_sq * w_E_3
-                        + 2.0 * theta_d * t_e8005
-                        - t_bcbd4)
-                + 0.5 * t_29d69 / t_4983b.sqrt()
+                        + 2.0 * theta_d * t_f68fd
+                        - t_37a1a)
+                + sin_theta
+                    * (t_67d2f
+                        + w_E_3 * theta_dd
+                        + 2.0 * theta_d * t_32537
+                        - w_E_2 * theta_d_sq)
+                + 0.5 * t_a6cd4 / t_7ffd1.sqrt()
                 - 0.25
-                    * (2.0 * t_5faad * t_f021f
+                    * (2.0 * t_71fde * t_c62b6
                         - 2.0 * t_32537 * w_E_3
-                        - 2.0 * t_796d0 * w_E_1
-                        - 2.0 * w_E_2 * t_e8005).powi(2)
-                    / (t_4983b * t_4983b.sqrt())
+                        - 2.0 * w_E_2 * t_f68fd
+                        - 2.0 * w_E_1 * t_ff0db).powi(2)
+                    / (t_7ffd1 * t_7ffd1.sqrt())
         } else {
             let cos_phi_i_sq = cos_phi_i.powi(2);
             let sin_phi_i_sq = sin_phi_i.powi(2);
-            let t_90fb9 = cos_phi_i_sq
-                    * (4.0 * phi_d_sq * sin_half_theta_sq
-                        + theta_d_sq * (sin_half_theta_sq - cos_half_theta_sq)
-                        - 2.0 * sin_half_theta * cos_half_theta * theta_dd)
-                + cos_phi_i
-                    * sin_phi_i
-                    * (4.0 * phi_dd * sin_half_theta_sq + 8.0 * theta_d * phi_d * sin_half_theta * cos_half_theta)
-                - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-            let t_97796 = cos_phi_i_sq
+            let t_ed927 = cos_phi_i_sq
                     * (theta_d_sq * (2.0 * cos_theta_sq - 2.0 * sin_theta_sq)
                         + 2.0 * cos_theta * sin_theta * theta_dd
                         - 2.0 * phi_d_sq * sin_theta_sq)
                 + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
                 - cos_phi_i
                     * sin_phi_i
-                    * (8.0 * theta_d * phi_d * cos_theta * sin_theta + 2.0 * phi_dd * sin_theta_sq);
-            let t_81a0f = 2.0
+                    * (2.0 * phi_dd * sin_theta_sq + 8.0 * theta_d * phi_d * cos_theta * sin_theta);
+            let t_0495f = cos_phi_i_sq
+                    * (theta_d_sq * (sin_half_theta_sq - cos_half_theta_sq)
+                        + 4.0 * phi_d_sq * sin_half_theta_sq
+                        - 2.0 * sin_half_theta * cos_half_theta * theta_dd)
+                + cos_phi_i
+                    * sin_phi_i
+                    * (4.0 * phi_dd * sin_half_theta_sq + 8.0 * theta_d * phi_d * sin_half_theta * cos_half_theta)
+                - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+            let t_ea15e = LCR_sq
+                + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
+                + cos_phi_i * t_7774d * sin_theta * t_eded3
+                + t_365b2
+                + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+                + t_c40a0;
+            let t_dbdba = t_d35e1
+                + t_eded3
+                    * (cos_phi_i
+                            * (p.R * (3.0 * theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd)
+                                + t_7774d * (cos_theta * theta_dd - sin_theta * (phi_d_sq + theta_d_sq)))
+                        - sin_phi_i
+                            * (theta_d * phi_d * (2.0 * cos_theta * t_7774d + 2.0 * p.R * sin_theta_sq)
+                                + phi_dd * t_7774d * sin_theta))
+                + t_e4e39
+                + R_sq * t_ed927
+                + 2.0 * t_0495f * p.R * p.r
+                + t_45584;
+            let t_1975f = 2.0
                     * p.R
                     * p.r
                     * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                         - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-                + t_3ae81
-                    * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                        - sin_phi_i * phi_d * sin_theta * t_a8240)
                 + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                         - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                     * R_sq
+                + t_eded3
+                    * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_7774d)
+                        - sin_phi_i * phi_d * t_7774d * sin_theta)
                 + t_e69ad;
-            let t_8beeb = t_97796 * R_sq
-                + t_45584
-                + t_3ae81
-                    * (cos_phi_i
-                            * (sin_theta * (theta_d_sq * (3.0 * p.R * cos_theta - t_a8240) - phi_d_sq * t_a8240)
-                                + theta_dd * (cos_theta * t_a8240 + p.R * sin_theta_sq))
-                        - sin_phi_i
-                            * (theta_d * phi_d * (2.0 * cos_theta * t_a8240 + 2.0 * p.R * sin_theta_sq)
-                                + phi_dd * sin_theta * t_a8240))
-                + 2.0 * p.R * t_90fb9 * p.r
-                + t_d35e1
-                + t_e4e39;
-            let t_b2ff6 = t_365b2
-                + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-                + LCR_sq
-                + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-                + t_c40a0
-                + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
             p.R
                     * (cos_phi_i * (cos_theta * theta_dd - sin_theta * (phi_d_sq + theta_d_sq))
                         - sin_phi_i * (2.0 * theta_d * phi_d * cos_theta + phi_dd * sin_theta))
-                + 0.5 * t_8beeb / t_b2ff6.sqrt()
                 + t_75c8b
+                + 0.5 * t_dbdba / t_ea15e.sqrt()
                 + t_c183b
-                - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+                - 0.25 * t_1975f.powi(2) / (t_ea15e * t_ea15e.sqrt())
         })
+        - 0.25 * t_ac738.powi(2) / (t_e5262 * t_e5262.sqrt())
 }
 /// Output `v_rel`, one of the family over `i`.
 ///
 /// velocity of piston i relative to its cylinder, in A (3.265).
 ///
-/// From `family i / output v_rel`. Operations: 430.
+/// From `family i / output v_rel`. Operations: 429.
 #[must_use]
 pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] {
     let phi = q.phi[0];
@@ -2660,49 +2493,48 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
+    let cos_theta = theta.cos();
+    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let R_sq = p.R.powi(2);
+    let sin_theta_sq = sin_theta.powi(2);
     let sin_half_theta = half_theta.sin();
     let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
+    let rK_3_sq = rK_3.powi(2);
     let t_c40a0 = -p.r.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_7774d = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d
-            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                + 2.0 * cos_theta * sin_theta * R_sq
-                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
-        + t_e69ad;
     let sin_phi_i = phi_i.sin();
-    let t_8f490 = -(0.5
-        * t_18fd7
-        / (t_365b2
-            + LCR_sq
+    let t_ac738 = theta_d
+            * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                + cos_theta * (2.0 * sin_theta * R_sq + t_7774d * t_eded3))
+        + t_e69ad;
+    let t_72322 = -(0.5
+        * t_ac738
+        / (LCR_sq
+            + t_7774d * sin_theta * t_eded3
             + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-            + t_3ae81 * sin_theta * t_a8240
-            + t_c40a0
-            + (sin_theta_sq - 1.0) * R_sq).sqrt());
-    let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
+            + t_365b2
+            + (sin_theta_sq - 1.0) * R_sq
+            + t_c40a0).sqrt());
+    let t_9bb7b = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let t_05160 = p.Ry + t_60f7c;
@@ -2713,11 +2545,11 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         };
         let cos_beta1 = beta1.cos();
         let t_6bfe1 = theta - beta1;
-        let cos_t_6bfe1 = t_6bfe1.cos();
         let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+        let cos_t_6bfe1 = t_6bfe1.cos();
         let t_24c23 = delta + p.cv_phase_error;
-        let cos_t_24c23 = t_24c23.cos();
         let sin_t_24c23 = t_24c23.sin();
+        let cos_t_24c23 = t_24c23.cos();
         let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
         let phi_bi = t_bf276 + phi_b;
         let sin_phi_b = phi_b.sin();
@@ -2725,10 +2557,11 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         let cos_phi_bi = phi_bi.cos();
         let sin_phi_bi = phi_bi.sin();
         let port_1 = p.r * sin_phi_bi;
+        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
         let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-        let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let t_34a92 = if cv_exact > 0.0 {
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_barrel = if cv_exact > 0.0 {
             let sin_phi_sq = sin_phi.powi(2);
             let t_93f5c = if abs_cv_offset > 0.0 {
                 let L_KI_sq = L_KI.powi(2);
@@ -2749,81 +2582,80 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         } else {
             phi_d
         };
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - sin_phi_i * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-        let t_269b7 = p.ecc_barrel
-            * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-                - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
-        let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - sin_phi_i * p.R;
+        let t_71fde = cos_theta * w_E_3 - w_E_2 * sin_theta;
+        let t_eb8ef = p.ecc_barrel
+            * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
+        let t_32537 = w_barrel * sin_theta * p.r * sin_phi_bi
             + p.ecc_barrel
-                * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                    + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
+                * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                    + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta))
             - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
-        let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
-            + t_34a92 * cos_phi_bi * p.r
-            - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
-            - cos_phi_i * phi_d * p.R;
-        let t_e8005 = t_269b7
-            + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
-            + t_34a92 * cos_theta * p.r * sin_phi_bi
+        let t_f68fd = theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
+            + w_barrel * cos_theta * p.r * sin_phi_bi
+            + t_eb8ef
             - sin_phi_i * phi_d * p.R
             - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_b6cce = 2.0
+        let t_ff0db = p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
+            + w_barrel * cos_phi_bi * p.r
+            - -(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi)) * p.ecc_flange
+            - cos_phi_i * phi_d * p.R;
+        let t_e6233 = 2.0
+                * t_71fde
                 * (t_32537 * cos_theta
-                    - sin_theta * t_e8005
-                    - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2))
-                * t_f021f
+                    - theta_d * (sin_theta * w_E_3 + w_E_2 * cos_theta)
+                    - sin_theta * t_f68fd)
             - 2.0 * t_32537 * w_E_3
-            - 2.0 * t_796d0 * w_E_1
-            - 2.0 * w_E_2 * t_e8005;
-        let t_27964 = 0.5
-            * t_b6cce
-            / (t_f021f.powi(2)
-                + LCR_sq
-                - w_E_1.powi(2)
+            - 2.0 * w_E_2 * t_f68fd
+            - 2.0 * w_E_1 * t_ff0db;
+        let t_ae98c = 0.5
+            * t_e6233
+            / (LCR_sq
+                + t_71fde.powi(2)
                 - w_E_2.powi(2)
-                - w_E_3.powi(2)).sqrt();
-        theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2)
-            + t_27964
-            + sin_theta * t_e8005
+                - w_E_3.powi(2)
+                - w_E_1.powi(2)).sqrt();
+        theta_d * (sin_theta * w_E_3 + w_E_2 * cos_theta)
+            + t_ae98c
+            + sin_theta * t_f68fd
             - t_32537 * cos_theta
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_81a0f = 2.0
+        let t_1975f = 2.0
                 * p.R
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                     - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-            + t_3ae81
-                * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                    - sin_phi_i * phi_d * sin_theta * t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                 * R_sq
+            + t_eded3
+                * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_7774d)
+                    - sin_phi_i * phi_d * t_7774d * sin_theta)
             + t_e69ad;
-        let t_b2ff6 = t_365b2
-            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-            + t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+            + cos_phi_i * t_7774d * sin_theta * t_eded3
+            + t_365b2
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+            + t_c40a0;
         theta_d * (sin_theta * rK_3 + cos_phi_i * p.R * cos_theta)
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            + 0.5 * t_1975f / t_ea15e.sqrt()
             - sin_phi_i * phi_d * p.R * sin_theta
     };
-    let t_b3fca = t_3f4f3
-        + t_8f490
+    let t_ae210 = t_9bb7b
+        + t_72322
         - theta_d * (sin_theta * rK_3 + p.R * cos_theta);
-    [0.0, -(sin_theta * t_b3fca), cos_theta * t_b3fca]
+    [0.0, -(sin_theta * t_ae210), cos_theta * t_ae210]
 }
 /// Output `x_ram`.
 ///
@@ -2832,8 +2664,8 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
 pub fn output_x_ram(p: &crate::Params, q: &crate::Coords) -> f64 {
     let theta = q.theta[0];
     let Lac_sq = p.Lac.powi(2);
-    let alpha_y = theta + p.eps + p.gamma5;
     let t_e4ed9 = p.eps + p.gamma5;
+    let alpha_y = theta + p.eps + p.gamma5;
     (Lac_sq - (p.L4 - alpha_y.sin() * p.L3).powi(2)).sqrt()
         + (t_e4ed9.cos() - alpha_y.cos()) * p.L3
         - (Lac_sq - (p.L4 - t_e4ed9.sin() * p.L3).powi(2)).sqrt()
@@ -2862,45 +2694,45 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
+    let minus_Ry = -p.Ry;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_Ry = -p.Ry;
-    let R_sq = p.R.powi(2);
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_1a298 = -(cos_theta * rK_3);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3 = p.Ry + p.Lis;
+    let R_sq = p.R.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_1a298 = -(cos_theta * rK_3);
+    let t_7774d = p.r - p.R * cos_theta;
     let t_750c9 = half_theta.sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_bee27 = (t_365b2
-        + LCR_sq
+    let t_b9bc1 = (LCR_sq
+        + t_7774d * sin_theta * t_eded3
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq).sqrt();
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - t_bee27
+        - p.LC2
+        - t_b9bc1
         - p.R * sin_theta;
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let phi_b = if cv_exact > 0.0 {
@@ -2915,41 +2747,41 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         } else {
             phi
         };
-        let phi_bi = t_bf276 + phi_b;
-        let sin_phi_b = phi_b.sin();
         let cos_phi_b = phi_b.cos();
+        let sin_phi_b = phi_b.sin();
+        let phi_bi = t_bf276 + phi_b;
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - phi_i.sin() * p.R;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1.powi(2);
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = t_365b2
-            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-            + t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+            + cos_phi_i * t_7774d * sin_theta * t_eded3
+            + t_365b2
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9)
+            + t_c40a0;
+        cos_phi_i * p.R * sin_theta + t_ea15e.sqrt() + minus_Ry + t_1a298
     };
-    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
+    let z = minus_Ry + t_b9bc1 + p.R * sin_theta + t_1a298 - s_E;
     p.Ac * (z + LC1) + p.Vfixed + own.V_dead
 }
 /// Output `p_cyl`, one of the family over `i`.
@@ -2967,22 +2799,22 @@ pub fn output_p_cyl(
     _w: &[f64],
     _i: usize,
 ) -> f64 {
-    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
+    let t_3e968 = (xf[0] - p.p_vap) / p.dp_vap;
+    (if t_3e968 > 40.0 {
+                t_3e968
             } else {
-                if t_a6fb9 < -40.0 {
+                if t_3e968 < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                    (1.0 + (-t_3e968.abs()).exp()).ln() + t_3e968.max(0.0)
                 }
             })
+            * p.dp_vap
         + p.p_vap
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// From `family i / output q_cyl`. Operations: 685.
+/// From `family i / output q_cyl`. Operations: 684.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -3001,16 +2833,16 @@ pub fn output_q_cyl(
     let theta_d = q.theta[1];
     let own = p.member_i(i);
     let i = i as f64;
-    let minus_PlossL = -p.PlossL;
-    let inv_n_air = 1.0 / p.n_air;
     let minus_p_vap = -p.p_vap;
     let inv_rho = 1.0 / p.rho;
-    let p_lam_sq = p.p_lam.powi(2);
-    let inv_dX_air = 1.0 / p.dX_air;
     let inv_p_atm = 1.0 / p.p_atm;
+    let inv_dX_air = 1.0 / p.dX_air;
+    let inv_n_air = 1.0 / p.n_air;
+    let minus_PlossL = -p.PlossL;
+    let p_lam_sq = p.p_lam.powi(2);
+    let t_3e968 = (xf[0] + minus_p_vap) / p.dp_vap;
     let t_45daf = (2.0 * inv_rho).sqrt();
-    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let t_afc0b = ((xf[0] - p.p_atm) / p.B).exp();
+    let t_e2618 = ((xf[0] - p.p_atm) / p.B).exp();
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -3021,174 +2853,173 @@ pub fn output_q_cyl(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let PS = minus_PlossL + P_L;
+    let PS = P_L + minus_PlossL;
     let PD = P_H + p.PlossH;
-    let t_ac751 = if t_a6fb9 > 40.0 {
-        t_a6fb9
+    let t_07f88 = if t_3e968 > 40.0 {
+        t_3e968
     } else {
-        if t_a6fb9 < -40.0 {
+        if t_3e968 < -40.0 {
             0.0
         } else {
-            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+            (1.0 + (-t_3e968.abs()).exp()).ln() + t_3e968.max(0.0)
         }
     };
-    let t_66964 = -(p.dp_vap * t_ac751);
-    let t_6cf15 = p.dp_vap * t_ac751;
-    let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
-    let p_ = t_6cf15 + p.p_vap;
-    let t_c94f0 = minus_PlossL + P_L + t_66964 + minus_p_vap;
-    let t_9af89 = p_.max(PS);
-    let t_f3716 = p_.max(PD);
-    let t_43dd2 = if p.air_content > 0.0 {
-        let t_80ad2 = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
-        (if t_80ad2 > 40.0 {
-                t_80ad2
+    let t_78a9f = t_07f88 * p.dp_vap;
+    let t_56afb = -(t_07f88 * p.dp_vap);
+    let p_ = t_78a9f + p.p_vap;
+    let t_cea4d = t_56afb + P_H + p.PlossH + minus_p_vap;
+    let t_5b7b5 = P_L + t_56afb + minus_PlossL + minus_p_vap;
+    let t_1afae = p_.max(PD);
+    let t_dc1cb = p_.max(PS);
+    let t_1ce88 = if p.air_content > 0.0 {
+        let t_c2ecc = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
+        (if t_c2ecc > 40.0 {
+                t_c2ecc
             } else {
-                if t_80ad2 < -40.0 {
+                if t_c2ecc < -40.0 {
                     0.0
                 } else {
-                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                    t_c2ecc.max(0.0) + (1.0 + (-t_c2ecc.abs()).exp()).ln()
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let t_dd1e8 = if p.air_content > 0.0 {
-        let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * inv_p_atm) * inv_dX_air;
-        (if t_3a736 > 40.0 {
-                t_3a736
+    let t_bace2 = if p.air_content > 0.0 {
+        let t_6f3df = (p.air_content - t_1afae * p.air_solubility * inv_p_atm) * inv_dX_air;
+        (if t_6f3df > 40.0 {
+                t_6f3df
             } else {
-                if t_3a736 < -40.0 {
+                if t_6f3df < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_3a736.abs()).exp()).ln() + t_3a736.max(0.0)
+                    (1.0 + (-t_6f3df.abs()).exp()).ln() + t_6f3df.max(0.0)
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let t_dd758 = if p.air_content > 0.0 {
-        let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * inv_p_atm) * inv_dX_air;
-        (if t_7cd43 > 40.0 {
-                t_7cd43
+    let t_48673 = if p.air_content > 0.0 {
+        let t_4b4c3 = (p.air_content - p.air_solubility * t_dc1cb * inv_p_atm) * inv_dX_air;
+        (if t_4b4c3 > 40.0 {
+                t_4b4c3
             } else {
-                if t_7cd43 < -40.0 {
+                if t_4b4c3 < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_7cd43.abs()).exp()).ln() + t_7cd43.max(0.0)
+                    t_4b4c3.max(0.0) + (1.0 + (-t_4b4c3.abs()).exp()).ln()
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let gas_c = if t_43dd2 > 0.0 {
-        t_43dd2 * (p.p_atm / p_).powf(inv_n_air)
+    let gas_c = if t_1ce88 > 0.0 {
+        t_1ce88 * (p.p_atm / p_).powf(inv_n_air)
     } else {
         0.0
     };
     let m_D = uf[1]
         * t_45daf
-        * (if p.p_lam > 0.0 {
-            t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-        } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
         * p.Cd
         * p.rho
-        * t_afc0b
+        * (if p.p_lam > 0.0 {
+            t_cea4d / (t_cea4d.powi(2) + p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_cea4d) * t_cea4d.abs().sqrt()
+        })
+        * t_e2618
         / (1.0
-            + (if t_dd1e8 > 0.0 {
-                t_dd1e8 * (p.p_atm / t_f3716).powf(inv_n_air)
+            + (if t_bace2 > 0.0 {
+                (p.p_atm / t_1afae).powf(inv_n_air) * t_bace2
             } else {
                 0.0
             }));
-    let m_S = (if p.p_lam > 0.0 {
-            t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
-        } else {
-            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
-        })
-        * t_45daf
+    let m_S = t_45daf
         * uf[0]
+        * (if p.p_lam > 0.0 {
+            t_5b7b5 / (t_5b7b5.powi(2) + p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_5b7b5) * t_5b7b5.abs().sqrt()
+        })
         * p.Cd
         * p.rho
-        * t_afc0b
+        * t_e2618
         / (1.0
-            + (if t_dd758 > 0.0 {
-                (p.p_atm / t_9af89).powf(inv_n_air) * t_dd758
+            + (if t_48673 > 0.0 {
+                t_48673 * (p.p_atm / t_dc1cb).powf(inv_n_air)
             } else {
                 0.0
             }));
     let m_leak = if p.leakage_gaps > 0.0 {
-        let LCR_sq = p.LCR.powi(2);
-        let cos_theta = theta.cos();
         let sin_theta = theta.sin();
-        let abs_cv_offset = p.cv_offset.abs();
-        let R_sq = p.R.powi(2);
         let rK_3 = p.Ry + p.Lis;
+        let cos_theta = theta.cos();
+        let abs_cv_offset = p.cv_offset.abs();
         let half_theta = 0.5 * theta;
-        let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+        let LCR_sq = p.LCR.powi(2);
+        let R_sq = p.R.powi(2);
         let t_3ae9a = theta_d * sin_theta * rK_3;
-        let rK_3_sq = rK_3.powi(2);
+        let sin_theta_sq = sin_theta.powi(2);
         let sin_half_theta = half_theta.sin();
         let cos_half_theta = half_theta.cos();
-        let sin_theta_sq = sin_theta.powi(2);
+        let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
+        let rK_3_sq = rK_3.powi(2);
         let t_c40a0 = -p.r.powi(2);
         let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-        let t_365b2 = -(rK_3_sq * sin_theta_sq);
-        let sin_half_theta_sq = sin_half_theta.powi(2);
-        let t_a8240 = p.r - p.R * cos_theta;
         let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
+        let sin_half_theta_sq = sin_half_theta.powi(2);
+        let t_7774d = p.r - p.R * cos_theta;
         let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+        let t_365b2 = -(rK_3_sq * sin_theta_sq);
         let phi_i = phi + t_bf276;
         let cos_phi_i = phi_i.cos();
-        let t_18fd7 = theta_d
-                * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                    + 2.0 * cos_theta * sin_theta * R_sq
-                    - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
-            + t_e69ad;
         let sin_phi_i = phi_i.sin();
-        let t_1c046 = 0.5
-            * t_18fd7
-            / (t_365b2
-                + LCR_sq
+        let t_ac738 = theta_d
+                * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                    + cos_theta * (2.0 * sin_theta * R_sq + t_7774d * t_eded3))
+            + t_e69ad;
+        let t_e03b7 = 0.5
+            * t_ac738
+            / (LCR_sq
+                + t_7774d * sin_theta * t_eded3
                 + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-                + t_3ae81 * sin_theta * t_a8240
-                + t_c40a0
-                + (sin_theta_sq - 1.0) * R_sq).sqrt();
-        let t_63b5f = 0.5235987755982988
-            * (t_6cf15 + p.p_vap - p.p_case)
+                + t_365b2
+                + (sin_theta_sq - 1.0) * R_sq
+                + t_c40a0).sqrt();
+        let t_ecc0c = 0.5235987755982988
             * p.rp
+            * (t_78a9f + p.p_vap - p.p_case)
             * (1.0 + 1.5 * p.ecc_bore.powi(2))
             * inv_rho
             * own.h_bore.powi(3)
             / (p.L_bore * p.nu_oil);
-        let t_c87ed = p_.max(p.p_case);
-        let t_f948e = if p.air_content > 0.0 {
-            let t_bd965 = inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * inv_p_atm);
+        let t_24a46 = p_.max(p.p_case);
+        let t_510dd = if p.air_content > 0.0 {
+            let t_1ad79 = (p.air_content - t_24a46 * p.air_solubility * inv_p_atm) * inv_dX_air;
             p.dX_air
-                * (if t_bd965 > 40.0 {
-                    t_bd965
+                * (if t_1ad79 > 40.0 {
+                    t_1ad79
                 } else {
-                    if t_bd965 < -40.0 {
+                    if t_1ad79 < -40.0 {
                         0.0
                     } else {
-                        t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
+                        t_1ad79.max(0.0) + (1.0 + (-t_1ad79.abs()).exp()).ln()
                     }
                 })
         } else {
             0.0
         };
-        let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-            let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-            let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-            let sin_phi = phi.sin();
+        let t_9bb7b = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
             let L_KI = p.Ry + p.cv_offset;
-            let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+            let sin_phi = phi.sin();
             let cos_phi = phi.cos();
             let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+            let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+            let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+            let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
             let t_60f7c = cos_theta * L_KI;
             let rI_2 = -(L_KI * sin_theta);
             let t_05160 = p.Ry + t_60f7c;
@@ -3199,11 +3030,11 @@ pub fn output_q_cyl(
             };
             let cos_beta1 = beta1.cos();
             let t_6bfe1 = theta - beta1;
-            let cos_t_6bfe1 = t_6bfe1.cos();
             let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+            let cos_t_6bfe1 = t_6bfe1.cos();
             let t_24c23 = delta + p.cv_phase_error;
-            let cos_t_24c23 = t_24c23.cos();
             let sin_t_24c23 = t_24c23.sin();
+            let cos_t_24c23 = t_24c23.cos();
             let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
             let phi_bi = t_bf276 + phi_b;
             let sin_phi_b = phi_b.sin();
@@ -3211,10 +3042,11 @@ pub fn output_q_cyl(
             let cos_phi_bi = phi_bi.cos();
             let sin_phi_bi = phi_bi.sin();
             let port_1 = p.r * sin_phi_bi;
+            let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
             let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
             let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-            let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-            let t_34a92 = if cv_exact > 0.0 {
+            let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+            let w_barrel = if cv_exact > 0.0 {
                 let sin_phi_sq = sin_phi.powi(2);
                 let t_93f5c = if abs_cv_offset > 0.0 {
                     let L_KI_sq = L_KI.powi(2);
@@ -3235,107 +3067,106 @@ pub fn output_q_cyl(
             } else {
                 phi_d
             };
-            let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
             let w_E_2 = e_barrel_2
                 + cos_phi_i * p.R
                 + rI_2
-                - cos_theta * cos_phi_bi * p.r
-                - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+                - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+                - cos_theta * cos_phi_bi * p.r;
             let w_E_1 = port_1
                 + e_barrel_1
-                - sin_phi_i * p.R
-                - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-            let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-            let t_269b7 = p.ecc_barrel
-                * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-                    - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
-            let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+                - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+                - sin_phi_i * p.R;
+            let t_71fde = cos_theta * w_E_3 - w_E_2 * sin_theta;
+            let t_eb8ef = p.ecc_barrel
+                * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+                    - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
+            let t_32537 = w_barrel * sin_theta * p.r * sin_phi_bi
                 + p.ecc_barrel
-                    * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                        + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta))
+                    * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                        + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta))
                 - theta_d * (cos_theta * cos_phi_bi * p.r + L_KI * sin_theta);
-            let t_796d0 = p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
-                + t_34a92 * cos_phi_bi * p.r
-                - -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange
-                - cos_phi_i * phi_d * p.R;
-            let t_e8005 = t_269b7
-                + theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
-                + t_34a92 * cos_theta * p.r * sin_phi_bi
+            let t_f68fd = theta_d * (sin_theta * cos_phi_bi * p.r - cos_theta * L_KI)
+                + w_barrel * cos_theta * p.r * sin_phi_bi
+                + t_eb8ef
                 - sin_phi_i * phi_d * p.R
                 - phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-            let t_b6cce = 2.0
+            let t_ff0db = p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))
+                + w_barrel * cos_phi_bi * p.r
+                - -(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi)) * p.ecc_flange
+                - cos_phi_i * phi_d * p.R;
+            let t_e6233 = 2.0
+                    * t_71fde
                     * (t_32537 * cos_theta
-                        - sin_theta * t_e8005
-                        - theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2))
-                    * t_f021f
+                        - theta_d * (sin_theta * w_E_3 + w_E_2 * cos_theta)
+                        - sin_theta * t_f68fd)
                 - 2.0 * t_32537 * w_E_3
-                - 2.0 * t_796d0 * w_E_1
-                - 2.0 * w_E_2 * t_e8005;
-            let t_27964 = 0.5
-                * t_b6cce
-                / (t_f021f.powi(2)
-                    + LCR_sq
-                    - w_E_1.powi(2)
+                - 2.0 * w_E_2 * t_f68fd
+                - 2.0 * w_E_1 * t_ff0db;
+            let t_ae98c = 0.5
+                * t_e6233
+                / (LCR_sq
+                    + t_71fde.powi(2)
                     - w_E_2.powi(2)
-                    - w_E_3.powi(2)).sqrt();
-            theta_d * (w_E_3 * sin_theta + cos_theta * w_E_2)
-                + t_27964
-                + sin_theta * t_e8005
+                    - w_E_3.powi(2)
+                    - w_E_1.powi(2)).sqrt();
+            theta_d * (sin_theta * w_E_3 + w_E_2 * cos_theta)
+                + t_ae98c
+                + sin_theta * t_f68fd
                 - t_32537 * cos_theta
         } else {
             let cos_phi_i_sq = cos_phi_i.powi(2);
-            let t_81a0f = 2.0
+            let t_1975f = 2.0
                     * p.R
                     * p.r
                     * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
                         - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-                + t_3ae81
-                    * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                        - sin_phi_i * phi_d * sin_theta * t_a8240)
                 + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
                         - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
                     * R_sq
+                + t_eded3
+                    * (theta_d * cos_phi_i * (p.R * sin_theta_sq + cos_theta * t_7774d)
+                        - sin_phi_i * phi_d * t_7774d * sin_theta)
                 + t_e69ad;
-            let t_b2ff6 = t_365b2
-                + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-                + LCR_sq
+            let t_ea15e = LCR_sq
                 + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-                + t_c40a0
-                + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+                + cos_phi_i * t_7774d * sin_theta * t_eded3
+                + t_365b2
+                + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+                + t_c40a0;
             t_3ae9a
                 + p.R * (theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta)
-                + 0.5 * t_81a0f / t_b2ff6.sqrt()
+                + 0.5 * t_1975f / t_ea15e.sqrt()
         };
-        let Q_bore = std::f64::consts::PI
+        let Q_bore = t_ecc0c
+            + std::f64::consts::PI
                 * p.rp
                 * own.h_bore
-                * (t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_3f4f3)
-            + t_63b5f;
-        Q_bore
-            * p.rho
-            * t_afc0b
+                * (t_3ae9a + theta_d * p.R * cos_theta + t_e03b7 - t_9bb7b);
+        p.rho
+            * Q_bore
+            * t_e2618
             / (1.0
-                + (if t_f948e > 0.0 {
-                    (p.p_atm / t_c87ed).powf(inv_n_air) * t_f948e
+                + (if t_510dd > 0.0 {
+                    t_510dd * (p.p_atm / t_24a46).powf(inv_n_air)
                 } else {
                     0.0
                 }))
     } else {
         let A_port = uf[1] + uf[0];
         let P_port = if A_port > 0.0 {
-            (uf[1] * PD + uf[0] * PS) / A_port
+            (uf[0] * PS + uf[1] * PD) / A_port
         } else {
             p_
         };
-        let t_13f6d = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+        let t_65108 = (-(p.eta_b0 * (t_78a9f + p.p_vap - P_port).abs())).exp()
+            * (0.01 * p.eta_a1 * phi_d / p.n_rated
                 + 0.01 * p.eta_a0
-                + 0.01 * p.eta_a1 * phi_d / p.n_rated)
-            * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp();
-        let eta_v = 1.0_f64.min(t_13f6d);
+                + 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2));
+        let eta_v = 1.0_f64.min(t_65108);
         let m_port = m_D + m_S;
         (1.0 - eta_v) * m_port.abs()
     };
-    (m_D + m_S - m_leak) * inv_rho * (1.0 + gas_c) / t_afc0b
+    (m_D + m_S - m_leak) * inv_rho * (1.0 + gas_c) / t_e2618
 }
 /// Output `m_cyl`, one of the family over `i`.
 ///
@@ -3378,57 +3209,57 @@ pub fn output_m_drift_cyl(
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
+    let minus_Ry = -p.Ry;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_Ry = -p.Ry;
-    let R_sq = p.R.powi(2);
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_1a298 = -(cos_theta * rK_3);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3 = p.Ry + p.Lis;
+    let R_sq = p.R.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_1a298 = -(cos_theta * rK_3);
+    let t_7774d = p.r - p.R * cos_theta;
     let t_750c9 = half_theta.sin().powi(2);
-    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let t_a8240 = p.r - p.R * cos_theta;
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
+    let t_3e968 = (xf[0] - p.p_vap) / p.dp_vap;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_bee27 = (t_365b2
-        + LCR_sq
+    let t_b9bc1 = (LCR_sq
+        + t_7774d * sin_theta * t_eded3
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq).sqrt();
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - t_bee27
+        - p.LC2
+        - t_b9bc1
         - p.R * sin_theta;
-    let p_ = p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
+    let p_ = (if t_3e968 > 40.0 {
+                t_3e968
             } else {
-                if t_a6fb9 < -40.0 {
+                if t_3e968 < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                    (1.0 + (-t_3e968.abs()).exp()).ln() + t_3e968.max(0.0)
                 }
             })
+            * p.dp_vap
         + p.p_vap;
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let phi_b = if cv_exact > 0.0 {
@@ -3443,58 +3274,58 @@ pub fn output_m_drift_cyl(
         } else {
             phi
         };
-        let phi_bi = t_bf276 + phi_b;
-        let sin_phi_b = phi_b.sin();
         let cos_phi_b = phi_b.cos();
+        let sin_phi_b = phi_b.sin();
+        let phi_bi = t_bf276 + phi_b;
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - phi_i.sin() * p.R;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1.powi(2);
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = t_365b2
-            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-            + t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+            + cos_phi_i * t_7774d * sin_theta * t_eded3
+            + t_365b2
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9)
+            + t_c40a0;
+        cos_phi_i * p.R * sin_theta + t_ea15e.sqrt() + minus_Ry + t_1a298
     };
-    let t_43dd2 = if p.air_content > 0.0 {
-        let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
-        (if t_80ad2 > 40.0 {
-                t_80ad2
+    let t_1ce88 = if p.air_content > 0.0 {
+        let t_c2ecc = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+        (if t_c2ecc > 40.0 {
+                t_c2ecc
             } else {
-                if t_80ad2 < -40.0 {
+                if t_c2ecc < -40.0 {
                     0.0
                 } else {
-                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                    t_c2ecc.max(0.0) + (1.0 + (-t_c2ecc.abs()).exp()).ln()
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let gas_c = if t_43dd2 > 0.0 {
-        t_43dd2 * (p.p_atm / p_).powf(1.0 / p.n_air)
+    let z = minus_Ry + t_b9bc1 + p.R * sin_theta + t_1a298 - s_E;
+    let gas_c = if t_1ce88 > 0.0 {
+        t_1ce88 * (p.p_atm / p_).powf(1.0 / p.n_air)
     } else {
         0.0
     };
@@ -3519,35 +3350,35 @@ pub fn output_gas_cyl(
     _w: &[f64],
     _i: usize,
 ) -> f64 {
-    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let p_ = p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
+    let t_3e968 = (xf[0] - p.p_vap) / p.dp_vap;
+    let p_ = (if t_3e968 > 40.0 {
+                t_3e968
             } else {
-                if t_a6fb9 < -40.0 {
+                if t_3e968 < -40.0 {
                     0.0
                 } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                    (1.0 + (-t_3e968.abs()).exp()).ln() + t_3e968.max(0.0)
                 }
             })
+            * p.dp_vap
         + p.p_vap;
-    let t_43dd2 = if p.air_content > 0.0 {
-        let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
-        (if t_80ad2 > 40.0 {
-                t_80ad2
+    let t_1ce88 = if p.air_content > 0.0 {
+        let t_c2ecc = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+        (if t_c2ecc > 40.0 {
+                t_c2ecc
             } else {
-                if t_80ad2 < -40.0 {
+                if t_c2ecc < -40.0 {
                     0.0
                 } else {
-                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                    t_c2ecc.max(0.0) + (1.0 + (-t_c2ecc.abs()).exp()).ln()
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let gas_c = if t_43dd2 > 0.0 {
-        t_43dd2 * (p.p_atm / p_).powf(1.0 / p.n_air)
+    let gas_c = if t_1ce88 > 0.0 {
+        t_1ce88 * (p.p_atm / p_).powf(1.0 / p.n_air)
     } else {
         0.0
     };
@@ -3571,38 +3402,38 @@ pub fn output_vapour_cyl(
     _i: usize,
 ) -> f64 {
     let minus_p_vap = -p.p_vap;
-    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let t_ac751 = if t_a6fb9 > 40.0 {
-        t_a6fb9
+    let t_3e968 = (xf[0] + minus_p_vap) / p.dp_vap;
+    let t_07f88 = if t_3e968 > 40.0 {
+        t_3e968
     } else {
-        if t_a6fb9 < -40.0 {
+        if t_3e968 < -40.0 {
             0.0
         } else {
-            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+            (1.0 + (-t_3e968.abs()).exp()).ln() + t_3e968.max(0.0)
         }
     };
-    let p_ = p.dp_vap * t_ac751 + p.p_vap;
-    let t_43dd2 = if p.air_content > 0.0 {
-        let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
-        (if t_80ad2 > 40.0 {
-                t_80ad2
+    let p_ = t_07f88 * p.dp_vap + p.p_vap;
+    let t_1ce88 = if p.air_content > 0.0 {
+        let t_c2ecc = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+        (if t_c2ecc > 40.0 {
+                t_c2ecc
             } else {
-                if t_80ad2 < -40.0 {
+                if t_c2ecc < -40.0 {
                     0.0
                 } else {
-                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                    t_c2ecc.max(0.0) + (1.0 + (-t_c2ecc.abs()).exp()).ln()
                 }
             })
             * p.dX_air
     } else {
         0.0
     };
-    let gas_c = if t_43dd2 > 0.0 {
-        t_43dd2 * (p.p_atm / p_).powf(1.0 / p.n_air)
+    let gas_c = if t_1ce88 > 0.0 {
+        t_1ce88 * (p.p_atm / p_).powf(1.0 / p.n_air)
     } else {
         0.0
     };
-    (1.0 - ((minus_p_vap + xf[0] - p.dp_vap * t_ac751) / p.B).exp()) / (1.0 + gas_c)
+    (1.0 - ((xf[0] + minus_p_vap - t_07f88 * p.dp_vap) / p.B).exp()) / (1.0 + gas_c)
 }
 /// Output `q_discharge`.
 ///
@@ -3660,7 +3491,8 @@ pub fn output_q_leak(
     let inv_rho = 1.0 / p.rho;
     let minus_p_case = -p.p_case;
     let h_leak_cube = p.h_leak.powi(3);
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
+    let t_a1a00 = 1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln();
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -3671,26 +3503,25 @@ pub fn output_q_leak(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_a1a00 = 1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln();
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let PSg = P_L + minus_p_case - p.PlossL;
-    let Q_land_D = 0.08333333333333333
-        * p.leakage_gaps
-        * zeta_k
-        * PDg
-        * t_a1a00
-        * inv_nu_oil
-        * inv_rho
-        * h_leak_cube;
+    let PSg = minus_p_case + P_L - p.PlossL;
+    let PDg = minus_p_case + P_H + p.PlossH;
     let Q_land_S = 0.08333333333333333
         * p.leakage_gaps
-        * zeta_k
         * t_a1a00
         * inv_nu_oil
         * inv_rho
         * PSg
+        * zeta_k
         * h_leak_cube;
-    Q_land_D + Q_land_S + sums[2]
+    let Q_land_D = 0.08333333333333333
+        * p.leakage_gaps
+        * t_a1a00
+        * inv_nu_oil
+        * inv_rho
+        * PDg
+        * zeta_k
+        * h_leak_cube;
+    sums[2] + Q_land_S + Q_land_D
 }
 /// Output `p_hpa`.
 ///
@@ -3768,39 +3599,33 @@ pub fn output_v_gas_lpa(
 ///
 /// power the film's drag takes from the barrel.
 ///
-/// From `output power_film`. Operations: 165.
+/// From `output power_film`. Operations: 105.
 #[must_use]
 pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let t_05160 = p.Ry + cos_theta * L_KI;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        0.5 * theta
-    };
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_24c23 = t_24c23.cos();
-    let sin_t_24c23 = t_24c23.sin();
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let t_34a92 = if cv_exact > 0.0 {
+    let w_barrel = if cv_exact > 0.0 {
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_theta = theta.sin();
+        let cos_theta = theta.cos();
+        let sin_phi = phi.sin();
+        let cos_phi = phi.cos();
         let sin_phi_sq = sin_phi.powi(2);
+        let t_05160 = p.Ry + cos_theta * L_KI;
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(t_05160)
+        } else {
+            0.5 * theta
+        };
+        let cos_beta1 = beta1.cos();
+        let t_6bfe1 = theta - beta1;
+        let cos_t_6bfe1 = t_6bfe1.cos();
+        let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
@@ -3809,6 +3634,9 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
         } else {
             0.5 * theta_d
         };
+        let t_24c23 = delta + p.cv_phase_error;
+        let cos_t_24c23 = t_24c23.cos();
+        let sin_t_24c23 = t_24c23.sin();
         let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
         let cos_t_24c23_sq = cos_t_24c23.powi(2);
         let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
@@ -3821,24 +3649,12 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     } else {
         phi_d
     };
-    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
-        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
-    let t_7dcce = t_34a92 * sin_phi_b.powi(2)
-        + cos_phi_b
-            * ((t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b) * sin_theta
-                + cos_theta * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta));
-    let w_barrel = cos_theta
-            * (sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
-                + cos_theta * t_7dcce)
-        - (cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
-                - t_7dcce * sin_theta)
-            * sin_theta;
     0.5
         * w_barrel.powi(2)
         * p.nu_oil
-        * (p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4))
-        * zeta_k
         * p.rho
+        * zeta_k
+        * (p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4))
         / p.h_leak
 }
 /// Output `f_ball_a1`.
@@ -4033,7 +3849,7 @@ pub fn output_f_ram_a3(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    lg[47] * p.eps.cos() + lg[45] * p.eps.sin()
+    lg[45] * p.eps.sin() + lg[47] * p.eps.cos()
 }
 /// Output `t_input`.
 ///
@@ -4108,30 +3924,30 @@ pub fn output_power_ram(
 ) -> f64 {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let cos_theta = theta.cos();
-    let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
     let cos_gamma5 = p.gamma5.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
     let cos_alpha_y = alpha_y.cos();
     let t_f360f = p.L4 - alpha_y.sin() * p.L3;
     let gamma8 = -(t_f360f / p.Lac).asin();
     let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
-    let t_9ec79 = gamma8 - p.eps;
-    let t_46f12 = -(theta_d
+    let t_4548e = gamma8 - p.eps;
+    let t_9bb2b = -(lg[47]
+        * (theta_d
             * p.L3
-            * (t_48cda * cos_alpha_y * t_9ec79.sin()
-                - cos_theta * sin_gamma5
-                - sin_theta * cos_gamma5)
-        * lg[47]
+            * (t_48cda * t_4548e.sin() * cos_alpha_y
+                - sin_theta * cos_gamma5
+                - cos_theta * sin_gamma5))
         * p.eps.cos());
-    t_46f12
-        - theta_d
+    t_9bb2b
+        - lg[47]
+            * (theta_d
                 * p.L3
-                * (sin_theta * sin_gamma5
-                    + t_48cda * cos_alpha_y * t_9ec79.cos()
-                    - cos_theta * cos_gamma5)
-            * lg[47]
+                * (t_4548e.cos() * t_48cda * cos_alpha_y
+                    + sin_theta * sin_gamma5
+                    - cos_theta * cos_gamma5))
             * p.eps.sin()
 }
 /// Output `power_pistons`.
@@ -4205,7 +4021,7 @@ pub fn output_power_leakage(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -4217,15 +4033,15 @@ pub fn output_power_leakage(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let PDg = P_H + p.PlossH - p.p_case;
-    let t_2ea81 = 0.08333333333333333
+    let t_1b8ad = 0.08333333333333333
         * p.leakage_gaps
-        * zeta_k
-        * PDg
         * (P_H + p.PlossL + p.PlossH - P_L)
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
+        * PDg
+        * zeta_k
         * p.h_leak.powi(3)
         / (p.nu_oil * p.rho);
-    sums[6] + t_2ea81
+    sums[6] + t_1b8ad
 }
 /// Output `q_load`.
 ///
@@ -4253,14 +4069,14 @@ pub fn output_q_load(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
+    let t_6b39b = P_H + p.PlossL + p.PlossH - P_L;
     p.A_load
         * (2.0 / p.rho).sqrt()
         * p.Cd
         * (if p.p_lam > 0.0 {
-            t_94fe6 / (t_94fe6.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
+            t_6b39b / (t_6b39b.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
         } else {
-            crate::sign(t_94fe6) * t_94fe6.abs().sqrt()
+            crate::sign(t_6b39b) * t_6b39b.abs().sqrt()
         })
 }
 /// Output `power_load`.
@@ -4289,15 +4105,15 @@ pub fn output_power_load(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
+    let t_6b39b = P_H + p.PlossL + p.PlossH - P_L;
     p.A_load
         * (2.0 / p.rho).sqrt()
+        * t_6b39b
         * p.Cd
-        * t_94fe6
         * (if p.p_lam > 0.0 {
-            t_94fe6 / (t_94fe6.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
+            t_6b39b / (t_6b39b.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
         } else {
-            crate::sign(t_94fe6) * t_94fe6.abs().sqrt()
+            crate::sign(t_6b39b) * t_6b39b.abs().sqrt()
         })
 }
 /// Output `power_delivered`.
@@ -4317,7 +4133,7 @@ pub fn output_power_delivered(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -4330,15 +4146,15 @@ pub fn output_power_delivered(
     };
     let PS = P_L - p.PlossL;
     let PDg = P_H + p.PlossH - p.p_case;
-    let t_d7708 = -(0.08333333333333333
+    let t_48924 = -(0.08333333333333333
         * p.leakage_gaps
-        * zeta_k
-        * PDg
         * (P_H + p.PlossL + p.PlossH - P_L)
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
+        * PDg
+        * zeta_k
         * p.h_leak.powi(3)
         / (p.nu_oil * p.rho));
     sums[0] * (-P_H - p.PlossH)
-        + t_d7708
-        - PS * (sums[1] - sums[2])
+        + t_48924
+        - (sums[1] - sums[2]) * PS
 }

@@ -192,46 +192,46 @@ pub fn mass_oil(
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
+    let minus_Ry = -p.Ry;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_Ry = -p.Ry;
-    let R_sq = p.R.powi(2);
-    let rp_sq = p.rp.powi(2);
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_1a298 = -(cos_theta * rK_3);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3 = p.Ry + p.Lis;
+    let R_sq = p.R.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let rp_sq = p.rp.powi(2);
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_1a298 = -(cos_theta * rK_3);
+    let t_7774d = p.r - p.R * cos_theta;
     let t_750c9 = half_theta.sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (std::f64::consts::TAU * i - std::f64::consts::TAU) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let t_bee27 = (t_365b2
-        + LCR_sq
+    let t_b9bc1 = (LCR_sq
+        + t_7774d * sin_theta * t_eded3
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq).sqrt();
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0).sqrt();
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - t_bee27
+        - p.LC2
+        - t_b9bc1
         - p.R * sin_theta;
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
         let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_phi = phi.sin();
         let L_KI = p.Ry + p.cv_offset;
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let sin_phi = phi.sin();
         let cos_phi = phi.cos();
         let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
         let t_60f7c = cos_theta * L_KI;
         let rI_2 = -(L_KI * sin_theta);
         let phi_b = if cv_exact > 0.0 {
@@ -246,50 +246,50 @@ pub fn mass_oil(
         } else {
             phi
         };
-        let phi_bi = t_bf276 + phi_b;
-        let sin_phi_b = phi_b.sin();
         let cos_phi_b = phi_b.cos();
+        let sin_phi_b = phi_b.sin();
+        let phi_bi = t_bf276 + phi_b;
         let cos_phi_bi = phi_bi.cos();
         let port_1 = p.r * phi_bi.sin();
         let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
         let w_E_2 = e_barrel_2
             + cos_phi_i * p.R
             + rI_2
-            - cos_theta * cos_phi_bi * p.r
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)
+            - cos_theta * cos_phi_bi * p.r;
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
         let w_E_1 = port_1
             + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - phi_i.sin() * p.R;
+        let t_7ffd1 = LCR_sq
+            + (cos_theta * w_E_3 - w_E_2 * sin_theta).powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+            - w_E_3.powi(2)
+            - w_E_1.powi(2);
+        t_7ffd1.sqrt() + w_E_2 * sin_theta - cos_theta * w_E_3
     } else {
         let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = t_365b2
-            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-            + LCR_sq
+        let t_ea15e = LCR_sq
             + (cos_phi_i_sq * sin_theta_sq - 1.0) * R_sq
-            + t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+            + cos_phi_i * t_7774d * sin_theta * t_eded3
+            + t_365b2
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9)
+            + t_c40a0;
+        cos_phi_i * p.R * sin_theta + t_ea15e.sqrt() + minus_Ry + t_1a298
     };
-    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
+    let z = minus_Ry + t_b9bc1 + p.R * sin_theta + t_1a298 - s_E;
     let V = p.Ac * (z + LC1) + p.Vfixed + own.V_dead;
-    let t_15b89 = (0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2))
+    let t_41a0a = (0.08333333333333333 * V.powi(2) / p.Ac.powi(2) + 0.25 * rp_sq)
         * V
         * p.rho;
     crate::MassProperties {
         mass: V * p.rho,
         inertia: [
-            [t_15b89, 0.0, 0.0],
-            [0.0, t_15b89, 0.0],
+            [t_41a0a, 0.0, 0.0],
+            [0.0, t_41a0a, 0.0],
             [0.0, 0.0, 0.5 * V * p.rho * rp_sq],
         ],
         weight: [0.0, p.g * V * p.rho, 0.0],
@@ -355,8 +355,8 @@ pub fn joint_input_pins(
     } else {
         0.5 * theta
     };
-    let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
@@ -385,8 +385,8 @@ pub fn joint_intermediate_pins(
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 2]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let sin_phi = phi.sin();
     let cos_phi = phi.cos();
+    let sin_phi = phi.sin();
     let beta1 = if p.cv_offset.abs() > 0.0 {
         let L_KI = p.Ry + p.cv_offset;
         (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
@@ -422,19 +422,19 @@ pub fn joint_telescope(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 3]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_theta = theta.cos();
     let L_KI = p.Ry + p.cv_offset;
-    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
+    let Lim = if abs_cv_offset > 0.0 {
+        (2.0 * p.Ry * cos_theta * L_KI + p.Ry.powi(2) + L_KI.powi(2)).sqrt()
+    } else {
+        2.0 * p.Ry * half_theta.cos()
+    };
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * theta.sin()).atan2(p.Ry + cos_theta * L_KI)
     } else {
         half_theta
-    };
-    let Lim = if abs_cv_offset > 0.0 {
-        (p.Ry.powi(2) + L_KI.powi(2) + 2.0 * p.Ry * cos_theta * L_KI).sqrt()
-    } else {
-        2.0 * p.Ry * half_theta.cos()
     };
     let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
@@ -442,12 +442,12 @@ pub fn joint_telescope(
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
     let t_1dcc0 = cos_beta1 * sin_delta;
-    let minus_sin_delta = -sin_delta;
-    let t_6798b = sin_beta1 * cos_delta;
-    let t_beedc = cos_beta1 * cos_delta;
     let t_d01d6 = sin_beta1 * sin_delta;
+    let minus_sin_delta = -sin_delta;
+    let t_beedc = cos_beta1 * cos_delta;
+    let t_6798b = sin_beta1 * cos_delta;
     (
-        [0.0, -(sin_beta1 * Lim), cos_beta1 * Lim + p.Lis],
+        [0.0, -(Lim * sin_beta1), p.Lis + Lim * cos_beta1],
         [[cos_delta, t_1dcc0, t_d01d6], [minus_sin_delta, t_beedc, t_6798b]],
         [
             [cos_delta, t_1dcc0, t_d01d6],
@@ -468,9 +468,9 @@ pub fn joint_output_pins(
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 2]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let cos_theta = theta.cos();
     let abs_cv_offset = p.cv_offset.abs();
     let t_60f7c = cos_theta * L_KI;
     let rI_2 = -(L_KI * sin_theta);
@@ -481,12 +481,12 @@ pub fn joint_output_pins(
     } else {
         0.5 * theta
     };
-    let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
     let delta = (cos_beta1 * phi.sin()).atan2(phi.cos());
     let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let phi_b = if cv_exact > 0.0 {
         sin_t_24c23.atan2((theta - beta1).cos() * cos_t_24c23)
     } else {
@@ -501,7 +501,7 @@ pub fn joint_output_pins(
             [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
             [
                 cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta),
-                -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta,
+                -(sin_phi_b * sin_t_24c23 * sin_theta) - sin_beta1 * cos_t_24c23 * cos_phi_b,
                 cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b,
             ],
         ],
@@ -519,9 +519,9 @@ pub fn joint_barrel_pins(
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 2]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let cos_theta = theta.cos();
     let abs_cv_offset = p.cv_offset.abs();
     let t_60f7c = cos_theta * L_KI;
     let rI_2 = -(L_KI * sin_theta);
@@ -532,12 +532,12 @@ pub fn joint_barrel_pins(
     } else {
         0.5 * theta
     };
-    let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
     let delta = (cos_beta1 * phi.sin()).atan2(phi.cos());
     let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let phi_b = if cv_exact > 0.0 {
         sin_t_24c23.atan2((theta - beta1).cos() * cos_t_24c23)
     } else {
@@ -552,7 +552,7 @@ pub fn joint_barrel_pins(
             [-sin_t_24c23, cos_beta1 * cos_t_24c23, sin_beta1 * cos_t_24c23],
             [
                 cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta),
-                -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta,
+                -(sin_phi_b * sin_t_24c23 * sin_theta) - sin_beta1 * cos_t_24c23 * cos_phi_b,
                 cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b,
             ],
         ],
@@ -570,8 +570,8 @@ pub fn joint_needle_front(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let sin_theta = theta.sin();
+    let cos_theta = theta.cos();
     let abs_cv_offset = p.cv_offset.abs();
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let phi_b = if cv_exact > 0.0 {
@@ -610,8 +610,8 @@ pub fn joint_needle_rear(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let sin_theta = theta.sin();
+    let cos_theta = theta.cos();
     let abs_cv_offset = p.cv_offset.abs();
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let phi_b = if cv_exact > 0.0 {
@@ -649,8 +649,8 @@ pub fn joint_barrel_thrust(
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 1], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let sin_theta = theta.sin();
+    let cos_theta = theta.cos();
     (
         [0.0, -(p.rB4toBz * sin_theta), p.Ry + p.Lis + cos_theta * p.rB4toBz],
         [[0.0, -sin_theta, cos_theta]],
@@ -698,9 +698,9 @@ pub fn joint_link_pin_yoke(
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let sin_theta = theta.sin();
     let cos_gamma5 = p.gamma5.cos();
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
     let r66_2 = -(p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5));
     let r66_3 = p.Ry + p.Lis + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5);
@@ -717,19 +717,19 @@ pub fn joint_link_pin_ram(
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
     let cos_gamma5 = p.gamma5.cos();
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t_9ec79 = gamma8 - p.eps;
-    let r90_2 = t_9ec79.sin() * p.Lac
+    let t_4548e = gamma8 - p.eps;
+    let r90_2 = t_4548e.sin() * p.Lac
         - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5);
     let r90_3 = p.Ry
         + p.Lis
         + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
-        - p.Lac * t_9ec79.cos();
+        - t_4548e.cos() * p.Lac;
     ([0.0, r90_2, r90_3], [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
 }
 /// Joint `ram_bore`.
@@ -743,27 +743,27 @@ pub fn joint_ram_bore(
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 1], [[f64; 3]; 1]) {
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
-    let sin_eps = p.eps.sin();
     let cos_gamma5 = p.gamma5.cos();
-    let cos_eps = p.eps.cos();
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
+    let sin_eps = p.eps.sin();
+    let cos_eps = p.eps.cos();
     let u_ram_2 = -sin_eps;
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t_9ec79 = gamma8 - p.eps;
+    let t_4548e = gamma8 - p.eps;
     (
         [
             0.0,
-            t_9ec79.sin() * p.Lac
+            t_4548e.sin() * p.Lac
                 - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5)
                 - p.rRAMz * sin_eps,
             p.Ry
                 + p.Lis
                 + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
-                - p.rRAMz * cos_eps
-                - p.Lac * t_9ec79.cos(),
+                - t_4548e.cos() * p.Lac
+                - p.rRAMz * cos_eps,
         ],
         [[0.0, cos_eps, u_ram_2]],
         [[1.0, 0.0, 0.0]],
@@ -780,28 +780,28 @@ pub fn joint_ram_force(
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 1], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let cos_theta = theta.cos();
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_theta = theta.sin();
-    let sin_eps = p.eps.sin();
     let cos_gamma5 = p.gamma5.cos();
-    let cos_eps = p.eps.cos();
+    let cos_theta = theta.cos();
     let sin_gamma5 = p.gamma5.sin();
-    let u_ram_3 = -cos_eps;
+    let sin_eps = p.eps.sin();
+    let cos_eps = p.eps.cos();
     let u_ram_2 = -sin_eps;
+    let u_ram_3 = -cos_eps;
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t_9ec79 = gamma8 - p.eps;
+    let t_4548e = gamma8 - p.eps;
     (
         [
             0.0,
-            t_9ec79.sin() * p.Lac
+            t_4548e.sin() * p.Lac
                 - p.L3 * (sin_theta * cos_gamma5 + cos_theta * sin_gamma5)
                 - p.rRAMz * sin_eps,
             p.Ry
                 + p.Lis
                 + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5)
-                - p.rRAMz * cos_eps
-                - p.Lac * t_9ec79.cos(),
+                - t_4548e.cos() * p.Lac
+                - p.rRAMz * cos_eps,
         ],
         [[0.0, u_ram_2, u_ram_3]],
         [],
@@ -821,8 +821,8 @@ pub fn joint_rod_cup(
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 1]) {
-    let rB_2 = mem.t_0bd70 + pre.e_flange_2;
     let rB_1 = pre.e_flange_1 + mem.t_50621;
+    let rB_2 = pre.e_flange_2 + mem.t_0bd70;
     (
         [rB_1, rB_2, 0.0],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -843,7 +843,7 @@ pub fn joint_rod_ball(
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 0]) {
-    let rE_2 = pre.e_barrel_2 + mem.t_58694 + pre.rI_2 + mem.t_bb589;
+    let rE_2 = pre.e_barrel_2 + mem.t_c7aa1 + pre.rI_2 + mem.t_58694;
     (
         [mem.rE_1, rE_2, mot.rE_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -865,7 +865,7 @@ pub fn joint_bore(
     _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 3]) {
     (
-        [mem.rE_1, mem.t_df2fa, mem.t_fe5ae],
+        [mem.rE_1, mem.t_3ed7e, mem.t_f8837],
         [[mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8], [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b]],
         [
             [mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8],
@@ -923,8 +923,8 @@ pub fn load_pressure(
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     (
-        [mem.rE_1, mem.t_eabb8, mem.t_8b2e1],
-        [0.0, -(p.Ac * pre.sin_theta * mot.t_a1fa9), p.Ac * pre.cos_theta * mot.t_a1fa9],
+        [mem.rE_1, mem.t_c57e9, mem.t_a6f28],
+        [0.0, -(p.Ac * mot.t_79af0 * pre.sin_theta), p.Ac * pre.cos_theta * mot.t_79af0],
         [0.0, 0.0, 0.0],
     )
 }
@@ -932,7 +932,7 @@ pub fn load_pressure(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_barrel`. Operations: 381.
+/// From `load film_on_barrel`. Operations: 321.
 #[must_use]
 pub fn load_film_on_barrel(
     p: &crate::Params,
@@ -948,57 +948,48 @@ pub fn load_film_on_barrel(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let t_27a15 = p.R2 + p.R1;
-    let t_293cc = -(2.0 * p.p_case);
-    let phi_d_sq = phi_d.powi(2);
-    let R1_sq = p.R1.powi(2);
-    let t_4bd5c = -(6.0 * p.p_case);
-    let t_4ed3d = -(0.5 * p.zeta_2);
-    let cos_theta = theta.cos();
-    let t_79d69 = -(5.0 * p.p_case);
-    let inv_h_leak = 1.0 / p.h_leak;
-    let t_859d9 = p.R3 + p.R4;
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
+    let cos_theta = theta.cos();
+    let t_27a15 = p.R2 + p.R1;
+    let phi_d_sq = phi_d.powi(2);
+    let t_293cc = -(2.0 * p.p_case);
+    let t_4bd5c = -(6.0 * p.p_case);
+    let t_859d9 = p.R3 + p.R4;
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let R1_sq = p.R1.powi(2);
+    let t_79d69 = -(5.0 * p.p_case);
     let t_d9946 = -(30.0 * p.p_case);
-    let t_56497 = 2.0 * p.R3 + p.R4;
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let t_91afd = -(90.0 * p.p_case);
+    let abs_cv_offset = p.cv_offset.abs();
+    let inv_h_leak = 1.0 / p.h_leak;
     let t_9d81d = p.R1 - p.R2;
-    let t_a080d = 3.0 * p.R2.powi(2);
-    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
-    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let t_e02a1 = p.R3 - p.R4;
-    let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
-    let t_05160 = p.Ry + cos_theta * L_KI;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
+    let t_5a179 = p.R3 - p.R4;
+    let a_S = std::f64::consts::FRAC_PI_2 + t_4ed3d + 0.5 * p.zeta_1;
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let plate_2 = -(sin_theta * p.LYtoVP);
     let t_9d81d_sq = t_9d81d.powi(2);
-    let t_e02a1_sq = t_e02a1.powi(2);
-    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
-    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
-    let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
+    let t_5a179_sq = t_5a179.powi(2);
     let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_08bb4 = 2.0 * p.R2 * p.R1 + R1_sq + t_a080d;
     let sin_t_a11d5 = t_a11d5.sin();
     let u_S_1 = a_S.sin();
-    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_3edf8 = -(2.0
-        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
-        * t_e02a1_sq
-        * phi_d_sq
-        * p.rho);
-    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_db793 = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_0e666 = -(phi_d_sq * t_5a179_sq * t_859d9 * p.rho);
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        0.5 * theta
-    };
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let t_09a82 = -(2.0
+        * phi_d_sq
+        * t_5a179_sq
+        * (4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4 + 4.0 * p.R4.powi(2))
+        * p.rho);
+    let t_61fd2 = -(15.0 * phi_d_sq * t_5a179_sq * t_859d9 * p.rho);
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1009,54 +1000,57 @@ pub fn load_film_on_barrel(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
-    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
-    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
-    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
-    let cos_t_24c23 = t_24c23.cos();
-    let sin_t_24c23 = t_24c23.sin();
-    let t_52e94 = 0.08333333333333333
-        * t_0972d
-        * zeta_k
+    let t_68bf8 = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
+    let t_d7c43 = t_293cc + 2.0 * P_H + 2.0 * p.PlossH;
+    let t_44c58 = t_8ff4b + t_68bf8 * t_e8342;
+    let t_378e8 = (t_4bd5c + 6.0 * P_H + 6.0 * p.PlossH) * p.R3 + t_0e666;
+    let t_7f9c1 = (t_4bd5c + 6.0 * P_L - 6.0 * p.PlossL) * p.R3 + t_0e666;
+    let t_ba2b4 = t_8ff4b + t_d7c43 * t_e8342;
+    let t_97e08 = -(zeta_k
+        * (t_9d81d * (0.08333333333333333 * t_44c58 + 0.08333333333333333 * t_ba2b4)
+            + t_5a179 * (0.08333333333333333 * t_378e8 + 0.08333333333333333 * t_7f9c1)));
+    let t_48ff5 = 0.08333333333333333
+        * t_44c58
         * t_9d81d
-        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
-        / (t_b072f + 5.0 * t_9899c * t_e8342);
-    let t_8333a = -(zeta_k
-        * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
-            + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
-    let t_83e5f = -(0.08333333333333333
-        * t_6382c
+        * (t_5fedb + t_08bb4 * (t_79d69 + 5.0 * P_L - 5.0 * p.PlossL))
         * zeta_k
-        * (t_3edf8
-            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
-        * t_e02a1
-        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
-    let t_84296 = 0.08333333333333333
-        * (t_3edf8
-            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
-        * zeta_k
-        * t_88bc6
-        * t_e02a1
-        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
-    let t_9586e = -(0.08333333333333333
-        * zeta_k
-        * t_93963
+        / (t_b072f + 5.0 * t_68bf8 * t_e8342);
+    let t_7cd01 = -(0.08333333333333333
         * t_9d81d
-        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
-        / (5.0 * t_d3356 * t_e8342 + t_b072f));
-    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let t_34a92 = if cv_exact > 0.0 {
+        * t_ba2b4
+        * zeta_k
+        * (t_08bb4 * (t_79d69 + 5.0 * P_H + 5.0 * p.PlossH) + t_5fedb)
+        / (t_b072f + 5.0 * t_d7c43 * t_e8342));
+    let t_9c0f2 = 0.08333333333333333
+        * (t_09a82
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * P_L - 30.0 * p.PlossL))
+        * t_5a179
+        * t_7f9c1
+        * zeta_k
+        / ((t_91afd + 90.0 * P_L - 90.0 * p.PlossL) * p.R3 + t_61fd2);
+    let t_0f439 = -(0.08333333333333333
+        * t_378e8
+        * t_5a179
+        * (t_09a82
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * P_H + 30.0 * p.PlossH))
+        * zeta_k
+        / ((t_91afd + 90.0 * P_H + 90.0 * p.PlossH) * p.R3 + t_61fd2));
+    let t_9c675 = t_48ff5 + t_7cd01 + t_9c0f2 + t_0f439;
+    let w_barrel = if cv_exact > 0.0 {
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_phi = phi.sin();
+        let cos_phi = phi.cos();
         let sin_phi_sq = sin_phi.powi(2);
+        let t_05160 = p.Ry + cos_theta * L_KI;
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(t_05160)
+        } else {
+            0.5 * theta
+        };
+        let cos_beta1 = beta1.cos();
+        let t_6bfe1 = theta - beta1;
+        let cos_t_6bfe1 = t_6bfe1.cos();
+        let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
@@ -1065,6 +1059,9 @@ pub fn load_film_on_barrel(
         } else {
             0.5 * theta_d
         };
+        let t_24c23 = delta + p.cv_phase_error;
+        let cos_t_24c23 = t_24c23.cos();
+        let sin_t_24c23 = t_24c23.sin();
         let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
         let cos_t_24c23_sq = cos_t_24c23.powi(2);
         let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
@@ -1077,27 +1074,15 @@ pub fn load_film_on_barrel(
     } else {
         phi_d
     };
-    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
-        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
-    let t_7dcce = t_34a92 * sin_phi_b.powi(2)
-        + cos_phi_b
-            * ((t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b) * sin_theta
-                + cos_theta * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta));
-    let w_barrel = cos_theta
-            * (sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
-                + cos_theta * t_7dcce)
-        - (cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
-                - t_7dcce * sin_theta)
-            * sin_theta;
     (
         [0.0, plate_2, plate_3],
-        [0.0, -(t_8333a * sin_theta), cos_theta * t_8333a],
+        [0.0, -(sin_theta * t_97e08), cos_theta * t_97e08],
         [
-            a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
-            cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
-                + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
-            inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-                - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
+            a_S.cos() * inv_t_a11d5 * t_9c675 * sin_t_a11d5,
+            u_S_1 * cos_theta * inv_t_a11d5 * t_9c675 * sin_t_a11d5
+                + 0.5 * p.nu_oil * w_barrel * inv_h_leak * sin_theta * p.rho * zeta_k * t_db793,
+            u_S_1 * inv_t_a11d5 * sin_theta * t_9c675 * sin_t_a11d5
+                - 0.5 * p.nu_oil * w_barrel * cos_theta * inv_h_leak * p.rho * zeta_k * t_db793,
         ],
     )
 }
@@ -1105,7 +1090,7 @@ pub fn load_film_on_barrel(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_plate`. Operations: 384.
+/// From `load film_on_plate`. Operations: 324.
 #[must_use]
 pub fn load_film_on_plate(
     p: &crate::Params,
@@ -1121,57 +1106,48 @@ pub fn load_film_on_plate(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let t_27a15 = p.R2 + p.R1;
-    let t_293cc = -(2.0 * p.p_case);
-    let phi_d_sq = phi_d.powi(2);
-    let R1_sq = p.R1.powi(2);
-    let t_4bd5c = -(6.0 * p.p_case);
-    let t_4ed3d = -(0.5 * p.zeta_2);
-    let cos_theta = theta.cos();
-    let t_79d69 = -(5.0 * p.p_case);
-    let inv_h_leak = 1.0 / p.h_leak;
-    let t_859d9 = p.R3 + p.R4;
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
+    let cos_theta = theta.cos();
+    let t_27a15 = p.R2 + p.R1;
+    let phi_d_sq = phi_d.powi(2);
+    let t_293cc = -(2.0 * p.p_case);
+    let t_4bd5c = -(6.0 * p.p_case);
+    let t_859d9 = p.R3 + p.R4;
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let R1_sq = p.R1.powi(2);
+    let t_79d69 = -(5.0 * p.p_case);
     let t_d9946 = -(30.0 * p.p_case);
-    let t_56497 = 2.0 * p.R3 + p.R4;
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let t_91afd = -(90.0 * p.p_case);
+    let abs_cv_offset = p.cv_offset.abs();
+    let inv_h_leak = 1.0 / p.h_leak;
     let t_9d81d = p.R1 - p.R2;
-    let t_a080d = 3.0 * p.R2.powi(2);
-    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
-    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let t_e02a1 = p.R3 - p.R4;
-    let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
-    let t_05160 = p.Ry + cos_theta * L_KI;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
+    let t_5a179 = p.R3 - p.R4;
+    let a_S = std::f64::consts::FRAC_PI_2 + t_4ed3d + 0.5 * p.zeta_1;
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let plate_2 = -(sin_theta * p.LYtoVP);
     let t_9d81d_sq = t_9d81d.powi(2);
-    let t_e02a1_sq = t_e02a1.powi(2);
-    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
-    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
-    let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
+    let t_5a179_sq = t_5a179.powi(2);
     let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_08bb4 = 2.0 * p.R2 * p.R1 + R1_sq + t_a080d;
     let sin_t_a11d5 = t_a11d5.sin();
     let u_S_1 = a_S.sin();
-    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_3edf8 = -(2.0
-        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
-        * t_e02a1_sq
-        * phi_d_sq
-        * p.rho);
-    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_db793 = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_0e666 = -(phi_d_sq * t_5a179_sq * t_859d9 * p.rho);
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        0.5 * theta
-    };
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let t_09a82 = -(2.0
+        * phi_d_sq
+        * t_5a179_sq
+        * (4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4 + 4.0 * p.R4.powi(2))
+        * p.rho);
+    let t_61fd2 = -(15.0 * phi_d_sq * t_5a179_sq * t_859d9 * p.rho);
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1182,57 +1158,60 @@ pub fn load_film_on_plate(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
-    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
-    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
-    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
-    let cos_t_24c23 = t_24c23.cos();
-    let sin_t_24c23 = t_24c23.sin();
-    let t_52e94 = 0.08333333333333333
-        * t_0972d
-        * zeta_k
-        * t_9d81d
-        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
-        / (t_b072f + 5.0 * t_9899c * t_e8342);
+    let t_68bf8 = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
+    let t_d7c43 = t_293cc + 2.0 * P_H + 2.0 * p.PlossH;
+    let t_44c58 = t_8ff4b + t_68bf8 * t_e8342;
+    let t_378e8 = (t_4bd5c + 6.0 * P_H + 6.0 * p.PlossH) * p.R3 + t_0e666;
+    let t_7f9c1 = (t_4bd5c + 6.0 * P_L - 6.0 * p.PlossL) * p.R3 + t_0e666;
+    let t_ba2b4 = t_8ff4b + t_d7c43 * t_e8342;
     let F_film = zeta_k
-        * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
-            + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
-    let t_83e5f = -(0.08333333333333333
-        * t_6382c
-        * zeta_k
-        * (t_3edf8
-            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
-        * t_e02a1
-        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
-    let t_84296 = 0.08333333333333333
-        * (t_3edf8
-            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
-        * zeta_k
-        * t_88bc6
-        * t_e02a1
-        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
-    let t_9586e = -(0.08333333333333333
-        * zeta_k
-        * t_93963
+        * (t_9d81d * (0.08333333333333333 * t_44c58 + 0.08333333333333333 * t_ba2b4)
+            + t_5a179 * (0.08333333333333333 * t_378e8 + 0.08333333333333333 * t_7f9c1));
+    let t_48ff5 = 0.08333333333333333
+        * t_44c58
         * t_9d81d
-        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
-        / (5.0 * t_d3356 * t_e8342 + t_b072f));
-    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
-    let M_film_1 = -(a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
-    let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let t_34a92 = if cv_exact > 0.0 {
+        * (t_5fedb + t_08bb4 * (t_79d69 + 5.0 * P_L - 5.0 * p.PlossL))
+        * zeta_k
+        / (t_b072f + 5.0 * t_68bf8 * t_e8342);
+    let t_7cd01 = -(0.08333333333333333
+        * t_9d81d
+        * t_ba2b4
+        * zeta_k
+        * (t_08bb4 * (t_79d69 + 5.0 * P_H + 5.0 * p.PlossH) + t_5fedb)
+        / (t_b072f + 5.0 * t_d7c43 * t_e8342));
+    let t_9c0f2 = 0.08333333333333333
+        * (t_09a82
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * P_L - 30.0 * p.PlossL))
+        * t_5a179
+        * t_7f9c1
+        * zeta_k
+        / ((t_91afd + 90.0 * P_L - 90.0 * p.PlossL) * p.R3 + t_61fd2);
+    let t_0f439 = -(0.08333333333333333
+        * t_378e8
+        * t_5a179
+        * (t_09a82
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * P_H + 30.0 * p.PlossH))
+        * zeta_k
+        / ((t_91afd + 90.0 * P_H + 90.0 * p.PlossH) * p.R3 + t_61fd2));
+    let t_9c675 = t_48ff5 + t_7cd01 + t_9c0f2 + t_0f439;
+    let M_film_2 = -(u_S_1 * cos_theta * inv_t_a11d5 * t_9c675 * sin_t_a11d5);
+    let M_film_3 = -(u_S_1 * inv_t_a11d5 * sin_theta * t_9c675 * sin_t_a11d5);
+    let M_film_1 = -(a_S.cos() * inv_t_a11d5 * t_9c675 * sin_t_a11d5);
+    let w_barrel = if cv_exact > 0.0 {
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_phi = phi.sin();
+        let cos_phi = phi.cos();
         let sin_phi_sq = sin_phi.powi(2);
+        let t_05160 = p.Ry + cos_theta * L_KI;
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(t_05160)
+        } else {
+            0.5 * theta
+        };
+        let cos_beta1 = beta1.cos();
+        let t_6bfe1 = theta - beta1;
+        let cos_t_6bfe1 = t_6bfe1.cos();
+        let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let sin_theta_sq = sin_theta.powi(2);
             let L_KI_sq = L_KI.powi(2);
@@ -1241,6 +1220,9 @@ pub fn load_film_on_plate(
         } else {
             0.5 * theta_d
         };
+        let t_24c23 = delta + p.cv_phase_error;
+        let cos_t_24c23 = t_24c23.cos();
+        let sin_t_24c23 = t_24c23.sin();
         let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
         let cos_t_24c23_sq = cos_t_24c23.powi(2);
         let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
@@ -1253,27 +1235,15 @@ pub fn load_film_on_plate(
     } else {
         phi_d
     };
-    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
-        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
-    let t_7dcce = t_34a92 * sin_phi_b.powi(2)
-        + cos_phi_b
-            * ((t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b) * sin_theta
-                + cos_theta * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta));
-    let w_barrel = cos_theta
-            * (sin_phi_b * sin_theta * (t_5d015 - theta_d * cos_phi_b)
-                + cos_theta * t_7dcce)
-        - (cos_theta * sin_phi_b * (t_5d015 - theta_d * cos_phi_b)
-                - t_7dcce * sin_theta)
-            * sin_theta;
     (
         [0.0, plate_2, plate_3],
         [0.0, -(F_film * sin_theta), F_film * cos_theta],
         [
             M_film_1,
             M_film_2
-                - 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
+                - 0.5 * p.nu_oil * w_barrel * inv_h_leak * sin_theta * p.rho * zeta_k * t_db793,
             M_film_3
-                + 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
+                + 0.5 * p.nu_oil * w_barrel * cos_theta * inv_h_leak * p.rho * zeta_k * t_db793,
         ],
     )
 }
@@ -1299,7 +1269,7 @@ pub fn load_hose_suction(
     } else {
         p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
     };
-    let PSg = P_L - p.PlossL - p.p_case;
+    let PSg = P_L - p.p_case - p.PlossL;
     (
         [p.r_hose, 0.0, rK_3],
         [
@@ -1337,8 +1307,8 @@ pub fn load_hose_discharge(
         [-p.r_hose, 0.0, rK_3],
         [
             0.0,
-            -(PDg * p.A_hose * p.theta_L.sin()),
-            PDg * p.A_hose * p.theta_L.cos(),
+            -(p.A_hose * p.theta_L.sin() * PDg),
+            p.A_hose * p.theta_L.cos() * PDg,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1364,8 +1334,8 @@ pub fn load_piston_on_oil(
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     (
-        [mem.rE_1, mem.t_eabb8, mem.t_8b2e1],
-        [0.0, -(mot.t_08e7a * p.Ac * pre.sin_theta), mot.t_08e7a * p.Ac * pre.cos_theta],
+        [mem.rE_1, mem.t_c57e9, mem.t_a6f28],
+        [0.0, -(p.Ac * mot.t_75ac7 * pre.sin_theta), p.Ac * pre.cos_theta * mot.t_75ac7],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1393,8 +1363,8 @@ pub fn load_port_on_oil(
         [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            -(mot.t_7622c * pre.sin_theta * mot.A_port),
-            pre.cos_theta * mot.t_7622c * mot.A_port,
+            -(mot.t_1ed66 * pre.sin_theta * mot.A_port),
+            mot.t_1ed66 * pre.cos_theta * mot.A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1423,8 +1393,8 @@ pub fn load_jet(
         [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            mot.t_061d1 * pre.sin_theta * p.rho * mot.t_d62a9,
-            -(mot.t_061d1 * pre.cos_theta * p.rho * mot.t_d62a9),
+            mot.t_061d1 * pre.sin_theta * p.rho * mot.t_ed6ef,
+            -(mot.t_061d1 * pre.cos_theta * p.rho * mot.t_ed6ef),
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1453,8 +1423,8 @@ pub fn load_oil_on_plate(
         [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            -(mot.t_23ae9 * pre.sin_theta * mot.A_port),
-            mot.t_23ae9 * pre.cos_theta * mot.A_port,
+            -(mot.t_6518b * pre.sin_theta * mot.A_port),
+            mot.t_6518b * pre.cos_theta * mot.A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1479,8 +1449,8 @@ pub fn load_web_on_plate(
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let F_web_3 = pre.cos_theta * mot.t_b99f9;
-    let F_web_2 = -(pre.sin_theta * mot.t_b99f9);
+    let F_web_2 = -(pre.sin_theta * mot.t_d51f9);
+    let F_web_3 = pre.cos_theta * mot.t_d51f9;
     (
         [mem.web_1, mem.web_2, mem.web_3],
         [0.0, F_web_2, F_web_3],
@@ -1509,7 +1479,7 @@ pub fn load_web_on_barrel(
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     (
         [mem.web_1, mem.web_2, mem.web_3],
-        [0.0, pre.sin_theta * mot.t_b99f9, -(pre.cos_theta * mot.t_b99f9)],
+        [0.0, pre.sin_theta * mot.t_d51f9, -(pre.cos_theta * mot.t_d51f9)],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1563,21 +1533,21 @@ pub fn reactions_i_0_coefficients(
         1.0,
         1.0,
         1.0,
-        mot.t_89322,
-        mot.t_dbd14,
-        mot.t_2d4a0,
+        mot.t_83ca3,
+        mot.t_fa740,
+        mot.t_d1256,
         mot.u_rod_1,
-        mot.t_71bf6,
-        mot.t_713ba,
-        mot.t_c25db,
+        mot.t_84807,
+        mot.t_08f62,
+        mot.t_20167,
         mot.u_rod_2,
-        mot.t_fadb0,
-        mot.t_4e4d0,
-        mot.t_2cc62,
-        mot.t_e9d67,
-        mot.t_d88d5,
+        mot.t_b02ab,
+        mot.t_835ae,
+        mot.t_362a7,
+        mot.t_150a0,
+        mot.t_e9902,
         mot.u_rod_3,
-        mot.t_9864b,
+        mot.t_7a5a7,
     ]
 }
 /// Reactions `reactions_i_0`, one of the family over `i`.
@@ -1610,42 +1580,42 @@ pub fn reactions_i_0_rhs(
     i: usize,
 ) -> [f64; 9] {
     let own = p.member_i(i);
-    let t_2443b = w[8]
-            * (mot.t_2cc62 * lf[26]
-                + own.rCR * (mot.t_3bcce * lf[18] * mot.rE_3 - mot.t_3bcce * lf[20] * mot.w_E_1)
-                - lf[24] * mot.t_713ba
+    let t_65c95 = w[8]
+            * (own.rCR * (mot.t_233cc * mot.t_adcc8 * lf[20] - mot.t_233cc * lf[19] * mot.rE_3)
+                + mot.t_08f62 * lf[25]
+                - lf[26] * mot.t_d1256
+                - lf[27]
+                - lf[21])
+        - w[2] * mem.t_7afe5;
+    let t_f62ae = w[8]
+            * (mot.t_362a7 * lf[26]
+                + own.rCR * (mot.t_233cc * lf[18] * mot.rE_3 - mot.t_233cc * lf[20] * mot.w_E_1)
+                - mot.t_08f62 * lf[24]
                 - lf[22]
                 - lf[28])
-        - w[2] * mem.t_54bd1;
-    let t_64827 = w[8]
-            * (own.rCR * (mot.t_3bcce * mot.t_90b05 * lf[20] - lf[19] * mot.t_3bcce * mot.rE_3)
-                + lf[25] * mot.t_713ba
-                - mot.t_2d4a0 * lf[26]
-                - lf[21]
-                - lf[27])
-        - w[2] * mem.t_b8727;
-    let t_a7f1d = w[8]
-            * (lf[24] * mot.t_2d4a0
-                + own.rCR * (lf[19] * mot.t_3bcce * mot.w_E_1 - mot.t_3bcce * lf[18] * mot.t_90b05)
+        - w[2] * mem.t_6b5ac;
+    let t_0b0ca = w[8]
+            * (own.rCR * (mot.t_233cc * lf[19] * mot.w_E_1 - mot.t_233cc * lf[18] * mot.t_adcc8)
+                + lf[24] * mot.t_d1256
                 - lf[23]
-                - lf[29]
-                - mot.t_2cc62 * lf[25])
-        - w[2] * mem.t_3c1d7;
+                - mot.t_362a7 * lf[25]
+                - lf[29])
+        - w[2] * mem.t_c0bf2;
     [
-        w[2] * mem.t_50f1b * own.Mp + w[8] * (lf[24] - lf[30]),
-        w[0] * p.Ac * pre.sin_theta * mot.t_a1fa9
-            + w[8] * (lf[25] - lf[31])
-            + own.Mp * (w[2] * mem.t_6537c - w[7] * p.g),
+        w[8] * (lf[24] - lf[30]) + w[2] * own.Mp * mem.t_bd667,
+        w[8] * (lf[25] - lf[31])
+            + own.Mp * (w[2] * mem.t_f4015 - w[7] * p.g)
+            + w[0] * p.Ac * mot.t_79af0 * pre.sin_theta,
         w[8] * (lf[26] - lf[32])
-            + w[2] * own.Mp * mem.t_ddc4b
-            - w[0] * p.Ac * pre.cos_theta * mot.t_a1fa9,
-        mem.t_09441 * w[2] * own.MCR - w[8] * (lf[18] + lf[24]),
-        own.MCR * (w[2] * mem.t_5515e - w[7] * p.g)
+            + w[2] * mem.t_955d8 * own.Mp
+            - w[0] * p.Ac * pre.cos_theta * mot.t_79af0,
+        w[2] * own.MCR * mem.t_c221b - w[8] * (lf[18] + lf[24]),
+        own.MCR * (w[2] * mem.t_90fec - w[7] * p.g)
             - w[8] * (lf[25] + lf[19]),
-        mem.t_0492d * w[2] * own.MCR - w[8] * (lf[20] + lf[26]),
-        t_64827,
-        t_2443b,
-        t_a7f1d,
+        w[2] * own.MCR * mem.t_ee542 - w[8] * (lf[20] + lf[26]),
+        t_65c95,
+        t_f62ae,
+        t_0b0ca,
     ]
 }
 /// Coefficients `reactions_i_1`, one of the family over `i`.
@@ -1688,11 +1658,11 @@ pub fn reactions_i_1_coefficients(
 /// - `piston`: moment balance along A.e2
 /// - `piston`: moment balance along A.e3.
 ///
-/// From `family i / reactions reactions_i_1`. Operations: 46.
+/// From `family i / reactions reactions_i_1`. Operations: 43.
 #[must_use]
 pub fn reactions_i_1_rhs(
     p: &crate::Params,
-    _q: &crate::Coords,
+    q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
@@ -1700,26 +1670,26 @@ pub fn reactions_i_1_rhs(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
-    mot: &crate::MotionIReactions,
+    _mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     i: usize,
 ) -> [f64; 3] {
+    let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let t_2aa5c = -lf[4] - lf[24] * w[8];
-    let t_ea957 = w[8] * (lf[27] - lf[33])
-        - w[2] * mem.t_5d6d7
-        - w[0] * mot.t_a5559
+    let t_b98ae = -lf[4] - w[8] * lf[24];
+    let t_c0331 = w[8] * (lf[27] - lf[33])
+        + w[2] * own.Ip11 * theta_dd
         - own.rWP
-            * (pre.sin_theta * (-(w[8] * lf[26]) - lf[6])
-                + (-(w[8] * lf[25]) - lf[5]) * pre.cos_theta);
+            * ((-(w[8] * lf[25]) - lf[5]) * pre.cos_theta
+                + pre.sin_theta * (-(w[8] * lf[26]) - lf[6]));
     [
-        t_ea957,
-        t_2aa5c * pre.cos_theta * own.rWP
-            + w[8] * (lf[28] - lf[34])
-            - w[2] * mem.t_c4a76,
-        t_2aa5c * pre.sin_theta * own.rWP
-            + w[8] * (lf[29] - lf[35])
-            - w[2] * mem.t_728e6,
+        t_c0331,
+        w[8] * (lf[28] - lf[34])
+            + pre.cos_theta * t_b98ae * own.rWP
+            - mem.t_0902b * w[2],
+        w[8] * (lf[29] - lf[35])
+            + pre.sin_theta * t_b98ae * own.rWP
+            - w[2] * mem.t_9f64f,
     ]
 }
 /// Coefficients `reactions_i_2`, one of the family over `i`.
@@ -1763,21 +1733,21 @@ pub fn reactions_i_2_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_463ed = lf[13] * pre.sin_theta * mot.t_b0c6a
-        + pre.cos_theta
-            * (w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port)
-                + lf[14]
-                - mot.t_061d1 * p.rho * w[5] * mot.t_d62a9)
-        - mot.V * p.rho * w[5] * mem.t_e250a;
-    let t_7565c = lf[13] * pre.cos_theta * mot.t_b0c6a
-        + mot.V * p.rho * (w[7] * p.g - mem.t_7f899 * w[5])
-        + pre.sin_theta
-            * (mot.t_061d1 * p.rho * w[5] * mot.t_d62a9
+    let t_19de0 = pre.sin_theta
+            * (mot.t_061d1 * p.rho * w[5] * mot.t_ed6ef
                 - lf[14]
-                - w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port));
-    let t_10906 = -(mot.t_b0c6a * (-(mot.V * mem.t_8c3af * p.rho * w[5]) - lf[13] * mot.t_cfc17))
-        - mot.t_cfc17 * (pre.cos_theta * t_7565c + t_463ed * pre.sin_theta);
-    [t_10906]
+                - w[0] * (mot.t_1ed66 * mot.A_port + p.Ac * mot.t_75ac7))
+        + mot.V * p.rho * (w[7] * p.g - mem.t_ab30b * w[5])
+        + lf[13] * pre.cos_theta * mot.t_b0c6a;
+    let t_7380a = pre.cos_theta
+            * (w[0] * (mot.t_1ed66 * mot.A_port + p.Ac * mot.t_75ac7)
+                + lf[14]
+                - mot.t_061d1 * p.rho * w[5] * mot.t_ed6ef)
+        + lf[13] * pre.sin_theta * mot.t_b0c6a
+        - mot.V * p.rho * w[5] * mem.t_bde86;
+    let t_e4daf = -(mot.t_cfc17 * (t_19de0 * pre.cos_theta + t_7380a * pre.sin_theta))
+        - mot.t_b0c6a * (-(mot.V * p.rho * w[5] * mem.t_c7ff8) - lf[13] * mot.t_cfc17);
+    [t_e4daf]
 }
 /// Coefficients `reactions_i_3`, one of the family over `i`.
 ///
@@ -1820,21 +1790,21 @@ pub fn reactions_i_3_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_20615 = pre.cos_theta
-            * (w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port)
-                + lf[14]
-                - mot.t_061d1 * p.rho * w[5] * mot.t_d62a9)
-        + lf[12] * pre.sin_theta * mot.t_cfc17
-        - mot.V * p.rho * w[5] * mem.t_e250a;
-    let t_7679b = mot.V * p.rho * (w[7] * p.g - mem.t_7f899 * w[5])
-        + pre.sin_theta
-            * (mot.t_061d1 * p.rho * w[5] * mot.t_d62a9
+    let t_44a90 = pre.sin_theta
+            * (mot.t_061d1 * p.rho * w[5] * mot.t_ed6ef
                 - lf[14]
-                - w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port))
-        + lf[12] * pre.cos_theta * mot.t_cfc17;
+                - w[0] * (mot.t_1ed66 * mot.A_port + p.Ac * mot.t_75ac7))
+        + mot.V * p.rho * (w[7] * p.g - mem.t_ab30b * w[5])
+        + pre.cos_theta * lf[12] * mot.t_cfc17;
+    let t_cf2cd = pre.cos_theta
+            * (w[0] * (mot.t_1ed66 * mot.A_port + p.Ac * mot.t_75ac7)
+                + lf[14]
+                - mot.t_061d1 * p.rho * w[5] * mot.t_ed6ef)
+        + pre.sin_theta * lf[12] * mot.t_cfc17
+        - mot.V * p.rho * w[5] * mem.t_bde86;
     [
-        (lf[12] * mot.t_b0c6a - mot.V * mem.t_8c3af * p.rho * w[5]) * mot.t_cfc17
-            - mot.t_b0c6a * (t_20615 * pre.sin_theta + pre.cos_theta * t_7679b),
+        (mot.t_b0c6a * lf[12] - mot.V * p.rho * w[5] * mem.t_c7ff8) * mot.t_cfc17
+            - mot.t_b0c6a * (t_44a90 * pre.cos_theta + pre.sin_theta * t_cf2cd),
     ]
 }
 /// Coefficients `reactions_i_4`, one of the family over `i`.
@@ -1878,17 +1848,17 @@ pub fn reactions_i_4_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_59618 = pre.cos_theta * (lf[13] * mot.t_b0c6a + lf[12] * mot.t_cfc17)
-        + mot.V * p.rho * (w[7] * p.g - mem.t_7f899 * w[5])
-        + pre.sin_theta
-            * (mot.t_061d1 * p.rho * w[5] * mot.t_d62a9
-                - w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port));
-    let t_eb64f = pre.sin_theta * (lf[13] * mot.t_b0c6a + lf[12] * mot.t_cfc17)
-        + pre.cos_theta
-            * (w[0] * (mot.t_08e7a * p.Ac + mot.t_7622c * mot.A_port)
-                - mot.t_061d1 * p.rho * w[5] * mot.t_d62a9)
-        - mot.V * p.rho * w[5] * mem.t_e250a;
-    [t_59618 * pre.sin_theta - pre.cos_theta * t_eb64f]
+    let t_23e86 = pre.cos_theta
+            * (w[0] * (mot.t_1ed66 * mot.A_port + p.Ac * mot.t_75ac7)
+                - mot.t_061d1 * p.rho * w[5] * mot.t_ed6ef)
+        + pre.sin_theta * (lf[13] * mot.t_b0c6a + lf[12] * mot.t_cfc17)
+        - mot.V * p.rho * w[5] * mem.t_bde86;
+    let t_e6ee8 = pre.sin_theta
+            * (mot.t_061d1 * p.rho * w[5] * mot.t_ed6ef
+                - w[0] * (mot.t_1ed66 * mot.A_port + p.Ac * mot.t_75ac7))
+        + mot.V * p.rho * (w[7] * p.g - mem.t_ab30b * w[5])
+        + pre.cos_theta * (lf[12] * mot.t_cfc17 + lf[13] * mot.t_b0c6a);
+    [pre.sin_theta * t_e6ee8 - t_23e86 * pre.cos_theta]
 }
 /// Coefficients `reactions_i_5`, one of the family over `i`.
 ///
@@ -1931,17 +1901,17 @@ pub fn reactions_i_5_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_6c837 = -(mot.t_cfc17
-            * (pre.cos_theta
-                    * (w[5] * mem.t_e3957
-                        + pre.cos_theta * (mot.t_b0c6a * lf[16] - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
-                        - lf[17] * pre.sin_theta)
-                + (pre.sin_theta * (mot.t_b0c6a * lf[16] - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
-                        + lf[17] * pre.cos_theta
-                        + mem.t_12d77 * w[5])
-                    * pre.sin_theta))
-        - (w[5] * mem.t_e654a + mot.t_0718c * w[0] - mot.t_cfc17 * lf[16]) * mot.t_b0c6a;
-    [t_6c837]
+    let t_c604d = -((w[0] * mot.t_0dcd3 + mem.t_a01b7 * w[5] - mot.t_cfc17 * lf[16]) * mot.t_b0c6a)
+        - mot.t_cfc17
+            * (pre.sin_theta
+                    * (pre.cos_theta * lf[17]
+                        + mem.t_38f89 * w[5]
+                        + pre.sin_theta * (mot.t_b0c6a * lf[16] - w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mot.t_75ac7))
+                + (mem.t_91316 * w[5]
+                        + pre.cos_theta * (mot.t_b0c6a * lf[16] - w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mot.t_75ac7)
+                        - pre.sin_theta * lf[17])
+                    * pre.cos_theta);
+    [t_c604d]
 }
 /// Coefficients `reactions_i_6`, one of the family over `i`.
 ///
@@ -1984,17 +1954,17 @@ pub fn reactions_i_6_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_03be0 = mot.t_cfc17 * (w[5] * mem.t_e654a + lf[15] * mot.t_b0c6a + mot.t_0718c * w[0])
+    let t_1964f = mot.t_cfc17 * (w[0] * mot.t_0dcd3 + mem.t_a01b7 * w[5] + mot.t_b0c6a * lf[15])
         - mot.t_b0c6a
-            * (pre.sin_theta
-                    * (pre.sin_theta * (lf[15] * mot.t_cfc17 - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
-                        + lf[17] * pre.cos_theta
-                        + mem.t_12d77 * w[5])
-                + pre.cos_theta
-                    * (pre.cos_theta * (lf[15] * mot.t_cfc17 - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
-                        + w[5] * mem.t_e3957
-                        - lf[17] * pre.sin_theta));
-    [t_03be0]
+            * ((pre.cos_theta * lf[17]
+                        + mem.t_38f89 * w[5]
+                        + pre.sin_theta * (mot.t_cfc17 * lf[15] - w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mot.t_75ac7))
+                    * pre.sin_theta
+                + (pre.cos_theta * (mot.t_cfc17 * lf[15] - w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mot.t_75ac7)
+                        + mem.t_91316 * w[5]
+                        - pre.sin_theta * lf[17])
+                    * pre.cos_theta);
+    [t_1964f]
 }
 /// Coefficients `reactions_i_7`, one of the family over `i`.
 ///
@@ -2037,19 +2007,19 @@ pub fn reactions_i_7_rhs(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 1] {
-    let t_7313f = (pre.cos_theta
-                    * (lf[15] * mot.t_cfc17
+    let t_6b682 = pre.sin_theta
+            * (pre.cos_theta
+                    * (mot.t_cfc17 * lf[15]
                         + mot.t_b0c6a * lf[16]
-                        - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
-                + w[5] * mem.t_e3957)
-            * pre.sin_theta
-        - (pre.sin_theta
-                    * (mot.t_b0c6a * lf[16]
-                        + lf[15] * mot.t_cfc17
-                        - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546)
-                + mem.t_12d77 * w[5])
+                        - w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mot.t_75ac7)
+                + mem.t_91316 * w[5])
+        - (mem.t_38f89 * w[5]
+                + pre.sin_theta
+                    * (mot.t_cfc17 * lf[15]
+                        + mot.t_b0c6a * lf[16]
+                        - w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mot.t_75ac7))
             * pre.cos_theta;
-    [t_7313f]
+    [t_6b682]
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
@@ -2072,100 +2042,100 @@ pub fn reaction_sums_i(
     _mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 18] {
-    let t_09df5 = -(lf[12] * pre.cos_theta * mot.t_cfc17);
-    let t_14de9 = -(lf[12] * pre.sin_theta * mot.t_cfc17);
-    let t_1ace4 = -(lf[13] * pre.cos_theta * mot.t_b0c6a);
-    let t_1b234 = -(lf[12] * mot.t_b0c6a);
-    let t_26d6a = -(lf[14] * pre.cos_theta);
-    let t_43fc0 = -(pre.cos_theta * lf[8] * mot.t_b0c6a);
-    let t_4dfb2 = -(w[8] * lf[32]);
-    let t_77ee1 = -(lf[7] * mot.t_b0c6a);
-    let t_7b29d = -(pre.sin_theta * lf[7] * mot.t_cfc17);
-    let t_99f5d = lf[14] * pre.sin_theta;
-    let t_a6a7a = -(lf[31] * w[8]);
-    let t_a8cfe = -(lf[13] * pre.sin_theta * mot.t_b0c6a);
-    let t_be087 = -(pre.cos_theta * lf[7] * mot.t_cfc17);
-    let t_cf3b6 = -(lf[8] * pre.sin_theta * mot.t_b0c6a);
-    let t_e6312 = lf[8] * mot.t_cfc17;
-    let t_e6d7e = lf[13] * mot.t_cfc17;
-    let t_ebe2b = -(lf[30] * w[8]);
-    let t_0119c = t_77ee1 + t_e6312 + t_ebe2b;
-    let t_51532 = t_4dfb2 + t_7b29d + t_cf3b6;
-    let t_57841 = t_09df5 + t_1ace4 + t_99f5d;
-    let t_5ae2b = t_14de9 + t_26d6a + t_a8cfe;
-    let t_9e992 = t_1b234 + t_e6d7e;
-    let t_a652d = -lf[0] - w[8] * lf[18];
-    let t_a9ec3 = t_43fc0 + t_a6a7a + t_be087;
-    let t_ad62d = -lf[1] - lf[19] * w[8];
-    let t_f797a = -(w[8] * lf[20]) - lf[2];
-    let t_0f6e1 = t_5ae2b * mot.t_887a2
+    let t_d8341 = lf[8] * mot.t_cfc17;
+    let t_6fc23 = -(w[8] * lf[30]);
+    let t_1ae23 = -(lf[7] * mot.t_b0c6a);
+    let t_7c3bc = -(mot.t_b0c6a * lf[12]);
+    let t_f482e = lf[13] * mot.t_cfc17;
+    let t_3fa62 = -(lf[31] * w[8]);
+    let t_26ceb = lf[14] * pre.sin_theta;
+    let t_eca8b = -(pre.cos_theta * lf[12] * mot.t_cfc17);
+    let t_3a245 = -(pre.cos_theta * lf[8] * mot.t_b0c6a);
+    let t_0837d = -(lf[7] * pre.cos_theta * mot.t_cfc17);
+    let t_969be = -(lf[13] * pre.cos_theta * mot.t_b0c6a);
+    let t_ee3fd = -(lf[14] * pre.cos_theta);
+    let t_91e23 = -(pre.sin_theta * lf[8] * mot.t_b0c6a);
+    let t_ed577 = -(lf[7] * pre.sin_theta * mot.t_cfc17);
+    let t_d9665 = -(lf[13] * pre.sin_theta * mot.t_b0c6a);
+    let t_73299 = -(w[8] * lf[32]);
+    let t_d4507 = -(pre.sin_theta * lf[12] * mot.t_cfc17);
+    let t_27157 = t_91e23 + t_ed577 + t_73299;
+    let t_8ca4b = t_ee3fd + t_d9665 + t_d4507;
+    let t_679f1 = t_3fa62 + t_3a245 + t_0837d;
+    let t_76f50 = t_26ceb + t_eca8b + t_969be;
+    let t_5ac95 = t_7c3bc + t_f482e;
+    let t_8c9c8 = t_d8341 + t_6fc23 + t_1ae23;
+    let t_c99a8 = -(w[8] * lf[18]) - lf[0];
+    let t_a044c = -(w[8] * lf[19]) - lf[1];
+    let t_0d4ad = -(w[8] * lf[20]) - lf[2];
+    let t_157ea = w[0] * mot.t_b8846
+        + t_27157 * mot.t_6de32
+        + mot.t_41b6d * t_8ca4b
         + mot.t_cfc17 * (lf[16] + lf[10])
-        + t_51532 * mot.t_fea83
-        + w[0] * mot.t_b19b8
-        - t_57841 * mot.t_ff8b9
-        - mot.t_b0c6a * (lf[15] + lf[9])
-        - mot.t_02439 * t_a9ec3
-        - w[8] * lf[33];
-    let t_26cc4 = t_57841 * mot.t_d711f
-        + pre.sin_theta
-            * (w[0] * mot.t_52b73 * mot.t_b99f9
-                - mot.t_cfc17 * (lf[9] + lf[15])
-                - mot.t_b0c6a * (lf[10] + lf[16]))
-        + mot.t_61c14 * t_a9ec3
-        - pre.cos_theta * (lf[11] + lf[17])
-        - t_0119c * mot.t_fea83
-        - mot.t_887a2 * t_9e992
-        - lf[35] * w[8];
-    let t_4d514 = pre.cos_theta
-            * (w[0] * mot.t_52b73 * mot.t_b99f9
-                - mot.t_cfc17 * (lf[9] + lf[15])
+        - w[8] * lf[33]
+        - mot.t_b0c6a * (lf[9] + lf[15])
+        - t_679f1 * mot.t_d4939
+        - t_76f50 * mot.t_96a8f;
+    let t_da4d5 = pre.cos_theta
+            * (w[0] * mot.t_9fbeb * mot.t_d51f9
+                - mot.t_cfc17 * (lf[15] + lf[9])
                 - mot.t_b0c6a * (lf[16] + lf[10]))
-        + t_0119c * mot.t_02439
-        + t_9e992 * mot.t_ff8b9
+        + t_5ac95 * mot.t_96a8f
         + pre.sin_theta * (lf[17] + lf[11])
-        - t_5ae2b * mot.t_d711f
+        + t_8c9c8 * mot.t_d4939
+        - t_27157 * mot.t_bf65a
         - w[8] * lf[34]
-        - t_51532 * mot.t_61c14;
+        - t_8ca4b * mot.t_d711f;
+    let t_e4e7c = pre.sin_theta
+            * (w[0] * mot.t_9fbeb * mot.t_d51f9
+                - mot.t_b0c6a * (lf[10] + lf[16])
+                - mot.t_cfc17 * (lf[9] + lf[15]))
+        + t_76f50 * mot.t_d711f
+        + t_679f1 * mot.t_bf65a
+        - lf[35] * w[8]
+        - pre.cos_theta * (lf[17] + lf[11])
+        - mot.t_41b6d * t_5ac95
+        - mot.t_6de32 * t_8c9c8;
     [
-        t_a652d,
-        t_ad62d,
-        t_f797a,
-        mot.t_c3c99 * t_f797a
-            - lf[3] * mot.t_3bcce * mot.w_E_1
-            - w[8] * lf[21]
-            - pre.t_56237 * t_ad62d,
-        pre.t_56237 * t_a652d
-            - mot.t_19ec6 * t_f797a
-            - w[8] * lf[22]
-            - lf[3] * mot.t_3bcce * mot.t_90b05,
-        mot.t_19ec6 * t_ad62d
+        t_c99a8,
+        t_a044c,
+        t_0d4ad,
+        t_0d4ad * mot.t_2bb2e
+            - pre.t_56237 * t_a044c
+            - mot.t_233cc * lf[3] * mot.w_E_1
+            - w[8] * lf[21],
+        pre.t_56237 * t_c99a8
+            - lf[22] * w[8]
+            - t_0d4ad * mot.t_19ec6
+            - mot.t_233cc * mot.t_adcc8 * lf[3],
+        mot.t_19ec6 * t_a044c
             - lf[23] * w[8]
-            - t_a652d * mot.t_c3c99
-            - lf[3] * mot.t_3bcce * mot.rE_3,
-        t_1b234 + t_77ee1 + t_e6312 + t_e6d7e + t_ebe2b,
-        t_09df5
-            + t_1ace4
-            + t_43fc0
-            + t_99f5d
-            + w[0] * pre.sin_theta * mot.t_b99f9
-            + t_a6a7a
-            + t_be087,
-        t_14de9
-            + t_26d6a
-            + t_4dfb2
-            + t_7b29d
-            + t_a8cfe
-            + t_cf3b6
-            - w[0] * pre.cos_theta * mot.t_b99f9,
-        t_0f6e1,
-        t_4d514,
-        t_26cc4,
+            - mot.t_233cc * mot.rE_3 * lf[3]
+            - mot.t_2bb2e * t_c99a8,
+        t_d8341 + t_6fc23 + t_1ae23 + t_7c3bc + t_f482e,
+        t_3fa62
+            + t_26ceb
+            + w[0] * pre.sin_theta * mot.t_d51f9
+            + t_eca8b
+            + t_3a245
+            + t_0837d
+            + t_969be,
+        t_ee3fd
+            + t_91e23
+            + t_ed577
+            + t_d9665
+            + t_73299
+            + t_d4507
+            - w[0] * pre.cos_theta * mot.t_d51f9,
+        t_157ea,
+        t_da4d5,
+        t_e4e7c,
         0.0,
-        -(w[0] * pre.sin_theta * (mot.t_b99f9 + mot.t_23ae9 * mot.A_port)),
-        w[0] * pre.cos_theta * (mot.t_b99f9 + mot.t_23ae9 * mot.A_port),
-        w[0] * (mot.t_a94db + mot.t_05b70),
-        -(w[0] * pre.cos_theta * (mot.t_23ae9 * mot.t_93dc9 * mot.A_port + mot.t_1ea12 * mot.t_b99f9)),
-        -(w[0] * pre.sin_theta * (mot.t_1ea12 * mot.t_b99f9 + mot.t_23ae9 * mot.t_93dc9 * mot.A_port)),
+        -(w[0] * pre.sin_theta * (mot.t_6518b * mot.A_port + mot.t_d51f9)),
+        w[0] * pre.cos_theta * (mot.t_d51f9 + mot.t_6518b * mot.A_port),
+        w[0] * (mot.t_ebf10 + mot.t_de686),
+        -(w[0] * pre.cos_theta * (mot.t_31856 * mot.t_d51f9 + mot.t_6518b * mot.t_93dc9 * mot.A_port)),
+        -(w[0] * pre.sin_theta * (mot.t_6518b * mot.t_93dc9 * mot.A_port + mot.t_31856 * mot.t_d51f9)),
     ]
 }
 /// Coefficients `reactions_global_0`.
@@ -2193,17 +2163,17 @@ pub fn reactions_global_0_coefficients(
     [
         gmo.t_41554,
         gmo.t_a1dec,
-        gmo.t_56769,
+        gmo.t_79f00,
         gmo.t_8b23c,
         gmo.t_fe831,
         gmo.t_ad515,
-        gmo.t_bd797,
+        gmo.t_f2fcc,
         gmo.t_a6797,
-        gmo.t_f3289,
+        gmo.t_d22bc,
         gmo.t_ee579,
         gmo.t_16a23,
         gmo.t_4738f,
-        gmo.t_3cdb7,
+        gmo.t_fd6d6,
         gmo.t_a691b,
     ]
 }
@@ -2229,15 +2199,16 @@ pub fn reactions_global_0_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 4] {
-    let t_c844f = w[8] * lg[82];
-    let t_eb1ee = w[8] * lg[83];
-    let t_181cc = lg[26] + lg[78] * w[8];
+    let t_74f94 = w[8] * lg[82];
+    let t_46f3e = lg[83] * w[8];
     let t_3964b = lg[31] * gmo.t_a1dec + lg[84] * w[8] - gmo.t_82e3f * lg[32];
-    let t_e8504 = lg[33] * gmo.t_a1dec + w[8] * lg[90] - lg[34] * gmo.t_82e3f;
-    let t_46cdc = t_3964b * gmo.t_4cf00
-        + w[8] * (lg[94] + lg[100] + gmo.t_37bf3 * lg[96] + lg[88])
-        + w[1] * gmo.t_75c28
+    let t_44da5 = lg[26] + w[8] * lg[78];
+    let t_af24d = lg[33] * gmo.t_a1dec + w[8] * lg[90] - lg[34] * gmo.t_82e3f;
+    let t_226e2 = t_3964b * gmo.t_b6d18
+        + w[8] * (gmo.t_7f904 * lg[96] + lg[94] + lg[100] + lg[88])
         + rs[10]
+        + w[1] * gmo.t_59193
+        + t_44da5 * gmo.t_86605
         + gmo.t_3ef71
             * p.barrel_unbalance
             * (gmo.inv_Mos
@@ -2246,31 +2217,30 @@ pub fn reactions_global_0_rhs(
                 + gmo.inv_Mos * (lg[35] * gmo.cos_theta + w[8] * lg[98])
                 + gmo.inv_Mos
                     * (w[8] * lg[92] + gmo.sin_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec)))
-        + t_181cc * gmo.t_7e429
-        + gmo.t_29ea4 * t_e8504
-        + w[4] * stg.t_856dc
-        + t_c844f;
-    let t_861b2 = w[8] * (lg[101] + lg[95] + lg[89] - lg[96] * gmo.t_833e6)
-        + gmo.t_0a6e2 * w[1]
+        + t_74f94
+        + gmo.t_29ea4 * t_af24d
+        + w[4] * stg.t_c4817;
+    let t_d662c = w[8] * (lg[101] + lg[95] + lg[89] - lg[96] * gmo.t_ac96b)
         + rs[11]
-        + t_eb1ee
-        + w[4] * stg.t_92b31
-        - gmo.t_ddce7 * t_e8504
-        - gmo.t_15efb * t_181cc
+        + t_46f3e
+        + w[4] * stg.t_4c0e9
+        + w[1] * gmo.t_f2832
+        - t_44da5 * gmo.t_9836d
+        - gmo.t_24f36 * t_3964b
         - gmo.t_3ef71
             * p.barrel_unbalance
-            * ((lg[79] * w[8] + lg[27]) * gmo.inv_Mos
-                + gmo.inv_Mos * (lg[97] * w[8] - lg[35] * gmo.sin_theta)
+            * (gmo.inv_Mos * (lg[97] * w[8] - lg[35] * gmo.sin_theta)
+                + gmo.inv_Mos * (lg[27] + w[8] * lg[79])
                 + gmo.inv_Mos
-                    * (gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31]) + w[8] * lg[85])
+                    * (gmo.cos_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec) + w[8] * lg[91])
                 + gmo.inv_Mos
-                    * (gmo.cos_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec) + w[8] * lg[91]))
-        - t_3964b * gmo.t_e0cea;
+                    * (gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31]) + w[8] * lg[85]))
+        - t_af24d * gmo.t_db39b;
     [
-        w[8] * (lg[81] - lg[75]) - w[3] * stg.t_e81df,
-        t_c844f - lg[76] * w[8] - stg.t_9681a * w[3],
-        t_eb1ee - lg[77] * w[8] - stg.t_23876 * w[3],
-        t_46cdc * gmo.sin_theta - gmo.cos_theta * t_861b2,
+        w[8] * (lg[81] - lg[75]) - stg.t_3f3d7 * w[3],
+        t_74f94 - w[8] * lg[76] - w[3] * stg.t_d0819,
+        t_46f3e - w[8] * lg[77] - stg.t_bf224 * w[3],
+        t_226e2 * gmo.sin_theta - gmo.cos_theta * t_d662c,
     ]
 }
 /// Coefficients `reactions_global_1`.
@@ -2328,7 +2298,7 @@ pub fn reactions_global_1_coefficients(
         gmo.t_f6a6f,
         gmo.t_69026,
         gmo.t_6798b,
-        gmo.t_92e9d,
+        gmo.t_bcb2c,
         1.0,
         gmo.minus_t_9387e,
         gmo.t_748d1,
@@ -2343,23 +2313,23 @@ pub fn reactions_global_1_coefficients(
         gmo.t_a7eff,
         gmo.t_748d1,
         gmo.t_04dab,
-        gmo.t_9f21d,
-        gmo.t_87b52,
+        gmo.t_89fa1,
+        gmo.t_e06a1,
         gmo.minus_t_9387e,
         gmo.sin_phi,
         gmo.t_c9df7,
         gmo.t_76eb2,
         gmo.t_488ea,
         gmo.t_d74a8,
-        gmo.t_c2a1c,
-        gmo.t_527a3,
+        gmo.t_4ffcb,
+        gmo.t_d2d9d,
         gmo.t_0eed2,
         gmo.t_ef45b,
         gmo.t_63402,
         gmo.minus_t_67896,
         gmo.t_69026,
-        gmo.t_304fa,
-        gmo.t_f7ee6,
+        gmo.t_be916,
+        gmo.t_78e5c,
         gmo.t_b94b0,
         -1.0,
         gmo.t_9387e,
@@ -2371,22 +2341,22 @@ pub fn reactions_global_1_coefficients(
         gmo.t_d01d6,
         gmo.t_6798b,
         gmo.minus_t_748d1,
-        gmo.t_de4c4,
-        gmo.t_37594,
-        gmo.t_be849,
-        gmo.t_222bf,
+        gmo.t_4de4a,
+        gmo.t_24162,
+        gmo.t_e911d,
+        gmo.t_e637c,
         gmo.t_9387e,
         gmo.t_beedc,
         gmo.minus_t_488ea,
-        gmo.t_ccf08,
-        gmo.t_a185f,
-        gmo.t_a4bdb,
+        gmo.t_09681,
+        gmo.t_1e707,
+        gmo.t_47c00,
         gmo.t_1dcc0,
         gmo.t_6798b,
         gmo.t_67896,
-        gmo.t_1e2d9,
-        gmo.t_fde78,
-        gmo.t_03492,
+        gmo.t_9311f,
+        gmo.t_97cba,
+        gmo.t_e22ad,
         gmo.t_d01d6,
     ]
 }
@@ -2424,31 +2394,31 @@ pub fn reactions_global_1_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 15] {
     [
-        w[8] * (lg[69] - lg[63]) - w[3] * stg.t_fce44,
-        w[8] * (lg[70] - lg[64]) - stg.t_c82c5 * w[3],
-        w[8] * (lg[71] - lg[65]) - stg.t_6ca48 * w[3],
+        w[8] * (lg[69] - lg[63]) - w[3] * stg.t_f4f2f,
+        w[8] * (lg[70] - lg[64]) - stg.t_aa659 * w[3],
+        w[8] * (lg[71] - lg[65]) - stg.t_462ce * w[3],
         -(w[8] * lg[66]),
-        p.Mim1 * (stg.t_6c7f4 * w[3] - w[7] * p.g) - w[8] * lg[67],
-        p.Mim1 * stg.t_aff57 * w[3] - w[8] * lg[68],
-        -(w[3] * stg.t_d1ce6)
-            - w[8] * (lg[69] + p.rim1z * (gmo.t_67896 * lg[67] + gmo.t_488ea * lg[68])),
-        w[8] * (p.rim1z * gmo.t_67896 * lg[66] - lg[70]) - w[3] * stg.t_f25bd,
-        w[8] * (gmo.t_488ea * p.rim1z * lg[66] - lg[71]) - w[3] * stg.t_fb846,
-        lg[72] * w[8],
-        p.Mim2 * (w[3] * stg.t_df672 - w[7] * p.g) + w[8] * lg[73],
-        w[8] * lg[74] + stg.t_27f26 * p.Mim2 * w[3],
-        w[8] * (gmo.t_1e2d9 * lg[74] + lg[75] - lg[73] * gmo.t_de4c4)
-            + gmo.t_56769 * lg[25]
-            + lg[24] * gmo.t_a1dec
-            - stg.t_af461 * w[3],
-        lg[24] * gmo.cos_theta * gmo.t_82e3f
-            + w[8] * (lg[72] * gmo.t_de4c4 + lg[76])
-            + lg[25] * gmo.t_bd797
-            - stg.t_61973 * w[3],
+        p.Mim1 * (stg.t_1fd1d * w[3] - w[7] * p.g) - w[8] * lg[67],
+        p.Mim1 * stg.t_cad5f * w[3] - w[8] * lg[68],
+        -(stg.t_7ba51 * w[3])
+            - w[8] * (p.rim1z * (gmo.t_67896 * lg[67] + gmo.t_488ea * lg[68]) + lg[69]),
+        w[8] * (p.rim1z * gmo.t_67896 * lg[66] - lg[70]) - stg.t_990b0 * w[3],
+        w[8] * (gmo.t_488ea * p.rim1z * lg[66] - lg[71]) - stg.t_3ef95 * w[3],
+        w[8] * lg[72],
+        p.Mim2 * (stg.t_726ce * w[3] - w[7] * p.g) + w[8] * lg[73],
+        stg.t_44b88 * p.Mim2 * w[3] + lg[74] * w[8],
+        lg[25] * gmo.t_79f00
+            + w[8] * (lg[74] * gmo.t_9311f + lg[75] - gmo.t_4de4a * lg[73])
+            + gmo.t_a1dec * lg[24]
+            - stg.t_5f50f * w[3],
+        lg[25] * gmo.t_f2fcc
+            + w[8] * (lg[76] + gmo.t_4de4a * lg[72])
+            + gmo.cos_theta * gmo.t_82e3f * lg[24]
+            - stg.t_ad83a * w[3],
         gmo.t_16a23 * lg[25]
-            + w[8] * (lg[77] - gmo.t_1e2d9 * lg[72])
-            + lg[24] * gmo.t_82e3f * gmo.sin_theta
-            - stg.t_c417d * w[3],
+            + w[8] * (lg[77] - lg[72] * gmo.t_9311f)
+            + gmo.t_82e3f * gmo.sin_theta * lg[24]
+            - w[3] * stg.t_ffa01,
     ]
 }
 /// Coefficients `reactions_global_2`.
@@ -2488,7 +2458,7 @@ pub fn reactions_global_2_rhs(
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [w[8] * (lg[66] - lg[60]) + lg[11]]
+    [lg[11] + w[8] * (lg[66] - lg[60])]
 }
 /// Coefficients `reactions_global_3`.
 ///
@@ -2530,27 +2500,27 @@ pub fn reactions_global_3_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 2] {
-    let t_343e7 = gmo.t_9387e * (lg[9] * gmo.t_67896 - gmo.t_488ea * lg[10] * gmo.cos_phi)
-        + w[8]
+    let t_5a8ed = w[8]
             * (lg[64]
                 - lg[48] * gmo.t_846e5
-                - lg[54] * gmo.t_3a00f
-                - lg[50] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+                - lg[52]
                 - lg[58]
-                - lg[52])
+                - lg[50] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+                - lg[54] * gmo.t_3a00f)
+        + gmo.t_9387e * (lg[9] * gmo.t_67896 - gmo.t_488ea * lg[10] * gmo.cos_phi)
+        - (-lg[6] - w[8] * lg[60]) * gmo.t_7ae6a
+        - stg.t_971c3 * w[3]
+        - rs[4]
         - p.shaft_unbalance
             * gmo.t_b5017
             * (gmo.inv_MMS * (lg[4] + w[8] * lg[56])
-                + (-lg[8] - w[8] * lg[62]) * gmo.inv_MMS)
-        - gmo.t_07740 * (-(w[8] * lg[60]) - lg[6])
-        - stg.t_29e1f * w[3]
-        - rs[4];
+                + (-lg[8] - w[8] * lg[62]) * gmo.inv_MMS);
     [
-        p.shaft_unbalance * w[3] * stg.t_d5304
+        lg[6]
+            + p.shaft_unbalance * stg.t_b7fcf * w[3]
             + w[8] * (lg[60] - lg[48] - lg[54])
-            + lg[6]
             - rs[0],
-        t_343e7,
+        t_5a8ed,
     ]
 }
 /// Coefficients `reactions_global_4`.
@@ -2632,13 +2602,12 @@ pub fn reactions_global_5_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 2] {
-    let t_2da50 = lg[7]
-        + p.shaft_unbalance * stg.t_a2171 * w[3]
+    let t_c6c10 = lg[7]
         + w[8] * (lg[61] - lg[55] - lg[49])
-        - rs[1]
-        - w[7] * p.g * p.MMS;
-    let t_f3d3b = gmo.t_07740 * (-lg[7] - w[8] * lg[61])
-        + p.shaft_unbalance
+        + stg.t_5e548 * p.shaft_unbalance * w[3]
+        - w[7] * p.g * p.MMS
+        - rs[1];
+    let t_78f16 = p.shaft_unbalance
             * gmo.t_a8c0b
             * ((-lg[8] - w[8] * lg[62]) * gmo.inv_MMS
                 + gmo.inv_MMS * (lg[4] + w[8] * lg[56]))
@@ -2649,11 +2618,12 @@ pub fn reactions_global_5_rhs(
                 + lg[63]
                 - lg[57]
                 - lg[51])
+        + gmo.t_7ae6a * (-lg[7] - w[8] * lg[61])
         + gmo.t_488ea * gmo.sin_phi * lg[10] * gmo.t_9387e
         - lg[9] * gmo.t_748d1
-        - stg.t_4362b * w[3]
-        - rs[3];
-    [t_2da50, t_f3d3b]
+        - rs[3]
+        - stg.t_c7a1a * w[3];
+    [t_c6c10, t_78f16]
 }
 /// Coefficients `reactions_global_6`.
 ///
@@ -2771,21 +2741,21 @@ pub fn reactions_global_8_rhs(
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
     let phi_dd = q.phi[2];
-    let t_7607d = p.shaft_unbalance
+    let t_093d3 = p.shaft_unbalance
             * (gmo.t_b5017
                     * ((-lg[7] - w[8] * lg[61]) * gmo.inv_MMS
                         + gmo.inv_MMS * (w[8] * lg[49] + lg[1])
                         + (w[8] * lg[55] + lg[3]) * gmo.inv_MMS)
                 - gmo.t_a8c0b
-                    * ((lg[2] + lg[54] * w[8]) * gmo.inv_MMS
-                        + (lg[0] + lg[48] * w[8]) * gmo.inv_MMS
-                        + (-(w[8] * lg[60]) - lg[6]) * gmo.inv_MMS))
-        + w[8] * (lg[65] - lg[53] - lg[59])
+                    * ((lg[0] + lg[48] * w[8]) * gmo.inv_MMS
+                        + (lg[2] + lg[54] * w[8]) * gmo.inv_MMS
+                        + (-lg[6] - w[8] * lg[60]) * gmo.inv_MMS))
         + phi_dd * w[3] * p.Ims33
+        + w[8] * (lg[65] - lg[59] - lg[53])
         + gmo.t_69026 * lg[10]
         + gmo.t_488ea * lg[9] * gmo.t_9387e
         - rs[5];
-    [t_7607d]
+    [t_093d3]
 }
 /// Coefficients `reactions_global_9`.
 ///
@@ -2864,8 +2834,8 @@ pub fn reactions_global_10_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
     [
-        w[8] * (lg[79] - lg[73])
-            + p.Mc2 * (w[3] * stg.t_d0f95 - w[7] * p.g)
+        p.Mc2 * (stg.t_7526d * w[3] - w[7] * p.g)
+            + w[8] * (lg[79] - lg[73])
             - lg[22],
     ]
 }
@@ -2926,7 +2896,7 @@ pub fn reactions_global_12_coefficients(
     _q: &crate::Coords,
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
-    [1.0, 1.0, gmo.t_61335, gmo.t_9afb9]
+    [1.0, 1.0, gmo.t_6d77d, gmo.t_ab3e3]
 }
 /// Reactions `reactions_global_12`.
 ///
@@ -2948,121 +2918,121 @@ pub fn reactions_global_12_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 2] {
+    let t_bab3e = w[8] * lg[78];
+    let t_f1cc6 = -(lg[34] * gmo.t_82e3f);
+    let t_b41db = -(gmo.t_82e3f * lg[32]);
+    let t_ed9e6 = w[8] * lg[90];
+    let t_f719f = lg[84] * w[8];
     let t_143b5 = w[8] * lg[92];
-    let t_32feb = lg[79] * w[8];
     let t_3572c = lg[35] * gmo.cos_theta;
     let t_4a70b = w[8] * lg[98];
-    let t_68d68 = gmo.cos_theta * lg[32] * gmo.t_a1dec;
-    let t_751c7 = lg[97] * w[8];
-    let t_ab599 = -(lg[35] * gmo.sin_theta);
-    let t_af591 = lg[78] * w[8];
-    let t_b41db = -(gmo.t_82e3f * lg[32]);
-    let t_b7e6f = gmo.cos_theta * lg[34] * gmo.t_a1dec;
-    let t_c3636 = w[8] * lg[80];
+    let t_7bc27 = w[8] * lg[80];
     let t_c67a4 = lg[34] * gmo.sin_theta * gmo.t_a1dec;
     let t_d0141 = w[8] * lg[86];
-    let t_d827d = w[8] * lg[85];
     let t_da3c8 = gmo.sin_theta * lg[32] * gmo.t_a1dec;
-    let t_ed9e6 = w[8] * lg[90];
-    let t_f1cc6 = -(lg[34] * gmo.t_82e3f);
+    let t_68d68 = gmo.cos_theta * lg[32] * gmo.t_a1dec;
+    let t_751c7 = lg[97] * w[8];
+    let t_9009a = w[8] * lg[79];
+    let t_ab599 = -(lg[35] * gmo.sin_theta);
+    let t_b7e6f = gmo.cos_theta * lg[34] * gmo.t_a1dec;
+    let t_d827d = w[8] * lg[85];
     let t_f3445 = w[8] * lg[91];
-    let t_f719f = lg[84] * w[8];
-    let t_03233 = t_32feb + lg[27];
-    let t_181cc = lg[26] + t_af591;
-    let t_541b6 = t_d0141 + t_da3c8;
-    let t_67610 = t_68d68 + t_d827d;
-    let t_716ac = t_ed9e6 + t_f1cc6;
-    let t_9c156 = t_3572c + t_4a70b;
-    let t_ba0c8 = t_751c7 + t_ab599;
-    let t_baf04 = t_143b5 + t_c67a4;
     let t_bd1b8 = t_b41db + t_f719f;
-    let t_c0b81 = t_c3636 + lg[28];
+    let t_44da5 = lg[26] + t_bab3e;
+    let t_9ee5d = t_7bc27 + lg[28];
+    let t_541b6 = t_d0141 + t_da3c8;
+    let t_40a76 = t_f1cc6 + t_ed9e6;
+    let t_9c156 = t_3572c + t_4a70b;
+    let t_baf04 = t_143b5 + t_c67a4;
+    let t_67610 = t_68d68 + t_d827d;
+    let t_ba0c8 = t_751c7 + t_ab599;
     let t_eabbe = t_b7e6f + t_f3445;
-    let t_ae588 = -(gmo.cos_theta
-        * (p.Mos * (w[7] * p.g - w[4] * stg.t_f877a)
-            + t_32feb
-            + lg[27]
-            + rs[7]
+    let t_f13fb = lg[27] + t_9009a;
+    let t_9a5f7 = -(gmo.cos_theta
+        * gmo.t_82e3f
+        * (p.Mos * (w[7] * p.g - w[4] * stg.t_5fcb9)
             + t_68d68
             + t_751c7
+            + lg[27]
+            + t_9009a
             + t_ab599
+            + rs[7]
             + t_b7e6f
             + t_d827d
             + t_f3445
-            - w[1] * gmo.t_8333a * gmo.sin_theta)
-        * gmo.t_82e3f);
-    let t_0a4f4 = w[8] * (lg[94] + lg[100] + gmo.t_37bf3 * lg[96] + lg[88] + lg[82])
-        + w[1] * gmo.t_75c28
-        + lg[30] * gmo.t_bd797
+            - w[1] * gmo.sin_theta * gmo.t_97e08));
+    let t_640a1 = w[8] * (gmo.t_7f904 * lg[96] + lg[94] + lg[100] + lg[82] + lg[88])
         + rs[10]
-        + gmo.t_29ea4 * t_716ac
-        + t_181cc * gmo.t_7e429
-        + lg[29] * gmo.t_67896 * gmo.t_6c290
-        + w[4] * stg.t_856dc
+        + gmo.t_b6d18 * t_bd1b8
+        + w[1] * gmo.t_59193
+        + t_44da5 * gmo.t_86605
+        + lg[30] * gmo.t_f2fcc
+        + gmo.t_67896 * gmo.t_6c290 * lg[29]
         + gmo.t_3ef71
             * p.barrel_unbalance
-            * (gmo.inv_Mos * t_c0b81
+            * (gmo.inv_Mos * t_9ee5d
                 + gmo.inv_Mos * t_541b6
                 + gmo.inv_Mos * t_9c156
                 + gmo.inv_Mos * t_baf04)
-        + gmo.t_4cf00 * t_bd1b8;
-    let t_33724 = lg[29] * gmo.t_488ea * gmo.t_6c290
-        + w[8] * (lg[101] + lg[95] + lg[89] + lg[83] - lg[96] * gmo.t_833e6)
-        + gmo.t_0a6e2 * w[1]
-        + gmo.t_16a23 * lg[30]
+        + w[4] * stg.t_c4817
+        + gmo.t_29ea4 * t_40a76;
+    let t_f3af1 = w[8] * (lg[83] + lg[101] + lg[95] + lg[89] - lg[96] * gmo.t_ac96b)
         + rs[11]
-        + w[4] * stg.t_92b31
-        - t_716ac * gmo.t_ddce7
+        + gmo.t_488ea * gmo.t_6c290 * lg[29]
+        + gmo.t_16a23 * lg[30]
+        + w[4] * stg.t_4c0e9
+        + w[1] * gmo.t_f2832
+        - t_44da5 * gmo.t_9836d
         - gmo.t_3ef71
             * p.barrel_unbalance
             * (gmo.inv_Mos * t_67610
-                + t_03233 * gmo.inv_Mos
                 + gmo.inv_Mos * t_ba0c8
-                + gmo.inv_Mos * t_eabbe)
-        - t_bd1b8 * gmo.t_e0cea
-        - gmo.t_15efb * t_181cc;
-    let t_39f88 = t_ae588
+                + gmo.inv_Mos * t_eabbe
+                + gmo.inv_Mos * t_f13fb)
+        - t_40a76 * gmo.t_db39b
+        - gmo.t_24f36 * t_bd1b8;
+    let t_35402 = rs[9]
+        + w[8] * (lg[87] + lg[93] + lg[99] + lg[81])
+        + gmo.t_9836d * t_9ee5d
+        + t_9c156 * gmo.t_ac96b
+        + gmo.t_79f00 * lg[30]
+        + stg.t_0e6c7 * w[4]
+        + w[1] * gmo.t_3b80f
+        + t_baf04 * gmo.t_db39b
+        + gmo.t_24f36 * t_541b6
+        - gmo.t_86605 * t_f13fb
+        - gmo.t_7f904 * t_ba0c8
+        - t_67610 * gmo.t_b6d18
+        - gmo.t_8b23c * lg[29]
+        - gmo.t_29ea4 * t_eabbe;
+    let t_8210e = t_9a5f7
+        - gmo.t_a1dec
+            * (lg[26]
+                + w[8] * lg[96]
+                + t_bab3e
+                + t_f1cc6
+                + t_b41db
+                + rs[6]
+                + t_ed9e6
+                + t_f719f
+                - stg.t_1ad6c * w[4] * p.barrel_unbalance)
         - gmo.t_82e3f
+            * gmo.sin_theta
             * (t_143b5
                 + t_3572c
-                + w[1] * gmo.cos_theta * gmo.t_8333a
                 + t_4a70b
-                + rs[8]
-                + t_c3636
+                + t_7bc27
+                + w[1] * gmo.cos_theta * gmo.t_97e08
                 + lg[28]
                 + t_c67a4
+                + rs[8]
                 + t_d0141
                 + t_da3c8
-                - w[4] * p.Mos * stg.t_f2d74)
-            * gmo.sin_theta
-        - (lg[26]
-                + rs[6]
-                + w[8] * lg[96]
-                + t_af591
-                + t_b41db
-                + t_ed9e6
-                + t_f1cc6
-                + t_f719f
-                - w[4] * stg.t_96263 * p.barrel_unbalance)
-            * gmo.t_a1dec;
-    let t_e6f35 = w[8] * (lg[87] + lg[93] + lg[99] + lg[81])
-        + rs[9]
-        + w[1] * gmo.t_a1553
-        + gmo.t_15efb * t_c0b81
-        + w[4] * stg.t_636d9
-        + t_541b6 * gmo.t_e0cea
-        + gmo.t_56769 * lg[30]
-        + t_baf04 * gmo.t_ddce7
-        + gmo.t_833e6 * t_9c156
-        - gmo.t_4cf00 * t_67610
-        - gmo.t_37bf3 * t_ba0c8
-        - gmo.t_29ea4 * t_eabbe
-        - t_03233 * gmo.t_7e429
-        - lg[29] * gmo.t_8b23c;
+                - stg.t_039ce * w[4] * p.Mos);
     [
-        t_39f88,
-        gmo.t_82e3f * t_e6f35
-            - gmo.t_a1dec * (t_33724 * gmo.sin_theta + t_0a4f4 * gmo.cos_theta),
+        t_8210e,
+        t_35402 * gmo.t_82e3f
+            - gmo.t_a1dec * (t_640a1 * gmo.cos_theta + gmo.sin_theta * t_f3af1),
     ]
 }
 /// Coefficients `reactions_global_13`.
@@ -3083,7 +3053,7 @@ pub fn reactions_global_13_coefficients(
     _q: &crate::Coords,
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
-    [1.0, 1.0, gmo.t_f646f, gmo.t_346c0]
+    [1.0, 1.0, gmo.t_56aff, gmo.t_54da3]
 }
 /// Reactions `reactions_global_13`.
 ///
@@ -3105,121 +3075,121 @@ pub fn reactions_global_13_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 2] {
-    let t_143b5 = w[8] * lg[92];
-    let t_1b4b5 = gmo.t_82e3f * lg[31] * gmo.sin_theta;
-    let t_2f5a3 = lg[33] * gmo.cos_theta * gmo.t_82e3f;
-    let t_32feb = lg[79] * w[8];
-    let t_3572c = lg[35] * gmo.cos_theta;
-    let t_4a70b = w[8] * lg[98];
-    let t_751c7 = lg[97] * w[8];
-    let t_908bb = gmo.cos_theta * gmo.t_82e3f * lg[31];
-    let t_ab599 = -(lg[35] * gmo.sin_theta);
-    let t_af591 = lg[78] * w[8];
-    let t_b934a = lg[33] * gmo.t_82e3f * gmo.sin_theta;
-    let t_c3636 = w[8] * lg[80];
+    let t_bab3e = w[8] * lg[78];
     let t_c3b29 = lg[33] * gmo.t_a1dec;
-    let t_d0141 = w[8] * lg[86];
-    let t_d827d = w[8] * lg[85];
     let t_e1d1a = lg[31] * gmo.t_a1dec;
     let t_ed9e6 = w[8] * lg[90];
-    let t_f3445 = w[8] * lg[91];
     let t_f719f = lg[84] * w[8];
-    let t_03233 = t_32feb + lg[27];
-    let t_181cc = lg[26] + t_af591;
+    let t_143b5 = w[8] * lg[92];
+    let t_1b4b5 = gmo.t_82e3f * lg[31] * gmo.sin_theta;
+    let t_3572c = lg[35] * gmo.cos_theta;
+    let t_4a70b = w[8] * lg[98];
+    let t_7bc27 = w[8] * lg[80];
+    let t_b934a = lg[33] * gmo.t_82e3f * gmo.sin_theta;
+    let t_d0141 = w[8] * lg[86];
+    let t_2f5a3 = lg[33] * gmo.cos_theta * gmo.t_82e3f;
+    let t_751c7 = lg[97] * w[8];
+    let t_9009a = w[8] * lg[79];
+    let t_908bb = gmo.cos_theta * gmo.t_82e3f * lg[31];
+    let t_ab599 = -(lg[35] * gmo.sin_theta);
+    let t_d827d = w[8] * lg[85];
+    let t_f3445 = w[8] * lg[91];
     let t_1b578 = t_1b4b5 + t_d0141;
-    let t_7e035 = t_908bb + t_d827d;
-    let t_971ab = t_2f5a3 + t_f3445;
+    let t_9ee5d = t_7bc27 + lg[28];
     let t_9c156 = t_3572c + t_4a70b;
+    let t_f13fb = lg[27] + t_9009a;
+    let t_971ab = t_2f5a3 + t_f3445;
     let t_ba0c8 = t_751c7 + t_ab599;
-    let t_c0b81 = t_c3636 + lg[28];
+    let t_7e035 = t_908bb + t_d827d;
     let t_e1611 = t_143b5 + t_b934a;
+    let t_44da5 = lg[26] + t_bab3e;
     let t_f21ef = t_e1d1a + t_f719f;
     let t_fd905 = t_c3b29 + t_ed9e6;
-    let t_fa912 = -((p.Mos * (w[7] * p.g - w[4] * stg.t_f877a)
-            + t_2f5a3
-            + t_32feb
-            + lg[27]
-            + rs[7]
+    let t_f92b7 = -((t_2f5a3
+            + p.Mos * (w[7] * p.g - w[4] * stg.t_5fcb9)
             + t_751c7
+            + lg[27]
+            + t_9009a
             + t_908bb
             + t_ab599
+            + rs[7]
             + t_d827d
             + t_f3445
-            - w[1] * gmo.t_8333a * gmo.sin_theta)
+            - w[1] * gmo.sin_theta * gmo.t_97e08)
         * gmo.cos_theta
         * gmo.t_a1dec);
-    let t_05c91 = w[8] * (lg[94] + lg[100] + gmo.t_37bf3 * lg[96] + lg[88] + lg[82])
-        + gmo.t_29ea4 * t_fd905
-        + w[1] * gmo.t_75c28
-        + lg[30] * gmo.t_bd797
+    let t_8a130 = rs[9]
+        + t_1b578 * gmo.t_24f36
+        + w[8] * (lg[87] + lg[93] + lg[99] + lg[81])
+        + gmo.t_9836d * t_9ee5d
+        + t_9c156 * gmo.t_ac96b
+        + gmo.t_79f00 * lg[30]
+        + stg.t_0e6c7 * w[4]
+        + w[1] * gmo.t_3b80f
+        + gmo.t_db39b * t_e1611
+        - gmo.t_86605 * t_f13fb
+        - gmo.t_29ea4 * t_971ab
+        - gmo.t_7f904 * t_ba0c8
+        - t_7e035 * gmo.t_b6d18
+        - gmo.t_8b23c * lg[29];
+    let t_3511d = w[8] * (lg[83] + lg[101] + lg[95] + lg[89] - lg[96] * gmo.t_ac96b)
+        + rs[11]
+        + gmo.t_488ea * gmo.t_6c290 * lg[29]
+        + gmo.t_16a23 * lg[30]
+        + w[4] * stg.t_4c0e9
+        + w[1] * gmo.t_f2832
+        - t_44da5 * gmo.t_9836d
+        - gmo.t_24f36 * t_f21ef
+        - gmo.t_3ef71
+            * p.barrel_unbalance
+            * (gmo.inv_Mos * t_ba0c8
+                + gmo.inv_Mos * t_7e035
+                + gmo.inv_Mos * t_f13fb
+                + gmo.inv_Mos * t_971ab)
+        - gmo.t_db39b * t_fd905;
+    let t_e1dd0 = w[8] * (gmo.t_7f904 * lg[96] + lg[94] + lg[100] + lg[82] + lg[88])
+        + gmo.t_b6d18 * t_f21ef
         + rs[10]
-        + t_181cc * gmo.t_7e429
-        + lg[29] * gmo.t_67896 * gmo.t_6c290
-        + w[4] * stg.t_856dc
+        + gmo.t_29ea4 * t_fd905
+        + w[1] * gmo.t_59193
+        + t_44da5 * gmo.t_86605
+        + lg[30] * gmo.t_f2fcc
+        + gmo.t_67896 * gmo.t_6c290 * lg[29]
         + gmo.t_3ef71
             * p.barrel_unbalance
-            * (gmo.inv_Mos * t_c0b81
+            * (gmo.inv_Mos * t_9ee5d
                 + gmo.inv_Mos * t_e1611
                 + gmo.inv_Mos * t_9c156
                 + t_1b578 * gmo.inv_Mos)
-        + gmo.t_4cf00 * t_f21ef;
-    let t_91f08 = (lg[26]
-                + rs[6]
+        + w[4] * stg.t_c4817;
+    let t_4ea97 = (lg[26]
                 + w[8] * lg[96]
-                + t_af591
+                + t_bab3e
                 + t_c3b29
+                + rs[6]
                 + t_e1d1a
                 + t_ed9e6
                 + t_f719f
-                - w[4] * stg.t_96263 * p.barrel_unbalance)
+                - stg.t_1ad6c * w[4] * p.barrel_unbalance)
             * gmo.t_82e3f
-        + t_fa912
+        + t_f92b7
         - (t_143b5
                 + t_1b4b5
                 + t_3572c
-                + w[1] * gmo.cos_theta * gmo.t_8333a
                 + t_4a70b
-                + rs[8]
-                + t_b934a
-                + t_c3636
+                + t_7bc27
+                + w[1] * gmo.cos_theta * gmo.t_97e08
                 + lg[28]
+                + t_b934a
+                + rs[8]
                 + t_d0141
-                - w[4] * p.Mos * stg.t_f2d74)
+                - stg.t_039ce * w[4] * p.Mos)
             * gmo.sin_theta
             * gmo.t_a1dec;
-    let t_a97c5 = w[8] * (lg[87] + lg[93] + lg[99] + lg[81])
-        + rs[9]
-        + w[1] * gmo.t_a1553
-        + gmo.t_15efb * t_c0b81
-        + w[4] * stg.t_636d9
-        + t_1b578 * gmo.t_e0cea
-        + gmo.t_56769 * lg[30]
-        + gmo.t_833e6 * t_9c156
-        + gmo.t_ddce7 * t_e1611
-        - gmo.t_4cf00 * t_7e035
-        - gmo.t_29ea4 * t_971ab
-        - gmo.t_37bf3 * t_ba0c8
-        - t_03233 * gmo.t_7e429
-        - lg[29] * gmo.t_8b23c;
-    let t_ad239 = lg[29] * gmo.t_488ea * gmo.t_6c290
-        + w[8] * (lg[101] + lg[95] + lg[89] + lg[83] - lg[96] * gmo.t_833e6)
-        + gmo.t_0a6e2 * w[1]
-        + gmo.t_16a23 * lg[30]
-        + rs[11]
-        + w[4] * stg.t_92b31
-        - gmo.t_15efb * t_181cc
-        - gmo.t_3ef71
-            * p.barrel_unbalance
-            * (t_03233 * gmo.inv_Mos
-                + gmo.inv_Mos * t_ba0c8
-                + gmo.inv_Mos * t_7e035
-                + gmo.inv_Mos * t_971ab)
-        - gmo.t_e0cea * t_f21ef
-        - gmo.t_ddce7 * t_fd905;
     [
-        t_91f08,
-        -(gmo.t_82e3f * (gmo.sin_theta * t_ad239 + t_05c91 * gmo.cos_theta))
-            - gmo.t_a1dec * t_a97c5,
+        t_4ea97,
+        -(t_8a130 * gmo.t_a1dec)
+            - gmo.t_82e3f * (t_3511d * gmo.sin_theta + gmo.cos_theta * t_e1dd0),
     ]
 }
 /// Coefficients `reactions_global_14`.
@@ -3259,19 +3229,19 @@ pub fn reactions_global_14_rhs(
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    let t_1f2a0 = p.Mos * (w[7] * p.g - w[4] * stg.t_f877a)
-        + gmo.cos_theta * (gmo.t_82e3f * (lg[33] + lg[31]) + gmo.t_a1dec * (lg[32] + lg[34]))
-        + w[8] * (lg[79] + lg[97] + lg[85] + lg[91])
+    let t_82d2c = gmo.cos_theta * (gmo.t_82e3f * (lg[33] + lg[31]) + gmo.t_a1dec * (lg[32] + lg[34]))
+        + p.Mos * (w[7] * p.g - w[4] * stg.t_5fcb9)
+        + w[8] * (lg[97] + lg[79] + lg[85] + lg[91])
         + lg[27]
         + rs[7]
-        - w[1] * gmo.t_8333a * gmo.sin_theta;
-    let t_5f35a = w[8] * (lg[92] + lg[98] + lg[80] + lg[86])
+        - w[1] * gmo.sin_theta * gmo.t_97e08;
+    let t_7a5b3 = w[8] * (lg[92] + lg[98] + lg[80] + lg[86])
         + gmo.sin_theta * (gmo.t_82e3f * (lg[31] + lg[33]) + gmo.t_a1dec * (lg[34] + lg[32]))
-        + w[1] * gmo.cos_theta * gmo.t_8333a
-        + rs[8]
+        + w[1] * gmo.cos_theta * gmo.t_97e08
         + lg[28]
-        - w[4] * p.Mos * stg.t_f2d74;
-    [t_1f2a0 * gmo.sin_theta - t_5f35a * gmo.cos_theta]
+        + rs[8]
+        - stg.t_039ce * w[4] * p.Mos;
+    [t_82d2c * gmo.sin_theta - gmo.cos_theta * t_7a5b3]
 }
 /// Coefficients `reactions_global_15`.
 ///
@@ -3310,11 +3280,11 @@ pub fn reactions_global_15_rhs(
     gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    let t_0919e = w[8] * (lg[96] + lg[90] + lg[84] - lg[102] - lg[108])
+    let t_7cb26 = w[8] * (lg[96] + lg[90] + lg[84] - lg[102] - lg[108])
         + gmo.t_a1dec * (lg[33] + lg[31])
         - rs[12]
-        - gmo.t_82e3f * (lg[32] + lg[34]);
-    [t_0919e]
+        - gmo.t_82e3f * (lg[34] + lg[32]);
+    [t_7cb26]
 }
 /// Coefficients `reactions_global_16`.
 ///
@@ -3354,7 +3324,7 @@ pub fn reactions_global_16_coefficients(
         1.0,
         1.0,
         gmo.t_afb5e,
-        gmo.t_a1d95,
+        gmo.t_888e7,
         gmo.t_80e05,
         gmo.t_80e05,
         gmo.t_afb5e,
@@ -3367,10 +3337,10 @@ pub fn reactions_global_16_coefficients(
         1.0,
         1.0,
         1.0,
-        gmo.t_59495,
-        gmo.t_a6e8d,
-        gmo.t_08e42,
-        gmo.t_4da41,
+        gmo.t_a3e02,
+        gmo.t_7c4e7,
+        gmo.t_adef4,
+        gmo.t_c6cbb,
     ]
 }
 /// Reactions `reactions_global_16`.
@@ -3400,93 +3370,93 @@ pub fn reactions_global_16_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 8] {
     let theta_dd = q.theta[2];
-    let t_0e27a = -(gmo.sin_theta * (lg[34] * gmo.t_a1dec + lg[33] * gmo.t_82e3f))
-        - w[8] * lg[92];
-    let t_4afc5 = -(gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31]))
+    let t_252d3 = -(gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31]))
         - w[8] * lg[85];
-    let t_8c67c = lg[34] * gmo.t_82e3f - lg[33] * gmo.t_a1dec - w[8] * lg[90];
-    let t_8cf3b = w[8] * (lg[92] + lg[98] + lg[86] - lg[110] - lg[104])
-        + gmo.sin_theta * (gmo.t_82e3f * (lg[31] + lg[33]) + gmo.t_a1dec * (lg[34] + lg[32]))
-        + gmo.cos_theta * (lg[35] - w[1] * gmo.F_film)
-        + stg.t_58762 * p.Mvp * w[6]
-        - w[0] * p.A_hose * gmo.cos_theta_L * (gmo.PSg + gmo.PDg)
-        - rs[14];
+    let t_cec66 = -(w[8] * lg[92])
+        - gmo.sin_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec);
     let t_96c4d = lg[35] * gmo.sin_theta - lg[97] * w[8];
-    let t_a68b5 = -(gmo.cos_theta * (lg[34] * gmo.t_a1dec + lg[33] * gmo.t_82e3f))
+    let t_15466 = -(gmo.cos_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec))
         - w[8] * lg[91];
+    let t_fdc6f = -(lg[35] * gmo.cos_theta) - w[8] * lg[98];
+    let t_4849e = -(gmo.sin_theta * (gmo.t_82e3f * lg[31] + lg[32] * gmo.t_a1dec))
+        - w[8] * lg[86];
     let t_b11f1 = lg[36] + w[8] * lg[102];
-    let t_d0d8d = gmo.t_82e3f * lg[32] - lg[84] * w[8] - lg[31] * gmo.t_a1dec;
-    let t_d1d74 = p.Mvp * (w[6] * stg.t_d6323 - w[7] * p.g)
-        + gmo.cos_theta * (gmo.t_82e3f * (lg[33] + lg[31]) + gmo.t_a1dec * (lg[32] + lg[34]))
+    let t_96a05 = lg[34] * gmo.t_82e3f - lg[33] * gmo.t_a1dec - w[8] * lg[90];
+    let t_16ae8 = gmo.t_82e3f * lg[32] - lg[31] * gmo.t_a1dec - lg[84] * w[8];
+    let t_267a9 = p.Mvp * (stg.t_805b1 * w[6] - w[7] * p.g)
         + w[8] * (lg[97] + lg[85] + lg[91] - lg[109] - lg[103])
-        + w[0] * p.A_hose * gmo.sin_theta_L * (gmo.PDg + gmo.PSg)
+        + gmo.cos_theta * (gmo.t_82e3f * (lg[33] + lg[31]) + gmo.t_a1dec * (lg[32] + lg[34]))
+        + w[0] * p.A_hose * gmo.sin_theta_L * (gmo.PSg + gmo.PDg)
         + gmo.sin_theta * (w[1] * gmo.F_film - lg[35])
         - rs[13];
-    let t_e6d24 = -(gmo.sin_theta * (gmo.t_82e3f * lg[31] + lg[32] * gmo.t_a1dec))
-        - w[8] * lg[86];
-    let t_fdc6f = -(lg[35] * gmo.cos_theta) - w[8] * lg[98];
-    let t_12acd = w[8]
-            * (lg[96] * gmo.t_edc98
-                + lg[94]
+    let t_e4fb9 = w[8] * (lg[92] + lg[98] + lg[86] - lg[110] - lg[104])
+        + gmo.sin_theta * (gmo.t_82e3f * (lg[31] + lg[33]) + gmo.t_a1dec * (lg[34] + lg[32]))
+        + gmo.cos_theta * (lg[35] - w[1] * gmo.F_film)
+        + p.Mvp * w[6] * stg.t_c30c7
+        - rs[14]
+        - w[0] * p.A_hose * gmo.cos_theta_L * (gmo.PDg + gmo.PSg);
+    let t_76229 = w[8]
+            * (lg[87]
+                + lg[93]
+                + lg[99]
+                - lg[105]
+                - p.rvpz * (gmo.cos_theta * (lg[109] + lg[103]) + gmo.sin_theta * (lg[110] + lg[104]))
+                - lg[111])
+        + t_252d3 * gmo.t_7ab9b
+        + p.Ivp11 * w[6] * theta_dd
+        + gmo.t_907af * t_96c4d
+        + gmo.t_024df * t_15466
+        - t_cec66 * gmo.t_e8f94
+        - w[1] * gmo.t_aafb4
+        - rs[15]
+        - gmo.t_b82b0 * t_fdc6f
+        - t_4849e * gmo.t_7a2d7
+        - w[0] * (gmo.t_40907 + gmo.t_5f634);
+    let t_fbe27 = w[8]
+            * (lg[94]
                 + lg[100]
                 + gmo.t_23d80 * lg[110]
+                + lg[96] * gmo.t_907af
                 + lg[108] * gmo.cos_theta * p.rvpz
                 + lg[104] * gmo.t_e19eb
                 + lg[88]
                 - lg[112]
                 - lg[106])
-        + w[0] * p.A_hose * gmo.cos_theta_L * (gmo.t_8b9b4 * gmo.PSg + gmo.t_4387b * gmo.PDg)
+        + w[0] * p.A_hose * gmo.cos_theta_L * (gmo.t_3999d * gmo.PSg + gmo.t_4387b * gmo.PDg)
         + gmo.cos_theta * t_b11f1 * p.rvpz
-        - w[1] * gmo.t_be6dc
-        - p.rvpx * (t_0e27a + t_fdc6f + t_e6d24)
-        - stg.t_8119b * w[6]
+        - p.rvpx * (t_fdc6f + t_4849e + t_cec66)
+        - w[1] * gmo.t_6c3e7
+        - gmo.t_024df * t_96a05
         - rs[16]
-        - gmo.t_7ab9b * t_d0d8d
-        - gmo.t_024df * t_8c67c;
-    let t_72869 = gmo.sin_theta * t_b11f1 * p.rvpz
-        + p.rvpx * (t_96c4d + t_4afc5 + t_a68b5)
+        - stg.t_0e940 * w[6]
+        - t_16ae8 * gmo.t_7ab9b;
+    let t_d787c = p.rvpx * (t_15466 + t_96c4d + t_252d3)
+        + gmo.sin_theta * t_b11f1 * p.rvpz
         + w[8]
             * (lg[101]
                 + lg[95]
                 + lg[89]
                 + lg[108] * gmo.sin_theta * p.rvpz
+                - lg[107]
                 - lg[103] * gmo.t_e19eb
                 - lg[113]
                 - lg[96] * gmo.t_b82b0
-                - lg[107]
                 - gmo.t_23d80 * lg[109])
-        + w[0] * p.A_hose * gmo.sin_theta_L * (gmo.t_4387b * gmo.PDg + gmo.t_8b9b4 * gmo.PSg)
-        + t_8c67c * gmo.t_e8f94
-        + gmo.t_97edb * t_d0d8d
-        - stg.t_4f4ef * w[6]
-        - w[1] * gmo.t_b47f3
-        - rs[17];
-    let t_ae428 = w[8]
-            * (lg[87]
-                + lg[93]
-                + lg[99]
-                - p.rvpz * (gmo.sin_theta * (lg[110] + lg[104]) + gmo.cos_theta * (lg[109] + lg[103]))
-                - lg[105]
-                - lg[111])
-        + t_4afc5 * gmo.t_7ab9b
-        + gmo.t_024df * t_a68b5
-        + p.Ivp11 * w[6] * theta_dd
-        + t_96c4d * gmo.t_edc98
-        - w[0] * (gmo.t_9a137 + gmo.t_7ba66)
-        - gmo.t_97edb * t_e6d24
-        - rs[15]
-        - gmo.t_b82b0 * t_fdc6f
-        - w[1] * gmo.t_a9cc2
-        - t_0e27a * gmo.t_e8f94;
+        + w[0] * p.A_hose * gmo.sin_theta_L * (gmo.t_4387b * gmo.PDg + gmo.t_3999d * gmo.PSg)
+        + t_96a05 * gmo.t_e8f94
+        + t_16ae8 * gmo.t_7a2d7
+        - rs[17]
+        - stg.t_38523 * w[6]
+        - w[1] * gmo.t_c3188;
     [
-        t_d1d74,
-        t_8cf3b,
-        t_ae428,
-        t_12acd,
-        t_72869,
-        p.MAC * (stg.t_46017 * w[6] - w[7] * p.g),
-        w[6] * p.MAC * stg.t_f7b79,
-        p.IAC11 * w[6] * stg.t_ce2c3,
+        t_267a9,
+        t_e4fb9,
+        t_76229,
+        t_fbe27,
+        t_d787c,
+        p.MAC * (stg.t_5efa2 * w[6] - w[7] * p.g),
+        stg.t_281f3 * w[6] * p.MAC,
+        p.IAC11 * w[6] * stg.t_c179a,
     ]
 }
 /// Coefficients `reactions_global_17`.
@@ -3530,8 +3500,8 @@ pub fn reactions_global_17_rhs(
     stg: &crate::StageGlobalReactions,
 ) -> [f64; 2] {
     [
-        lg[43] + p.MRAM * (stg.t_2ba35 * w[6] - w[7] * p.g),
-        p.MRAM * stg.t_824ef * w[6] + lg[44],
+        lg[43] + p.MRAM * (stg.t_64e2c * w[6] - w[7] * p.g),
+        p.MRAM * stg.t_5959f * w[6] + lg[44],
     ]
 }
 /// Coefficients `reactions_global_18`.
@@ -3571,7 +3541,7 @@ pub fn reactions_global_18_rhs(
     gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> [f64; 1] {
-    [p.rRAMz * (lg[44] * gmo.sin_eps - lg[43] * gmo.cos_eps)]
+    [p.rRAMz * (gmo.sin_eps * lg[44] - lg[43] * gmo.cos_eps)]
 }
 /// Friction `friction_i`, one of the family over `i`.
 ///
@@ -3594,24 +3564,24 @@ pub fn friction_i(
     _mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 18] {
-    let t_3471f = (lf[1].powi(2) + lf[2].powi(2) + lf[0].powi(2)).sqrt();
-    let t_571d5 = (lf[5].powi(2) + lf[6].powi(2) + lf[4].powi(2)).sqrt();
+    let t_98598 = (lf[1].powi(2) + lf[0].powi(2) + lf[2].powi(2)).sqrt();
+    let t_69968 = (lf[6].powi(2) + lf[5].powi(2) + lf[4].powi(2)).sqrt();
     [
         0.0,
         0.0,
         0.0,
-        -(t_3471f * p.R_CR1 * mot.w_cup_1 * mot.t_752d9 * mot.t_d0eb9),
-        -(t_3471f * p.R_CR1 * mot.w_cup_2 * mot.t_752d9 * mot.t_d0eb9),
-        -(t_3471f * p.R_CR1 * mot.t_752d9 * mot.w_cup_3 * mot.t_d0eb9),
+        -(p.R_CR1 * mot.t_858b3 * t_98598 * mot.w_cup_1 * mot.t_efd7d),
+        -(mot.w_cup_2 * p.R_CR1 * mot.t_858b3 * t_98598 * mot.t_efd7d),
+        -(p.R_CR1 * mot.t_858b3 * t_98598 * mot.w_cup_3 * mot.t_efd7d),
         0.0,
         0.0,
         0.0,
-        -(t_571d5 * mot.t_6938f * mot.t_6cfa0 * p.R_CR2 * mot.w_ball_1),
-        -(mot.w_ball_2 * t_571d5 * mot.t_6938f * mot.t_6cfa0 * p.R_CR2),
-        -(t_571d5 * mot.t_6938f * mot.t_6cfa0 * p.R_CR2 * mot.w_ball_3),
+        -(t_69968 * p.R_CR2 * mot.t_d5a9f * mot.t_f1b84 * mot.w_ball_1),
+        -(t_69968 * p.R_CR2 * mot.w_ball_2 * mot.t_d5a9f * mot.t_f1b84),
+        -(mot.w_ball_3 * t_69968 * p.R_CR2 * mot.t_d5a9f * mot.t_f1b84),
         0.0,
-        mot.t_c131a,
-        mot.t_7b2e0,
+        mot.t_b9ad9,
+        mot.t_cd425,
         0.0,
         0.0,
         0.0,
@@ -3623,7 +3593,7 @@ pub fn friction_i(
 /// `input_pins`, `intermediate_pins`, `output_pins`, `barrel_pins`, `needle_front`, `needle_rear`,
 /// `barrel_thrust`, `yoke_pin_suction`, `yoke_pin_discharge`, from the reactions in the slice.
 ///
-/// From `friction friction_global`. Operations: 211.
+/// From `friction friction_global`. Operations: 183.
 #[must_use]
 pub fn friction_global(
     p: &crate::Params,
@@ -3640,26 +3610,20 @@ pub fn friction_global(
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
     let t_dd5e9 = lg[35].powi(2).sqrt();
-    let t_51c8e = (lg[13].powi(2) + lg[12].powi(2) + lg[11].powi(2)).sqrt();
     let t_61016 = (lg[1].powi(2) + lg[0].powi(2)).sqrt();
-    let t_8b3e6 = (lg[26].powi(2) + lg[27].powi(2) + lg[28].powi(2)).sqrt();
     let t_dd0c9 = (lg[8].powi(2) + lg[6].powi(2) + lg[7].powi(2)).sqrt();
-    let t_ff628 = (lg[23].powi(2) + lg[22].powi(2) + lg[21].powi(2)).sqrt();
-    let t_3cb04 = (gmo.sin_theta * (gmo.t_82e3f * lg[31] + lg[32] * gmo.t_a1dec)).powi(2)
-        + (gmo.cos_theta * (lg[32] * gmo.t_a1dec + gmo.t_82e3f * lg[31])).powi(2)
-        + (lg[31] * gmo.t_a1dec - gmo.t_82e3f * lg[32]).powi(2);
-    let t_d63fd = (gmo.sin_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec)).powi(2)
-        + (lg[33] * gmo.t_a1dec - lg[34] * gmo.t_82e3f).powi(2)
-        + (gmo.cos_theta * (lg[33] * gmo.t_82e3f + lg[34] * gmo.t_a1dec)).powi(2);
-    let t_1cf56 = gmo.t_55465 - 0.0012 * (gmo.inv_C0_bthrust * t_dd5e9).powf(0.33) * p.dm_bthrust * t_dd5e9;
-    let t_27652 = phi_d
+    let t_51c8e = (lg[13].powi(2) + lg[12].powi(2) + lg[11].powi(2)).sqrt();
+    let t_76d96 = (lg[23].powi(2) + lg[21].powi(2) + lg[22].powi(2)).sqrt();
+    let t_8914d = (lg[26].powi(2) + lg[27].powi(2) + lg[28].powi(2)).sqrt();
+    let t_38ece = gmo.t_8807c - 0.0005 * (lg[32].powi(2) + lg[31].powi(2)).sqrt() * p.dm_needle;
+    let t_c1444 = gmo.t_8807c - 0.0005 * (lg[34].powi(2) + lg[33].powi(2)).sqrt() * p.dm_needle;
+    let t_2f503 = gmo.t_a996c - 0.0012 * (gmo.inv_C0_bthrust * t_dd5e9).powf(0.33) * p.dm_bthrust * t_dd5e9;
+    let t_cd5e8 = phi_d
         * (gmo.t_00550
             - p.dm_taper
-                * (9e-6 * lg[4].abs()
-                    + 0.0004 * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt()))
+                * (0.0004 * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt()
+                    + 9e-6 * lg[4].abs()))
         * gmo.t_e010c;
-    let t_6ce35 = gmo.t_ae170 - 0.0005 * p.dm_needle * t_3cb04.sqrt();
-    let t_ad6e7 = gmo.t_ae170 - 0.0005 * t_d63fd.sqrt() * p.dm_needle;
     [
         0.0,
         0.0,
@@ -3674,49 +3638,49 @@ pub fn friction_global(
         0.0,
         0.0,
         0.0,
-        t_27652,
+        t_cd5e8,
         0.0,
         0.0,
         0.0,
-        -(gmo.t_20dea * p.mu_pin * p.r_cross_pin * gmo.t_3358d * gmo.cos_phi * t_dd0c9),
-        -(gmo.t_20dea * p.mu_pin * p.r_cross_pin * gmo.t_3358d * gmo.sin_phi * t_dd0c9),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        gmo.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * gmo.t_6addb * gmo.t_748d1,
-        -(gmo.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * gmo.t_67896 * gmo.t_6addb * gmo.t_9387e),
-        -(gmo.t_17161 * p.mu_pin * p.r_cross_pin * gmo.t_488ea * t_51c8e * gmo.t_6addb * gmo.t_9387e),
-        0.0,
-        0.0,
-        0.0,
-        p.mu_pin * p.r_cross_pin * gmo.t_613f3 * gmo.t_6aad0 * gmo.t_8b23c * t_ff628,
-        -(p.mu_pin * p.r_cross_pin * gmo.t_613f3 * gmo.t_67896 * gmo.t_6aad0 * gmo.t_6c290 * t_ff628),
-        -(p.mu_pin * p.r_cross_pin * gmo.t_488ea * gmo.t_613f3 * gmo.t_6aad0 * gmo.t_6c290 * t_ff628),
-        0.0,
-        0.0,
-        0.0,
-        -(gmo.t_0c119 * p.mu_pin * p.r_cross_pin * t_8b3e6 * gmo.t_9998e * gmo.t_a1dec),
-        -(gmo.t_0c119 * p.mu_pin * p.r_cross_pin * gmo.cos_theta * gmo.t_82e3f * t_8b3e6 * gmo.t_9998e),
-        -(gmo.t_0c119 * p.mu_pin * p.r_cross_pin * gmo.t_82e3f * t_8b3e6 * gmo.sin_theta * gmo.t_9998e),
+        -(p.mu_pin * p.r_cross_pin * gmo.cos_phi * gmo.t_b6fb5 * t_dd0c9 * gmo.t_e4aa6),
+        -(p.mu_pin * p.r_cross_pin * gmo.sin_phi * gmo.t_b6fb5 * t_dd0c9 * gmo.t_e4aa6),
         0.0,
         0.0,
         0.0,
         0.0,
-        -(t_6ce35 * gmo.sin_theta * gmo.w_barrel * gmo.t_c137f),
-        t_6ce35 * gmo.cos_theta * gmo.w_barrel * gmo.t_c137f,
+        p.mu_pin * p.r_cross_pin * gmo.t_48623 * t_51c8e * gmo.t_748d1 * gmo.t_e19f9,
+        -(p.mu_pin * p.r_cross_pin * gmo.t_48623 * t_51c8e * gmo.t_67896 * gmo.t_9387e * gmo.t_e19f9),
+        -(p.mu_pin * p.r_cross_pin * gmo.t_48623 * gmo.t_488ea * t_51c8e * gmo.t_9387e * gmo.t_e19f9),
+        0.0,
+        0.0,
+        0.0,
+        p.mu_pin * p.r_cross_pin * t_76d96 * gmo.t_8b23c * gmo.t_a1678 * gmo.t_b94ca,
+        -(p.mu_pin * p.r_cross_pin * gmo.t_67896 * gmo.t_6c290 * t_76d96 * gmo.t_a1678 * gmo.t_b94ca),
+        -(p.mu_pin * p.r_cross_pin * gmo.t_488ea * gmo.t_6c290 * t_76d96 * gmo.t_a1678 * gmo.t_b94ca),
+        0.0,
+        0.0,
+        0.0,
+        -(gmo.t_16547 * p.mu_pin * p.r_cross_pin * gmo.t_4c2bc * t_8914d * gmo.t_a1dec),
+        -(gmo.t_16547 * p.mu_pin * p.r_cross_pin * gmo.t_4c2bc * gmo.cos_theta * gmo.t_82e3f * t_8914d),
+        -(gmo.t_16547 * p.mu_pin * p.r_cross_pin * gmo.t_4c2bc * gmo.t_82e3f * t_8914d * gmo.sin_theta),
         0.0,
         0.0,
         0.0,
         0.0,
-        -(gmo.sin_theta * gmo.w_barrel * t_ad6e7 * gmo.t_c137f),
-        gmo.cos_theta * gmo.w_barrel * t_ad6e7 * gmo.t_c137f,
+        -(gmo.t_343fe * gmo.w_barrel * t_38ece * gmo.sin_theta),
+        gmo.t_343fe * gmo.w_barrel * t_38ece * gmo.cos_theta,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(t_1cf56 * gmo.sin_theta * gmo.w_barrel * gmo.t_c137f),
-        t_1cf56 * gmo.cos_theta * gmo.w_barrel * gmo.t_c137f,
+        -(gmo.t_343fe * gmo.w_barrel * gmo.sin_theta * t_c1444),
+        gmo.t_343fe * gmo.w_barrel * gmo.cos_theta * t_c1444,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(t_2f503 * gmo.t_343fe * gmo.w_barrel * gmo.sin_theta),
+        t_2f503 * gmo.t_343fe * gmo.w_barrel * gmo.cos_theta,
         0.0,
         0.0,
         0.0,

@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 303.
+/// From `family i / stage prelude_i_rates`. Operations: 290.
 pub fn prelude_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
@@ -20,22 +20,21 @@ pub fn prelude_i_rates(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
+    let rK_3 = p.Ry + p.Lis;
+    let L_KI = p.Ry + p.cv_offset;
+    let half_theta = 0.5 * theta;
+    let sin_phi = phi.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let cos_phi = phi.cos();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
@@ -43,16 +42,16 @@ pub fn prelude_i_rates(
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_05160 = p.Ry + t_60f7c;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
+    let t_7774d = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let t_18fd7 = theta_d
-            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                + 2.0 * cos_theta * sin_theta * R_sq
-                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+    let t_ac738 = theta_d
+            * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                + cos_theta * (2.0 * sin_theta * R_sq + t_7774d * t_eded3))
         + t_e69ad;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
@@ -60,35 +59,32 @@ pub fn prelude_i_rates(
         half_theta
     };
     let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let t_e6b40 = t_365b2
-        + LCR_sq
+    let t_e5262 = LCR_sq
+        + t_7774d * sin_theta * t_eded3
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq;
-    let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
-    let cos_t_6bfe1 = t_6bfe1.cos();
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0;
+    let t_6bfe1 = theta - beta1;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let sqrt_t_e5262 = t_e5262.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
-    let t_4449f = -(theta_d * (sin_theta * rK_3 + p.R * cos_theta))
-        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - sqrt_t_e6b40
+        - p.LC2
+        - sqrt_t_e5262
         - p.R * sin_theta;
-    let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
+    let sin_phi_b = phi_b.sin();
     let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-    let t_34a92 = if cv_exact > 0.0 {
+    let w_barrel = if cv_exact > 0.0 {
         let sin_phi_sq = sin_phi.powi(2);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let L_KI_sq = L_KI.powi(2);
@@ -109,9 +105,9 @@ pub fn prelude_i_rates(
     } else {
         phi_d
     };
-    let t_269b7 = p.ecc_barrel
-        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
+    let t_eb8ef = p.ecc_barrel
+        * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
     *out = crate::PreludeIRates {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
@@ -134,7 +130,6 @@ pub fn prelude_i_rates(
         minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
         t_1a298: -(cos_theta * rK_3),
-        t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
         t_60f7c,
         t_6e500: sin_half_theta,
@@ -146,35 +141,34 @@ pub fn prelude_i_rates(
         rI_2,
         t_c40a0,
         t_db498: p.R * sin_theta,
-        t_2fef1: 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
-            + 0.01 * p.eta_a0
-            + 0.01 * p.eta_a1 * phi_d / p.n_rated,
+        t_eded3,
         t_365b2,
         t_45daf: (2.0 * inv_rho).sqrt(),
         t_6e500_sq: sin_half_theta_sq,
-        t_a8240,
+        t_7774d,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
+        t_ed833: 0.01 * p.eta_a1 * phi_d / p.n_rated
+            + 0.01 * p.eta_a0
+            + 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2),
         t_3c8eb: -(phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        t_940ce: -(-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange),
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
+        t_f75b9: -(-(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi)) * p.ecc_flange),
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
-        t_bee27: sqrt_t_e6b40,
-        t_1c046: 0.5 * t_18fd7 * inv_sqrt_t_e6b40,
-        t_15f82: p.Ac * t_4449f,
-        t_60343: p.Ac * LC1,
-        t_e8e37: -(p.Ac * t_4449f),
+        t_b9bc1: sqrt_t_e5262,
+        t_e03b7: 0.5 * t_ac738 / t_e5262.sqrt(),
+        t_d2ee5: p.Ac * LC1,
         phi_b,
         e_barrel_2,
         e_barrel_1,
         e_barrel_3,
-        t_34a92,
-        t_269b7,
-        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        w_barrel,
+        t_9a51a: p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        t_eb8ef,
         t_f670a: p.ecc_barrel
-            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
+            * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta)),
     };
 }
 /// Stage `member_i_rates`, one of the family over `i`.
@@ -182,7 +176,7 @@ pub fn prelude_i_rates(
 /// What one member's rates compute before they read its states: computed once per member and
 /// instant, read by every iterate.
 ///
-/// From `family i / stage member_i_rates`. Operations: 216.
+/// From `family i / stage member_i_rates`. Operations: 213.
 pub fn member_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
@@ -201,93 +195,92 @@ pub fn member_i_rates(
     let i = i as f64;
     let A_port = uf[1] + uf[0];
     let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
-    let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
+    let phi_bi = t_bf276 + pre.phi_b;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
+    let sin_phi_i = phi_i.sin();
     let port_1 = p.r * sin_phi_bi;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
     let w_E_2 = pre.e_barrel_2
+        + pre.t_c999f
         + cos_phi_i * p.R
         + pre.rI_2
-        + pre.t_c999f
         - pre.cos_theta * cos_phi_bi * p.r;
-    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
+    let w_E_1 = port_1 + pre.t_84dc6 + pre.e_barrel_1 - sin_phi_i * p.R;
+    let t_71fde = pre.cos_theta * w_E_3 - w_E_2 * pre.sin_theta;
+    let t_ea15e = pre.LCR_sq
         + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1.powi(2)
+        + cos_phi_i * pre.t_7774d * pre.sin_theta * pre.t_eded3
+        + pre.t_365b2
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq)
+        + pre.t_c40a0;
+    let t_7ffd1 = pre.LCR_sq
+        + t_71fde.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2);
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
     let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+        t_7ffd1.sqrt() + w_E_2 * pre.sin_theta - pre.cos_theta * w_E_3
     } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+        cos_phi_i * p.R * pre.sin_theta + t_ea15e.sqrt() + pre.minus_Ry + pre.t_1a298
     };
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        let t_32537 = p.r * (pre.t_34a92 * pre.sin_theta * sin_phi_bi - theta_d * pre.cos_theta * cos_phi_bi)
+    let t_9bb7b = if pre.t_906eb > 0.0 {
+        let t_32537 = p.r * (pre.w_barrel * pre.sin_theta * sin_phi_bi - theta_d * pre.cos_theta * cos_phi_bi)
             + pre.t_aba6c
             + pre.t_f670a;
-        let t_e8005 = pre.t_269b7
-            + pre.t_3c8eb
-            + p.r * (theta_d * pre.sin_theta * cos_phi_bi + pre.t_34a92 * pre.cos_theta * sin_phi_bi)
+        let t_f68fd = p.r * (theta_d * pre.sin_theta * cos_phi_bi + pre.w_barrel * pre.cos_theta * sin_phi_bi)
             + pre.t_a7a95
+            + pre.t_eb8ef
+            + pre.t_3c8eb
             - sin_phi_i * phi_d * p.R;
-        let t_b6cce = 2.0
+        let t_e6233 = 2.0
+                * t_71fde
                 * (t_32537 * pre.cos_theta
-                    - pre.sin_theta * t_e8005
-                    - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2))
-                * t_f021f
+                    - theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+                    - pre.sin_theta * t_f68fd)
             - 2.0 * t_32537 * w_E_3
+            - 2.0 * w_E_2 * t_f68fd
             - 2.0
-                * (pre.t_940ce
-                    + pre.t_9a51a
-                    + pre.t_34a92 * cos_phi_bi * p.r
-                    - cos_phi_i * phi_d * p.R)
                 * w_E_1
-            - 2.0 * w_E_2 * t_e8005;
-        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
-            + 0.5 * t_b6cce / t_4983b.sqrt()
-            + pre.sin_theta * t_e8005
+                * (pre.t_f75b9
+                    + pre.t_9a51a
+                    + pre.w_barrel * cos_phi_bi * p.r
+                    - cos_phi_i * phi_d * p.R);
+        theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+            + 0.5 * t_e6233 / t_7ffd1.sqrt()
+            + pre.sin_theta * t_f68fd
             - t_32537 * pre.cos_theta
     } else {
-        let t_81a0f = 2.0
+        let t_1975f = 2.0
                 * p.R
                 * p.r
                 * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                     - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-            + pre.t_3ae81
-                * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
-                    - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
             + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                     - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
                 * pre.R_sq
+            + pre.t_eded3
+                * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_7774d)
+                    - sin_phi_i * phi_d * pre.t_7774d * pre.sin_theta)
             + pre.t_e69ad;
         pre.t_3ae9a
             + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            + 0.5 * t_1975f / t_ea15e.sqrt()
     };
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
+    let z = pre.minus_Ry + pre.t_b9bc1 + pre.t_db498 + pre.t_1a298 - s_E;
+    let V = p.Ac * z + p.Vfixed + own.V_dead + pre.t_d2ee5;
     *out = crate::MemberIRates {
         A_port,
         h_bore_cube: own.h_bore.powi(3),
         inv_A_port: 1.0 / A_port,
         V,
+        t_9bb7b,
+        t_cd558: p.Ac * t_9bb7b,
         inv_V: 1.0 / V,
-        t_21b23: -(p.Ac * t_c3293),
-        t_6302e: std::f64::consts::PI * p.rp * own.h_bore * t_c3293,
-        t_95627: pre.t_15f82 + p.Ac * t_c3293,
+        t_9120f: std::f64::consts::PI * p.rp * own.h_bore * (pre.t_3ae9a + pre.t_904ed + pre.t_e03b7 - t_9bb7b),
     };
 }
 /// Stage `states_i_rates`, one of the family over `i`.
@@ -314,21 +307,21 @@ pub fn states_i_rates(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let PS = pre.minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
+    let PS = P_L + pre.minus_PlossL;
     *out = crate::StatesIRates {
         P_L,
         P_H,
-        PS,
         PD,
         minus_P_L: -P_L,
+        PS,
     };
 }
 /// Stage `prelude_i_jacobian`, one of the family over `i`.
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 330.
+/// From `family i / stage prelude_i_jacobian`. Operations: 317.
 pub fn prelude_i_jacobian(
     p: &crate::Params,
     q: &crate::Coords,
@@ -340,25 +333,24 @@ pub fn prelude_i_jacobian(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
+    let rK_3 = p.Ry + p.Lis;
+    let L_KI = p.Ry + p.cv_offset;
+    let half_theta = 0.5 * theta;
+    let sin_phi = phi.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let cos_phi = phi.cos();
+    let t_8806f = 1.0 / xg[1];
+    let t_bf766 = 1.0 / xg[0];
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let t_8806f = 1.0 / xg[1];
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let t_bf766 = 1.0 / xg[0];
     let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
@@ -366,18 +358,18 @@ pub fn prelude_i_jacobian(
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
+    let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
+    let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_05160 = p.Ry + t_60f7c;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
-    let t_a8240 = p.r - p.R * cos_theta;
+    let t_7774d = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
-    let t_18fd7 = theta_d
-            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                + 2.0 * cos_theta * sin_theta * R_sq
-                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+    let t_ac738 = theta_d
+            * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                + cos_theta * (2.0 * sin_theta * R_sq + t_7774d * t_eded3))
         + t_e69ad;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
@@ -387,37 +379,34 @@ pub fn prelude_i_jacobian(
     let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
     let P_H = if p.p_discharge > 0.0 { p.p_discharge } else { p.PminH * t_ed4f4 };
     let cos_beta1 = beta1.cos();
-    let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
-    let t_6bfe1 = theta - beta1;
-    let t_e6b40 = t_365b2
-        + LCR_sq
+    let PS = P_L + minus_PlossL;
+    let t_e5262 = LCR_sq
+        + t_7774d * sin_theta * t_eded3
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq;
-    let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
-    let cos_t_6bfe1 = t_6bfe1.cos();
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0;
+    let t_6bfe1 = theta - beta1;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let sqrt_t_e5262 = t_e5262.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
-    let t_4449f = -(theta_d * (sin_theta * rK_3 + p.R * cos_theta))
-        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - sqrt_t_e6b40
+        - p.LC2
+        - sqrt_t_e5262
         - p.R * sin_theta;
-    let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
+    let sin_phi_b = phi_b.sin();
     let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-    let t_34a92 = if cv_exact > 0.0 {
+    let w_barrel = if cv_exact > 0.0 {
         let sin_phi_sq = sin_phi.powi(2);
         let t_93f5c = if abs_cv_offset > 0.0 {
             let L_KI_sq = L_KI.powi(2);
@@ -438,9 +427,9 @@ pub fn prelude_i_jacobian(
     } else {
         phi_d
     };
-    let t_269b7 = p.ecc_barrel
-        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
+    let t_eb8ef = p.ecc_barrel
+        * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
     *out = crate::PreludeIJacobian {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
@@ -463,7 +452,6 @@ pub fn prelude_i_jacobian(
         minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
         t_1a298: -(cos_theta * rK_3),
-        t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
         t_60f7c,
         t_6e500: sin_half_theta,
@@ -475,49 +463,48 @@ pub fn prelude_i_jacobian(
         rI_2,
         t_c40a0,
         t_db498: p.R * sin_theta,
-        t_2fef1: 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
-            + 0.01 * p.eta_a0
-            + 0.01 * p.eta_a1 * phi_d / p.n_rated,
+        t_eded3,
         t_365b2,
         t_45daf: (2.0 * inv_rho).sqrt(),
         t_6e500_sq: sin_half_theta_sq,
-        t_a8240,
+        t_7774d,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
+        t_ed833: 0.01 * p.eta_a1 * phi_d / p.n_rated
+            + 0.01 * p.eta_a0
+            + 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2),
         t_3c8eb: -(phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        t_940ce: -(-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange),
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
+        t_f75b9: -(-(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi)) * p.ecc_flange),
         P_L,
         t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
         P_H,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         t_a96a6: if p.p_suction > 0.0 { 0.0 } else { -(p.PminL * p.n_poly * t_8806f * t_9e3f0) },
-        PS,
         PD,
         minus_P_L: -P_L,
-        t_bee27: sqrt_t_e6b40,
-        t_1c046: 0.5 * t_18fd7 * inv_sqrt_t_e6b40,
-        t_15f82: p.Ac * t_4449f,
-        t_60343: p.Ac * LC1,
-        t_e8e37: -(p.Ac * t_4449f),
+        PS,
+        t_b9bc1: sqrt_t_e5262,
+        t_e03b7: 0.5 * t_ac738 / t_e5262.sqrt(),
+        t_d2ee5: p.Ac * LC1,
         phi_b,
         e_barrel_2,
         e_barrel_1,
         e_barrel_3,
-        t_34a92,
-        t_269b7,
-        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        w_barrel,
+        t_9a51a: p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        t_eb8ef,
         t_f670a: p.ecc_barrel
-            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
+            * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta)),
     };
 }
 /// Stage `prelude_i_reactions`, one of the family over `i`.
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 712.
+/// From `family i / stage prelude_i_reactions`. Operations: 701.
 pub fn prelude_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -529,67 +516,68 @@ pub fn prelude_i_reactions(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let inv_N = 1.0 / p.N;
+    let rK_3 = p.Ry + p.Lis;
+    let L_KI = p.Ry + p.cv_offset;
+    let half_theta = 0.5 * theta;
+    let inv_MMS = 1.0 / p.MMS;
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let cos_phi = phi.cos();
+    let sin_phi = phi.sin();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let inv_Mos = 1.0 / p.Mos;
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
+    let t_e2edd = p.barrel_unbalance_phase.sin();
+    let inv_N = 1.0 / p.N;
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
-    let inv_Mos = 1.0 / p.Mos;
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let t_78ff9 = p.shaft_unbalance_phase.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let t_97fa5 = p.shaft_unbalance_phase.sin();
-    let inv_MMS = 1.0 / p.MMS;
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let R_sq = p.R.powi(2);
-    let t_e2edd = p.barrel_unbalance_phase.sin();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rp_sq = p.rp.powi(2);
     let minus_p_case = -p.p_case;
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let cos_theta_sq = cos_theta.powi(2);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
+    let L_KI_sq = L_KI.powi(2);
+    let cos_theta_sq = cos_theta.powi(2);
+    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_937ca = L_KI * sin_theta;
     let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let t_4829c = sin_theta_sq * L_KI_sq;
-    let t_4e955 = phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
-    let t_b64d9 = -(phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
+    let t_eded3 = 2.0 * p.Ry + 2.0 * p.Lis;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
+    let t_bb1cf = -(sin_ecc_flange_phase * cos_phi) - cos_ecc_flange_phase * sin_phi;
+    let t_4e955 = phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi);
+    let t_b64d9 = -(phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_05160 = p.Ry + t_60f7c;
+    let t_4829c = sin_theta_sq * L_KI_sq;
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_7774d = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_18fd7 = theta_d
-            * (t_3ae81 * (p.R * sin_theta_sq + cos_theta * t_a8240)
-                + 2.0 * cos_theta * sin_theta * R_sq
-                - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r)
+    let t_ac738 = theta_d
+            * (p.R * (sin_theta_sq * t_eded3 - 4.0 * sin_half_theta * cos_half_theta * p.r)
+                + cos_theta * (2.0 * sin_theta * R_sq + t_7774d * t_eded3))
         + t_e69ad;
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
+    let t_a5265 = t_4829c + t_05160.powi(2);
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -600,81 +588,81 @@ pub fn prelude_i_reactions(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_a5265 = t_4829c + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
-    let PS = minus_PlossL + P_L;
-    let PDg = P_H + p.PlossH + minus_p_case;
+    let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
     let PD = P_H + p.PlossH;
-    let PSg = minus_PlossL + P_L + minus_p_case;
+    let PSg = minus_p_case + P_L + minus_PlossL;
+    let PDg = minus_p_case + P_H + p.PlossH;
+    let PS = P_L + minus_PlossL;
+    let t_e5262 = LCR_sq
+        + t_7774d * sin_theta * t_eded3
+        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+        + t_365b2
+        + (sin_theta_sq - 1.0) * R_sq
+        + t_c40a0;
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_e6b40 = t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (sin_theta_sq - 1.0) * R_sq;
-    let sin_t_6bfe1 = t_6bfe1.sin();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let sqrt_t_e5262 = t_e5262.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
-        - p.LC2
         - p.Lp1
-        - sqrt_t_e6b40
+        - p.LC2
+        - sqrt_t_e5262
         - p.R * sin_theta;
-    let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_2d02e = sin_ecc_barrel_phase * cos_theta * cos_phi_b;
     let t_3f639 = cos_theta * sin_phi_b * cos_ecc_barrel_phase;
+    let t_f91e8 = t_2d02e + t_3f639;
+    let t_68974 = sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b);
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
-    let t_16ab9 = if cv_exact > 0.0 {
+    let t_573dd = if cv_exact > 0.0 {
         let t_e6321 = if abs_cv_offset > 0.0 {
             inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
         } else {
             0.5
         };
-        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
-            - sin_t_24c23
+        let t_90bf2 = -(sin_t_24c23
                 * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
-        t_33558 * inv_t_a6fc5
+                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23))
+            - sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321;
+        t_90bf2 * inv_t_a6fc5
     } else {
         0.0
     };
     let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
-    let t_68974 = sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b);
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_f91e8 = t_2d02e + t_3f639;
     let e_barrel_2 = p.ecc_barrel * t_f91e8;
     let e_barrel_1 = p.ecc_barrel * t_59546;
     let e_barrel_3 = p.ecc_barrel * t_68974;
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_f42f9 = if cv_exact > 0.0 {
-        let t_5dec9 = if abs_cv_offset > 0.0 {
-            inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
-                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                    * t_316c8
+    let w_barrel = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let w_barrel_sq = w_barrel.powi(2);
+    let t_bf1ad = if cv_exact > 0.0 {
+        let t_b2e07 = if abs_cv_offset > 0.0 {
+            let Ry_sq = p.Ry.powi(2);
+            -(theta_d_sq * sin_theta * (Ry_sq + p.Ry * p.cv_offset)) * inv_t_a5265
+                - t_316c8
+                    * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * Ry_sq))
                     / t_a5265.powi(2)
         } else {
             0.0
@@ -682,47 +670,43 @@ pub fn prelude_i_reactions(
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
         let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_2b603 = (-(sin_phi * (sin_beta1 * t_5dec9 + cos_beta1 * (t_93f5c.powi(2) + phi_d_sq)))
-                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi)
-            * cos_phi;
+        let t_166cf = -(cos_beta1 * sin_phi * cos_phi * t_93f5c.powi(2))
+            - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_b2e07);
         let t_63466_sq = t_63466.powi(2);
-        let t_72833 = t_2b603
-            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-        let t_51c89 = cos_t_6bfe1
-                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+        let t_c5762 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)
                     - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
-            + sin_t_6bfe1 * (t_5dec9 * cos_t_24c23 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
-        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+            + sin_t_6bfe1 * (cos_t_24c23 * t_b2e07 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
+        let t_5ae6f = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_166cf * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268)
+            - sin_t_24c23 * t_c5762;
+        let t_2a2f6 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
                 - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_850d1 = cos_t_6bfe1
-                * (cos_t_24c23_sq * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
-            - t_51c89 * sin_t_24c23
-            - t_63466
-                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
-                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
-        t_0a063 + t_850d1 * inv_t_a6fc5
+        t_5ae6f * inv_t_a6fc5 + t_2a2f6
     } else {
         0.0
     };
-    let t_269b7 = p.ecc_barrel
-        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
-    let t_056ea = cos_theta
-            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (t_34a92_sq + theta_d_sq))
-                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
-        + theta_d
-            * t_34a92
+    let t_eb8ef = p.ecc_barrel
+        * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
+    let t_537fb = theta_d
+            * w_barrel
             * sin_theta
-            * (2.0 * sin_ecc_barrel_phase * sin_phi_b - 2.0 * cos_phi_b * cos_ecc_barrel_phase);
-    let t_428d2 = sin_theta
-            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq))
-                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
+            * (2.0 * sin_ecc_barrel_phase * sin_phi_b - 2.0 * cos_phi_b * cos_ecc_barrel_phase)
+        + cos_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_bf1ad - sin_phi_b * (theta_d_sq + w_barrel_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (w_barrel_sq + theta_d_sq) + sin_phi_b * t_bf1ad));
+    let t_e8100 = sin_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_bf1ad - sin_phi_b * (w_barrel_sq + theta_d_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + w_barrel_sq) + sin_phi_b * t_bf1ad))
         + theta_d
-            * t_34a92
+            * w_barrel
             * cos_theta
             * (2.0 * cos_phi_b * cos_ecc_barrel_phase - 2.0 * sin_ecc_barrel_phase * sin_phi_b);
     *out = crate::PreludeIReactions {
@@ -738,6 +722,7 @@ pub fn prelude_i_reactions(
         minus_rvpx: -p.rvpx,
         minus_p_vap: -p.p_vap,
         sin_theta,
+        minus_theta_d: -theta_d,
         inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         minus_phi_d: -phi_d,
@@ -751,7 +736,6 @@ pub fn prelude_i_reactions(
         t_1a4ff: -(p.rOSz * cos_theta),
         cos_theta_sq,
         t_36533: -(cos_theta * L_KI),
-        t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
         rm_port,
         t_425c4: -(cos_theta * p.rvpz),
@@ -788,12 +772,13 @@ pub fn prelude_i_reactions(
         t_df3ce: cos_theta * p.LC2,
         t_dfafa: p.Lp1 * cos_theta,
         plate_2,
+        t_eded3,
         t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
         t_365b2,
         t_45daf: (2.0 / p.rho).sqrt(),
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta_sq,
-        t_a8240,
+        t_7774d,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad,
@@ -802,28 +787,28 @@ pub fn prelude_i_reactions(
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
         t_3c8eb: -(phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         e_flange_1,
+        t_6b3ac: -(t_bb1cf * p.ecc_flange),
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_940ce: -(-(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange),
         t_a05a0: t_4e955 * p.ecc_flange,
-        t_af328: t_b0940 * p.ecc_flange,
         t_ba328: -(t_b64d9 * p.ecc_flange),
         t_ba79e: t_b64d9 * p.ecc_flange,
         t_bed56: -(t_4e955 * p.ecc_flange),
-        t_c5e6b: -(t_b0940 * p.ecc_flange),
         t_c999f: -(p.ecc_flange * t_e24f0),
+        t_f75b9: -(-(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi)) * p.ecc_flange),
+        t_f944e: t_bb1cf * p.ecc_flange,
         P_L,
         P_H,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
-        PS,
-        PDg,
         PD,
         PSg,
-        t_bee27: sqrt_t_e6b40,
-        t_1c046: 0.5 * t_18fd7 / t_e6b40.sqrt(),
-        t_60343: p.Ac * LC1,
+        PDg,
+        PS,
+        t_b9bc1: sqrt_t_e5262,
+        t_e03b7: 0.5 * t_ac738 / t_e5262.sqrt(),
+        t_d2ee5: p.Ac * LC1,
         phi_b,
         t_08f12,
-        t_16ab9,
+        t_573dd,
         t_59546,
         t_03c3c: -(inv_Mos * p.barrel_unbalance * (cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))),
         e_barrel_2,
@@ -834,30 +819,32 @@ pub fn prelude_i_reactions(
         e_barrel_1,
         t_c4f3a: -((cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd) * inv_Mos * p.barrel_unbalance),
         e_barrel_3,
-        t_34a92,
-        t_34a92_sq,
-        t_19089: p.ecc_barrel
-            * (cos_ecc_barrel_phase * (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta)
-                - sin_ecc_barrel_phase * (sin_theta * cos_phi_b + t_16ab9 * cos_theta * sin_phi_b)),
-        t_3752e: p.ecc_barrel * (t_08f12 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)),
-        t_51e42: p.ecc_barrel * -(t_08f12 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
-        t_9438f: (t_2d02e
-                + t_3f639
-                + t_16ab9 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b))
+        w_barrel,
+        w_barrel_sq,
+        t_17978: (cos_ecc_barrel_phase * (t_573dd * cos_theta * cos_phi_b - sin_phi_b * sin_theta)
+                - sin_ecc_barrel_phase * (t_573dd * cos_theta * sin_phi_b + sin_theta * cos_phi_b))
             * p.ecc_barrel,
-        t_9e130: p.ecc_barrel * -(t_16ab9 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase)),
-        t_baa6d: t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b) * p.ecc_barrel,
-        t_f42f9,
-        t_269b7,
-        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        t_2e2cb: p.ecc_barrel * (t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)),
+        t_3752e: p.ecc_barrel * (t_08f12 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)),
+        t_377ac: p.ecc_barrel * -(t_08f12 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase)),
+        t_39ac9: p.ecc_barrel
+            * (t_2d02e
+                + t_3f639
+                + t_573dd * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b)),
+        t_44003: -(w_barrel * cos_theta),
+        t_93c6c: p.ecc_barrel * -(t_573dd * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        t_c42f8: w_barrel * sin_theta,
+        t_bf1ad,
+        t_9a51a: p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        t_eb8ef,
         t_f670a: p.ecc_barrel
-            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
-        t_5503f: p.ecc_barrel * t_428d2,
-        t_cb311: t_056ea * p.ecc_barrel,
-        t_d8d6a: p.ecc_barrel
-            * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - cos_phi_b * t_f42f9)
-                - cos_ecc_barrel_phase * (sin_phi_b * t_f42f9 + t_34a92_sq * cos_phi_b)),
+            * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta)),
+        t_5b831: p.ecc_barrel * t_537fb,
+        t_9ed5f: p.ecc_barrel * t_e8100,
+        t_e3612: (sin_ecc_barrel_phase * (w_barrel_sq * sin_phi_b - cos_phi_b * t_bf1ad)
+                - cos_ecc_barrel_phase * (sin_phi_b * t_bf1ad + w_barrel_sq * cos_phi_b))
+            * p.ecc_barrel,
     };
 }
 /// Stage `motion_i_reactions`, one of the family over `i`.
@@ -866,7 +853,7 @@ pub fn prelude_i_reactions(
 /// once per member and positions and velocities, read by every solve and every iterate of the
 /// accelerations.
 ///
-/// From `family i / stage motion_i_reactions`. Operations: 3236.
+/// From `family i / stage motion_i_reactions`. Operations: 2862.
 pub fn motion_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -883,915 +870,830 @@ pub fn motion_i_reactions(
     let theta_d = q.theta[1];
     let own = p.member_i(i);
     let i = i as f64;
-    let inv_h_bore = 1.0 / own.h_bore;
     let t_9dcc0 = -(pre.sin_theta * own.rWP);
-    let t_b20ab = -(pre.cos_theta * own.rWP);
+    let inv_h_bore = 1.0 / own.h_bore;
     let A_port = uf[1] + uf[0];
-    let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
-    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
+    let t_d51f9 = uf[3] * pre.PDg + uf[2] * pre.PSg;
     let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
-    let phi_bi = t_bf276 + pre.phi_b;
+    let t_3e968 = (xf[0] + pre.minus_p_vap) * pre.inv_dp_vap;
     let phi_i = phi + t_bf276;
-    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
+    let phi_bi = t_bf276 + pre.phi_b;
+    let t_5b688 = pre.t_cbddb + t_bf276 + pre.phi_b;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let cos_t_91a70 = t_91a70.cos();
+    let cos_t_5b688 = t_5b688.cos();
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
-    let t_0bd70 = -(cos_phi_i * p.R);
-    let t_0dc2b = pre.sin_theta * p.r * sin_phi_bi * pre.t_f42f9;
-    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_17061 = -(sin_phi_i * p.R);
-    let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
-    let web_1 = pre.rm_port * t_91a70.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_4defa = pre.cos_theta * sin_phi_bi;
     let t_50621 = sin_phi_i * p.R;
-    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
-    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
+    let t_0bd70 = -(cos_phi_i * p.R);
+    let web_1 = pre.rm_port * t_5b688.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let t_4c663 = pre.t_573dd * pre.sin_theta * p.r * sin_phi_bi;
     let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
-    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
-    let t_766eb = cos_phi_bi * p.r * pre.t_f42f9;
-    let t_7bcbc = pre.cos_theta * p.r * sin_phi_bi * pre.t_f42f9;
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
     let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
-    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_cc771 = pre.cos_theta * cos_phi_bi;
-    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
+    let t_cffc9 = pre.t_573dd * pre.cos_theta * p.r * sin_phi_bi;
+    let t_17061 = -(sin_phi_i * p.R);
+    let t_3d369 = -(pre.rm_port * cos_t_5b688 * pre.cos_theta);
+    let t_5d0f9 = -(pre.rm_port * cos_t_5b688 * pre.sin_theta);
+    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
+    let t_7ecf0 = cos_phi_i * p.R;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
     let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
+    let t_619ca = pre.w_barrel * pre.sin_theta * p.r * sin_phi_bi;
+    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
+    let t_9abe8 = pre.w_barrel * pre.cos_theta * p.r * sin_phi_bi;
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
     let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
-    let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
-    let t_17d3c = t_0bd70 + pre.t_51e42 + t_5861a + pre.t_c5e6b;
-    let t_2f17c = pre.t_9e130 + pre.t_16ab9 * cos_phi_bi * p.r;
+    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
+    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
+    let t_a2066 = -(2.0 * theta_d * pre.w_barrel * pre.sin_theta * p.r * sin_phi_bi);
+    let t_cea7c = 2.0 * theta_d * pre.w_barrel * pre.cos_theta * p.r * sin_phi_bi;
+    let t_148d8 = pre.w_barrel_sq * pre.cos_theta * cos_phi_bi * p.r;
+    let t_43655 = pre.w_barrel_sq * pre.sin_theta * cos_phi_bi * p.r;
+    let t_5dbd8 = -(pre.w_barrel_sq * p.r * sin_phi_bi);
+    let t_58d5e = pre.cos_theta * p.r * pre.t_bf1ad * sin_phi_bi;
+    let t_6735f = pre.sin_theta * p.r * pre.t_bf1ad * sin_phi_bi;
+    let t_ebb9d = cos_phi_bi * p.r * pre.t_bf1ad;
+    let w_E_2 = pre.e_barrel_2 + pre.t_c999f + t_7ecf0 + pre.rI_2 + t_58694;
+    let w_E_3 = t_a93fe + p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3;
+    let t_68bd3 = pre.t_377ac + t_5861a + t_0bd70 + pre.t_6b3ac;
     let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
-    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
-    let t_796d0 = pre.t_940ce
+    let t_f68fd = t_6924d + pre.t_a7a95 + t_9abe8 + t_10d79 + pre.t_eb8ef + pre.t_3c8eb;
+    let t_ff0db = pre.t_f75b9
         + pre.t_9a51a
-        + pre.t_34a92 * cos_phi_bi * p.r
+        + pre.w_barrel * cos_phi_bi * p.r
         - cos_phi_i * phi_d * p.R;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let t_d60d9 = t_5dbd8
-        + t_766eb
+    let t_f6f30 = t_5dbd8
         + pre.t_bed56
-        + pre.t_d8d6a
+        + pre.t_e3612
+        + t_ebb9d
         + pre.phi_d_sq * sin_phi_i * p.R;
-    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
-    let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
-    let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
-    let t_796d0_sq = t_796d0.powi(2);
+    let w_E_1 = port_1 + pre.t_84dc6 + t_17061 + pre.e_barrel_1;
+    let t_9a14e = pre.t_93c6c + pre.t_573dd * cos_phi_bi * p.r;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_fd3d3 = -(pre.sin_theta
-        * (2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
-            - pre.cos_theta * (cos_phi_bi * (pre.t_34a92_sq + pre.theta_d_sq) + sin_phi_bi * pre.t_f42f9)));
-    let t_2cef0 = sin_phi_bi_sq * pre.t_f42f9
-        + cos_phi_bi
-            * ((2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
-                        + pre.sin_theta * (cos_phi_bi * pre.t_f42f9 - sin_phi_bi * (pre.theta_d_sq + pre.t_34a92_sq)))
-                    * pre.sin_theta
-                + pre.cos_theta
-                    * (pre.cos_theta * (cos_phi_bi * pre.t_f42f9 - sin_phi_bi * (pre.theta_d_sq + pre.t_34a92_sq))
-                        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi)
-                + theta_d * (t_15737 * pre.cos_theta - pre.sin_theta * t_ec421)
-                + 2.0 * pre.t_34a92_sq * sin_phi_bi)
-        - pre.t_34a92 * sin_phi_bi * (pre.cos_theta * t_ec421 + t_15737 * pre.sin_theta);
-    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
-    let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
-        + cos_phi_bi
-            * (pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi)
-                + pre.sin_theta * (t_4defa + pre.t_16ab9 * pre.sin_theta * cos_phi_bi));
-    let t_5faad = t_32537 * pre.cos_theta
-        - pre.sin_theta * t_e8005
-        - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2);
-    let t_60857 = (-(pre.sin_theta * (cos_phi_bi * (pre.theta_d_sq + pre.t_34a92_sq) + sin_phi_bi * pre.t_f42f9))
-                - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi)
-            * pre.cos_theta
-        + t_fd3d3
-        - theta_d * (t_5c2bf * pre.sin_theta + t_3ca1f * pre.cos_theta);
-    let t_7921a = cos_phi_bi * (t_15737 * pre.sin_theta + pre.cos_theta * t_ec421)
-        + pre.t_34a92 * sin_phi_bi_sq;
-    let t_e4b3e = pre.cos_theta * (t_cc771 - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
-        - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_81a0f = 2.0
+    let t_ff0db_sq = t_ff0db.powi(2);
+    let t_71fde = pre.cos_theta * w_E_3 - w_E_2 * pre.sin_theta;
+    let t_c62b6 = t_32537 * pre.cos_theta
+        - theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+        - pre.sin_theta * t_f68fd;
+    let t_ea15e = pre.LCR_sq
+        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
+        + cos_phi_i * pre.t_7774d * pre.sin_theta * pre.t_eded3
+        + pre.t_365b2
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq)
+        + pre.t_c40a0;
+    let t_1975f = 2.0
             * p.R
             * p.r
             * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                 - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + pre.t_3ae81
-            * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
-                - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
         + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                 - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
             * pre.R_sq
+        + pre.t_eded3
+            * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_7774d)
+                - sin_phi_i * phi_d * pre.t_7774d * pre.sin_theta)
         + pre.t_e69ad;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_2f95b = sin_phi_bi_sq + cos_phi_bi * t_e4b3e;
-    let t_377d0 = pre.cos_theta * sin_phi_bi * (t_e4b3e - cos_phi_bi) - t_5568b * pre.sin_theta;
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_5a72e = t_5568b * pre.cos_theta + pre.sin_theta * sin_phi_bi * (t_e4b3e - cos_phi_bi);
-    let t_8c0ca = pre.cos_theta * (sin_phi_bi * (theta_d * t_39ba4 - pre.theta_d_sq * cos_phi_bi) + t_2cef0)
-        + pre.sin_theta
-            * (theta_d * (pre.t_34a92 * (sin_phi_bi_sq - cos_phi_bi_sq) - t_7921a)
-                + t_60857 * sin_phi_bi
-                + pre.t_34a92 * t_39ba4 * cos_phi_bi);
-    let t_94259 = t_60857 * cos_phi_bi
-        + pre.t_34a92 * sin_phi_bi * (2.0 * theta_d * cos_phi_bi - t_39ba4);
-    let t_ac751 = if t_a6fb9 > 40.0 {
-        t_a6fb9
+    let t_07f88 = if t_3e968 > 40.0 {
+        t_3e968
     } else {
-        if t_a6fb9 < -40.0 {
+        if t_3e968 < -40.0 {
             0.0
         } else {
-            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+            (1.0 + (-t_3e968.abs()).exp()).ln() + t_3e968.max(0.0)
         }
     };
-    let t_b6cce = 2.0 * t_5faad * t_f021f
+    let t_7ffd1 = pre.LCR_sq
+        + t_71fde.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let inv_sqrt_t_ea15e = 1.0 / t_ea15e.sqrt();
+    let t_e6233 = 2.0 * t_71fde * t_c62b6
         - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_efdcb = pre.cos_theta
-            * (theta_d * (pre.t_34a92 * (sin_phi_bi_sq - cos_phi_bi_sq) - t_7921a)
-                + t_60857 * sin_phi_bi
-                + pre.t_34a92 * t_39ba4 * cos_phi_bi)
-        + pre.sin_theta * (sin_phi_bi * (pre.theta_d_sq * cos_phi_bi - theta_d * t_39ba4) - t_2cef0);
-    let t_66964 = -(p.dp_vap * t_ac751);
-    let t_6cf15 = p.dp_vap * t_ac751;
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
-    let t_19dfa = pre.cos_theta * t_8c0ca - pre.sin_theta * t_efdcb;
-    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
-    let t_58b02 = sin_phi_bi * (t_5a72e * pre.sin_theta + t_377d0 * pre.cos_theta)
-        + t_2f95b * cos_phi_bi;
-    let t_5e0f0 = t_94259 * cos_phi_bi
-        + sin_phi_bi * (t_8c0ca * pre.sin_theta + pre.cos_theta * t_efdcb);
-    let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_ae4f5 = cos_phi_bi * (t_377d0 * pre.cos_theta + t_5a72e * pre.sin_theta)
-        - t_2f95b * sin_phi_bi;
-    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_fc7e6 = cos_phi_bi * (t_8c0ca * pre.sin_theta + pre.cos_theta * t_efdcb)
-        - t_94259 * sin_phi_bi;
+        - 2.0 * w_E_2 * t_f68fd
+        - 2.0 * w_E_1 * t_ff0db;
+    let t_78a9f = t_07f88 * p.dp_vap;
+    let t_56afb = -(t_07f88 * p.dp_vap);
+    let inv_sqrt_t_7ffd1 = 1.0 / t_7ffd1.sqrt();
+    let t_5b7b5 = pre.P_L + t_56afb + pre.minus_PlossL + pre.minus_p_vap;
+    let t_cea4d = t_56afb + pre.P_H + p.PlossH + pre.minus_p_vap;
+    let t_75ac7 = pre.minus_p_case + t_78a9f + p.p_vap;
     let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
+        (uf[0] * pre.PS + uf[1] * pre.PD) / A_port
     } else {
-        t_6cf15 + p.p_vap
+        t_78a9f + p.p_vap
     };
     let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+        t_7ffd1.sqrt() + w_E_2 * pre.sin_theta - pre.cos_theta * w_E_3
     } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+        cos_phi_i * p.R * pre.sin_theta + t_ea15e.sqrt() + pre.minus_Ry + pre.t_1a298
     };
-    let t_18177 = if pre.t_906eb > 0.0 {
-        let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
-        let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
-        let t_4f3dd = 2.0
-                * t_f021f
-                * (pre.cos_theta * (t_4818e - w_E_2) - pre.sin_theta * (w_E_3 + t_0315b))
-            - 2.0 * t_4818e * w_E_3
-            - 2.0 * t_2f17c * w_E_1
-            - 2.0 * t_0315b * w_E_2;
-        pre.cos_theta * (w_E_2 - t_4818e)
-            + 0.5 * t_4f3dd * inv_sqrt_t_4983b
-            + pre.sin_theta * (w_E_3 + t_0315b)
-    } else {
-        let t_a769c = pre.t_29fdc
-            + cos_phi_i_sq
-                * (2.0 * pre.cos_theta * pre.sin_theta * pre.R_sq
-                    - 4.0 * p.R * pre.t_6e500 * pre.t_8d4ad * p.r)
-            + cos_phi_i * pre.t_3ae81 * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240);
-        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
-    };
-    let t_23ae9 = P_port + pre.minus_p_case;
-    let t_35016 = if pre.t_906eb > 0.0 {
-        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+    let t_c7aa1 = -(pre.sin_theta * s_E);
+    let t_95516 = pre.cos_theta * s_E;
+    let t_68ba0 = if pre.t_906eb > 0.0 {
+        let t_bff12 = pre.t_2e2cb + pre.t_84dc6 + t_17061 + t_dc8c1;
         let t_d45b7 = pre.t_3752e + t_96b8b;
-        let t_827b7 = 0.5
-            * inv_sqrt_t_4983b
-            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+        let t_92dc4 = 0.5
+            * inv_sqrt_t_7ffd1
+            * (2.0 * (pre.cos_theta * t_d45b7 - pre.sin_theta * t_bff12) * t_71fde
+                - 2.0 * w_E_2 * t_bff12
                 - 2.0 * w_E_3 * t_d45b7
-                - 2.0 * t_17d3c * w_E_1
-                - 2.0 * t_20743 * w_E_2);
-        t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
+                - 2.0 * t_68bd3 * w_E_1);
+        t_92dc4 + pre.sin_theta * t_bff12 - pre.cos_theta * t_d45b7
     } else {
         0.5
                 * (sin_phi_i
                     * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
-                        - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
-                * inv_sqrt_t_b2ff6
+                        - pre.t_7774d * pre.sin_theta * pre.t_eded3))
+                * inv_sqrt_t_ea15e
             - sin_phi_i * p.R * pre.sin_theta
     };
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
-            + 0.5 * inv_sqrt_t_4983b * t_b6cce
-            + pre.sin_theta * t_e8005
+    let t_ea9a6 = if pre.t_906eb > 0.0 {
+        let t_2eea2 = pre.t_39ac9 + t_4c663 + pre.rI_2 + t_58694;
+        let t_442f7 = pre.t_17978 + t_54cb7 + pre.t_36533 + t_cffc9;
+        let t_08552 = 2.0
+                * (pre.cos_theta * (t_2eea2 - w_E_2) - pre.sin_theta * (w_E_3 + t_442f7))
+                * t_71fde
+            - 2.0 * t_2eea2 * w_E_3
+            - 2.0 * t_9a14e * w_E_1
+            - 2.0 * w_E_2 * t_442f7;
+        pre.sin_theta * (w_E_3 + t_442f7)
+            + pre.cos_theta * (w_E_2 - t_2eea2)
+            + 0.5 * t_08552 * inv_sqrt_t_7ffd1
+    } else {
+        let t_fd9b6 = cos_phi_i_sq
+                * (2.0 * pre.cos_theta * pre.sin_theta * pre.R_sq
+                    - 4.0 * p.R * pre.t_6e500 * pre.t_8d4ad * p.r)
+            + cos_phi_i * pre.t_eded3 * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_7774d)
+            + pre.t_29fdc;
+        0.5 * inv_sqrt_t_ea15e * t_fd9b6 + pre.t_b28ff + cos_phi_i * p.R * pre.cos_theta
+    };
+    let t_2a2da = -(pre.cos_theta * s_E);
+    let t_9bb7b = if pre.t_906eb > 0.0 {
+        theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+            + 0.5 * inv_sqrt_t_7ffd1 * t_e6233
+            + pre.sin_theta * t_f68fd
             - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
             + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
-            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            + 0.5 * t_1975f * inv_sqrt_t_ea15e
     };
-    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
-    let t_b7267 = -(pre.cos_theta * s_E);
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_d1a72 = own.Ip11 * t_fc7e6 + t_39ba4 * t_7921a * (own.Ip11 - own.Ip33);
-    let t_d36e6 = theta_d * t_7921a * sin_phi_bi * (own.Ip11 - own.Ip33) + t_5e0f0 * own.Ip11;
-    let t_ef027 = pre.cos_theta * s_E;
-    let t_340ea = -(t_18177 * pre.sin_theta);
-    let t_43a7c = t_18177 * pre.cos_theta;
-    let t_83a46 = -(t_35016 * pre.sin_theta);
-    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
-    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
-    let t_a9aac = if pre.t_906eb > 0.0 {
-        let t_281c3 = t_148d8
-            + t_7bcbc
+    let t_6518b = P_port + pre.minus_p_case;
+    let t_91c5d = -(pre.theta_d_sq * pre.cos_theta * s_E);
+    let t_bdc33 = pre.theta_d_sq * pre.sin_theta * s_E;
+    let t_62e34 = -(t_68ba0 * pre.sin_theta);
+    let t_3370e = -(pre.sin_theta * t_ea9a6);
+    let t_7b415 = pre.cos_theta * t_ea9a6;
+    let z = pre.minus_Ry + pre.t_b9bc1 + pre.t_db498 + pre.t_1a298 - s_E;
+    let t_20f9a = if pre.t_906eb > 0.0 {
+        let t_1d70a = t_103d5 + t_43655 + t_cea7c + t_6735f + pre.t_9ed5f + pre.t_6c72d;
+        let t_e5a50 = t_148d8
+            + t_58d5e
+            + pre.t_5b831
             + pre.t_96d0b
-            + t_a2066
+            + t_f252b
             + pre.t_ba328
             + t_bef76
-            + pre.t_cb311
-            + t_f252b;
-        let t_6be6d = t_0dc2b + t_103d5 + t_43655 + pre.t_5503f + pre.t_6c72d + t_cea7c;
-        let t_117b9 = pre.sin_theta * (pre.theta_d_sq * w_E_2 - t_281c3 - 2.0 * theta_d * t_32537)
-            + pre.cos_theta * (t_6be6d - pre.theta_d_sq * w_E_3 - 2.0 * theta_d * t_e8005);
-        let t_de97f = 2.0 * t_117b9 * t_f021f
-            + 2.0 * t_5faad.powi(2)
-            - 2.0 * t_281c3 * w_E_2
-            - 2.0 * w_E_3 * t_6be6d
+            + t_a2066;
+        let t_7ab04 = pre.sin_theta * (w_E_2 * pre.theta_d_sq - t_e5a50 - 2.0 * theta_d * t_32537)
+            + pre.cos_theta * (t_1d70a - pre.theta_d_sq * w_E_3 - 2.0 * theta_d * t_f68fd);
+        let t_b8147 = 2.0 * t_c62b6.powi(2)
+            + 2.0 * t_71fde * t_7ab04
+            - 2.0 * t_ff0db_sq
+            - 2.0 * t_1d70a * w_E_3
             - 2.0 * t_32537.powi(2)
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0_sq
-            - 2.0 * t_d60d9 * w_E_1;
-        pre.sin_theta * (2.0 * theta_d * t_32537 + t_281c3 - pre.theta_d_sq * w_E_2)
-            + pre.cos_theta * (pre.theta_d_sq * w_E_3 + 2.0 * theta_d * t_e8005 - t_6be6d)
-            + 0.5 * inv_sqrt_t_4983b * t_de97f
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            - 2.0 * w_E_1 * t_f6f30
+            - 2.0 * w_E_2 * t_e5a50
+            - 2.0 * t_f68fd.powi(2);
+        0.5 * inv_sqrt_t_7ffd1 * t_b8147
+            + pre.sin_theta * (t_e5a50 + 2.0 * theta_d * t_32537 - w_E_2 * pre.theta_d_sq)
+            + pre.cos_theta * (pre.theta_d_sq * w_E_3 + 2.0 * theta_d * t_f68fd - t_1d70a)
+            - 0.25 * t_e6233.powi(2) / (t_7ffd1 * t_7ffd1.sqrt())
     } else {
         let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_16e84 = cos_phi_i_sq
+        let t_357b0 = cos_phi_i_sq
                 * (pre.theta_d_sq * (2.0 * pre.cos_theta_sq - 2.0 * pre.sin_theta_sq) - 2.0 * pre.phi_d_sq * pre.sin_theta_sq)
             + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
             - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta;
-        let t_af4e1 = cos_phi_i_sq * (4.0 * pre.phi_d_sq * pre.t_6e500_sq + pre.theta_d_sq * (pre.t_6e500_sq - pre.t_8d4ad_sq))
+        let t_11deb = cos_phi_i_sq * (pre.theta_d_sq * (pre.t_6e500_sq - pre.t_8d4ad_sq) + 4.0 * pre.phi_d_sq * pre.t_6e500_sq)
             + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
             - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-        let t_5d220 = 2.0 * p.R * t_af4e1 * p.r
-            + pre.t_3ae81
+        let t_8bba7 = pre.t_d35e1
+            + pre.t_eded3
                 * (cos_phi_i
                         * pre.sin_theta
-                        * (pre.theta_d_sq * (3.0 * p.R * pre.cos_theta - pre.t_a8240) - pre.phi_d_sq * pre.t_a8240)
-                    - theta_d * sin_phi_i * phi_d * (2.0 * pre.cos_theta * pre.t_a8240 + 2.0 * p.R * pre.sin_theta_sq))
-            + t_16e84 * pre.R_sq
-            + pre.t_d35e1
-            + pre.t_e4e39;
+                        * (pre.theta_d_sq * (3.0 * p.R * pre.cos_theta - pre.t_7774d) - pre.phi_d_sq * pre.t_7774d)
+                    - theta_d * sin_phi_i * phi_d * (2.0 * pre.cos_theta * pre.t_7774d + 2.0 * p.R * pre.sin_theta_sq))
+            + pre.t_e4e39
+            + t_357b0 * pre.R_sq
+            + 2.0 * t_11deb * p.R * p.r;
         pre.t_75c8b
-            + 0.5 * t_5d220 * inv_sqrt_t_b2ff6
+            + 0.5 * t_8bba7 * inv_sqrt_t_ea15e
             - p.R
-                * (2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta
-                    + cos_phi_i * pre.sin_theta * (pre.phi_d_sq + pre.theta_d_sq))
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+                * (cos_phi_i * pre.sin_theta * (pre.phi_d_sq + pre.theta_d_sq)
+                    + 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta)
+            - 0.25 * t_1975f.powi(2) / (t_ea15e * t_ea15e.sqrt())
     };
-    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
-    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
+    let t_adcc8 = pre.e_barrel_2 + pre.t_c999f + t_c7aa1 + t_7ecf0 + pre.rI_2 + t_58694;
+    let rE_3 = t_a93fe + p.Ry + pre.t_60f7c + p.Lis + t_95516 + pre.e_barrel_3;
+    let t_1f131 = -(2.0 * theta_d * pre.sin_theta * t_9bb7b);
+    let t_44b53 = -(2.0 * theta_d * pre.cos_theta * t_9bb7b);
     let rE_3_sq = rE_3.powi(2);
-    let t_2ecb9 = pre.cos_theta * t_a9aac;
-    let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
-    let t_45222 = pre.t_3752e + t_35016 * pre.cos_theta + t_96b8b;
-    let t_4b05f = t_10d79
-        + pre.t_269b7
-        + pre.t_3c8eb
-        + t_6924d
-        + t_9abe8
-        + pre.t_a7a95
-        - t_3f4f3 * pre.sin_theta
-        - theta_d * pre.cos_theta * s_E;
-    let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-    let t_a77e9 = -(pre.sin_theta * t_a9aac);
-    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
-    let t_cf1d0 = t_3e707
+    let t_eebc8 = pre.t_3ae9a + pre.t_904ed + pre.t_e03b7 - t_9bb7b;
+    let t_5b426 = pre.t_17978 + t_54cb7 + pre.t_36533 + t_3370e + t_2a2da + t_cffc9;
+    let t_50c6c = pre.t_39ac9 + t_4c663 + t_c7aa1 + t_7b415 + pre.rI_2 + t_58694;
+    let t_1b161 = t_62e34 + pre.t_2e2cb + pre.t_84dc6 + t_17061 + t_dc8c1;
+    let t_6fb24 = t_3e707
         + t_619ca
         + pre.t_aba6c
-        + t_3f4f3 * pre.cos_theta
+        + pre.cos_theta * t_9bb7b
         + pre.t_f670a
         - theta_d * pre.sin_theta * s_E;
-    let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
-    let t_26242 = t_0dc2b
-        + t_103d5
-        + t_2ecb9
+    let t_89980 = t_6924d
+        + pre.t_a7a95
+        + t_9abe8
+        + t_10d79
+        + pre.t_eb8ef
+        + pre.t_3c8eb
+        - theta_d * pre.cos_theta * s_E
+        - pre.sin_theta * t_9bb7b;
+    let t_565c5 = pre.t_3752e + t_96b8b + t_68ba0 * pre.cos_theta;
+    let t_59382 = -(t_20f9a * pre.sin_theta);
+    let t_62180 = t_20f9a * pre.cos_theta;
+    let t_06d1c = rE_3_sq + t_adcc8.powi(2) + w_E_1_sq;
+    let t_f8475 = t_103d5
         + t_43655
-        + pre.t_5503f
-        + t_5edac
+        + t_cea7c
+        + t_62180
+        + t_6735f
+        + pre.t_9ed5f
+        + t_1f131
         + pre.t_6c72d
-        + t_a1565
-        + t_cea7c;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
-    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let t_cf1d0_sq = t_cf1d0.powi(2);
-    let t_f42e1 = t_148d8
-        + t_7bcbc
-        + t_8e9ca
+        + t_91c5d;
+    let t_0e954 = t_148d8
+        + t_58d5e
+        + pre.t_5b831
+        + t_44b53
         + pre.t_96d0b
-        + t_a2066
-        + t_a77e9
+        + t_f252b
         + pre.t_ba328
+        + t_bdc33
         + t_bef76
-        + pre.t_cb311
-        + t_cf5cc
-        + t_f252b;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
-        })
-        * pre.t_45daf
+        + t_a2066
+        + t_59382;
+    let t_6fb24_sq = t_6fb24.powi(2);
+    let V = p.Ac * z + p.Vfixed + own.V_dead + pre.t_d2ee5;
+    let Q_S = pre.t_45daf
         * uf[0]
+        * (if p.p_lam > 0.0 {
+            t_5b7b5 / (t_5b7b5.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_5b7b5) * t_5b7b5.abs().sqrt()
+        })
         * p.Cd;
-    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / t_92daf;
-    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
-    let t_45bdf = 1.0 / t_92daf.powi(3);
-    let t_57867 = 2.0 * t_90b05 * t_e0cd2
-        + 2.0 * t_2f17c * w_E_1
-        + 2.0 * t_4097c * rE_3;
     let Q_D = uf[1]
         * pre.t_45daf
+        * p.Cd
         * (if p.p_lam > 0.0 {
-            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+            t_cea4d / (t_cea4d.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
-        * p.Cd;
-    let t_6e171 = 2.0 * t_4b05f * t_90b05
-        + 2.0 * t_796d0 * w_E_1
-        + 2.0 * rE_3 * t_cf1d0;
-    let t_74f9a = 2.0 * t_45222 * rE_3
-        + 2.0 * t_84c2a * t_90b05
-        + 2.0 * t_17d3c * w_E_1;
-    let u_rod_3 = inv_sqrt_t_92daf * rE_3;
-    let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
-    let t_2ff3c = 2.0 * t_26242 * rE_3
-        + 2.0 * t_90b05 * t_f42e1
-        + 2.0 * t_796d0_sq
-        + 2.0 * t_d60d9 * w_E_1
-        + 2.0 * t_4b05f.powi(2)
-        + 2.0 * t_cf1d0_sq;
-    let t_4e4d0 = -(inv_sqrt_t_92daf * own.rCR * rE_3);
-    let t_71bf6 = -(inv_sqrt_t_92daf * own.rCR * t_90b05);
-    let t_6e171_sq = t_6e171.powi(2);
-    let t_9864b = inv_sqrt_t_92daf * own.rCR * t_90b05;
-    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
+            crate::sign(t_cea4d) * t_cea4d.abs().sqrt()
+        });
+    let t_9e4cc = 2.0 * t_9a14e * w_E_1
+        + 2.0 * t_5b426 * t_adcc8
+        + 2.0 * t_50c6c * rE_3;
+    let t_d4021 = 2.0 * t_1b161 * t_adcc8
+        + 2.0 * t_565c5 * rE_3
+        + 2.0 * t_68bd3 * w_E_1;
+    let t_6fb71 = 2.0 * t_6fb24 * rE_3
+        + 2.0 * t_89980 * t_adcc8
+        + 2.0 * w_E_1 * t_ff0db;
+    let inv_t_06d1c = 1.0 / t_06d1c;
+    let inv_t_06d1c_sq = 1.0 / t_06d1c.powi(2);
+    let t_1bfb8 = 1.0 / t_06d1c.powi(3);
+    let inv_sqrt_t_06d1c = 1.0 / t_06d1c.sqrt();
     let Q_port = Q_S + Q_D;
-    let t_d88d5 = -(inv_sqrt_t_92daf * own.rCR * w_E_1);
-    let t_dbd14 = inv_sqrt_t_92daf * own.rCR * rE_3;
-    let t_fadb0 = inv_sqrt_t_92daf * own.rCR * w_E_1;
-    let u_rod_2 = inv_sqrt_t_92daf * t_90b05;
-    let u_rod_1 = inv_sqrt_t_92daf * w_E_1;
-    let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
-    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
-    let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
-    let t_392e5 = cos_phi_i
-            * (t_90b05
-                    * (pre.phi_d_sq * inv_sqrt_t_92daf
-                        + 0.5 * t_2ff3c * t_9f9fd
-                        - 0.75 * t_23572 * t_6e171_sq)
-                + phi_d * (2.0 * inv_sqrt_t_92daf * t_796d0 - t_6e171 * t_9f9fd * w_E_1)
-                + t_4b05f * t_6e171 * t_9f9fd
-                - inv_sqrt_t_92daf * t_f42e1)
+    let t_6fb71_sq = t_6fb71.powi(2);
+    let t_97366 = 2.0 * t_6fb24_sq
+        + 2.0 * t_ff0db_sq
+        + 2.0 * rE_3 * t_f8475
+        + 2.0 * t_0e954 * t_adcc8
+        + 2.0 * w_E_1 * t_f6f30
+        + 2.0 * t_89980.powi(2);
+    let u_rod_3 = inv_sqrt_t_06d1c * rE_3;
+    let u_rod_2 = inv_sqrt_t_06d1c * t_adcc8;
+    let u_rod_1 = inv_sqrt_t_06d1c * w_E_1;
+    let t_7a5a7 = inv_sqrt_t_06d1c * own.rCR * t_adcc8;
+    let t_835ae = -(inv_sqrt_t_06d1c * own.rCR * rE_3);
+    let t_84807 = -(inv_sqrt_t_06d1c * own.rCR * t_adcc8);
+    let t_b02ab = inv_sqrt_t_06d1c * own.rCR * w_E_1;
+    let t_e9902 = -(inv_sqrt_t_06d1c * own.rCR * w_E_1);
+    let t_fa740 = inv_sqrt_t_06d1c * own.rCR * rE_3;
+    let t_4e53d = inv_sqrt_t_06d1c / t_06d1c;
+    let t_7ecf2 = inv_sqrt_t_06d1c / t_06d1c.powi(2);
+    let t_297d7 = inv_sqrt_t_06d1c * sin_phi_i * w_E_1 - cos_phi_i * inv_sqrt_t_06d1c * t_adcc8;
+    let t_c68e9 = cos_phi_i
+            * (inv_sqrt_t_06d1c * phi_d * w_E_1
+                + 0.5 * t_4e53d * t_6fb71 * t_adcc8
+                - inv_sqrt_t_06d1c * t_89980)
         + sin_phi_i
-            * (phi_d * (2.0 * inv_sqrt_t_92daf * t_4b05f - t_6e171 * t_90b05 * t_9f9fd)
-                + inv_sqrt_t_92daf * t_d60d9
+            * (inv_sqrt_t_06d1c * t_ff0db
+                + inv_sqrt_t_06d1c * phi_d * t_adcc8
+                - 0.5 * t_4e53d * t_6fb71 * w_E_1);
+    let t_d36a4 = inv_sqrt_t_06d1c * t_89980 - 0.5 * t_4e53d * t_6fb71 * t_adcc8;
+    let t_bcd40 = inv_sqrt_t_06d1c * t_6fb24 - 0.5 * t_4e53d * t_6fb71 * rE_3;
+    let t_8c1f3 = inv_sqrt_t_06d1c * t_ff0db - 0.5 * t_4e53d * t_6fb71 * w_E_1;
+    let t_c6e58 = sin_phi_i * (inv_sqrt_t_06d1c * t_9a14e - 0.5 * t_4e53d * t_9e4cc * w_E_1)
+        + cos_phi_i * (0.5 * t_4e53d * t_9e4cc * t_adcc8 - inv_sqrt_t_06d1c * t_5b426);
+    let t_f3e9b = cos_phi_i
+            * (inv_sqrt_t_06d1c * w_E_1
+                + 0.5 * t_4e53d * t_adcc8 * t_d4021
+                - t_1b161 * inv_sqrt_t_06d1c)
+        + sin_phi_i
+            * (inv_sqrt_t_06d1c * t_68bd3
+                + inv_sqrt_t_06d1c * t_adcc8
+                - 0.5 * t_4e53d * t_d4021 * w_E_1);
+    let t_e01e8 = cos_phi_i
+            * (phi_d * (2.0 * inv_sqrt_t_06d1c * t_ff0db - t_4e53d * t_6fb71 * w_E_1)
+                + t_adcc8
+                    * (inv_sqrt_t_06d1c * pre.phi_d_sq
+                        + 0.5 * t_4e53d * t_97366
+                        - 0.75 * t_6fb71_sq * t_7ecf2)
+                + t_4e53d * t_6fb71 * t_89980
+                - t_0e954 * inv_sqrt_t_06d1c)
+        + sin_phi_i
+            * (inv_sqrt_t_06d1c * t_f6f30
+                + phi_d * (2.0 * inv_sqrt_t_06d1c * t_89980 - t_4e53d * t_6fb71 * t_adcc8)
                 + w_E_1
-                    * (0.75 * t_23572 * t_6e171_sq
-                        - pre.phi_d_sq * inv_sqrt_t_92daf
-                        - 0.5 * t_2ff3c * t_9f9fd)
-                - t_6e171 * t_796d0 * t_9f9fd);
-    let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
-    let t_5dbaf = cos_phi_i * (0.5 * t_57867 * t_90b05 * t_9f9fd - inv_sqrt_t_92daf * t_e0cd2)
-        + sin_phi_i * (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1);
-    let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
-    let t_651ee = cos_phi_i
-            * (inv_sqrt_t_92daf * phi_d * w_E_1
-                + 0.5 * t_6e171 * t_90b05 * t_9f9fd
-                - inv_sqrt_t_92daf * t_4b05f)
-        + sin_phi_i
-            * (inv_sqrt_t_92daf * phi_d * t_90b05
-                + inv_sqrt_t_92daf * t_796d0
-                - 0.5 * t_6e171 * t_9f9fd * w_E_1);
-    let t_df730 = sin_phi_i
-            * (inv_sqrt_t_92daf * t_90b05
-                + t_17d3c * inv_sqrt_t_92daf
-                - 0.5 * t_74f9a * t_9f9fd * w_E_1)
-        + cos_phi_i
-            * (inv_sqrt_t_92daf * w_E_1
-                + 0.5 * t_74f9a * t_90b05 * t_9f9fd
-                - inv_sqrt_t_92daf * t_84c2a);
-    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_7d374 = V
-        * p.rho
-        * (theta_d * t_7921a * sin_phi_bi * (t_4833d - 0.5 * pre.rp_sq)
-            + t_4833d * t_5e0f0);
-    let t_7f7af = V
-        * p.rho
-        * (t_39ba4 * t_7921a * (t_4833d - 0.5 * pre.rp_sq) + t_4833d * t_fc7e6);
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
-        + 2.0 * t_497b2 * t_5dbaf
-        - rE_3_sq * inv_t_92daf_sq * t_57867;
-    let t_c52ea = 2.0 * t_497b2 * t_df730
-        + 2.0 * inv_t_92daf * t_45222 * rE_3
-        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
-    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
-        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
-        - rE_3_sq * inv_t_92daf_sq * t_6e171;
-    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
-    let t_5cd4d = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + rE_3 * (2.0 * t_26242 * inv_t_92daf - 4.0 * inv_t_92daf_sq * t_6e171 * t_cf1d0)
-        + rE_3_sq * (2.0 * t_45bdf * t_6e171_sq - inv_t_92daf_sq * t_2ff3c)
-        + 2.0 * t_392e5 * t_497b2
-        + 2.0 * t_651ee.powi(2);
-    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
-    let t_d4ea7_sq = t_d4ea7.powi(2);
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(rE_3
-        * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
-            + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05));
-    let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
-    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
-    let t_0587a = cos_phi_i
-            * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+                    * (0.75 * t_6fb71_sq * t_7ecf2
+                        - 0.5 * t_4e53d * t_97366
+                        - inv_sqrt_t_06d1c * pre.phi_d_sq)
+                - t_4e53d * t_6fb71 * t_ff0db);
+    let t_4f304 = rE_3_sq * inv_t_06d1c + t_297d7.powi(2);
+    let inv_sqrt_t_4f304 = 1.0 / t_4f304.sqrt();
+    let t_c3ee6 = 2.0 * t_297d7 * t_c68e9
+        + 2.0 * t_6fb24 * inv_t_06d1c * rE_3
+        - inv_t_06d1c_sq * rE_3_sq * t_6fb71;
+    let t_87ca1 = 2.0 * t_297d7 * t_c6e58
+        + 2.0 * t_50c6c * inv_t_06d1c * rE_3
+        - inv_t_06d1c_sq * rE_3_sq * t_9e4cc;
+    let t_1c850 = 2.0 * t_297d7 * t_f3e9b
+        + 2.0 * t_565c5 * inv_t_06d1c * rE_3
+        - inv_t_06d1c_sq * rE_3_sq * t_d4021;
+    let t_eb5be = rE_3_sq * cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304;
+    let n_rod_1 = -(inv_sqrt_t_06d1c * sin_phi_i * rE_3 * inv_sqrt_t_4f304);
+    let t_8ad8e = 2.0 * t_c68e9.powi(2)
+        + 2.0 * t_297d7 * t_e01e8
+        + rE_3_sq * (2.0 * t_6fb71_sq * t_1bfb8 - inv_t_06d1c_sq * t_97366)
+        + rE_3 * (2.0 * inv_t_06d1c * t_f8475 - 4.0 * inv_t_06d1c_sq * t_6fb24 * t_6fb71)
+        + 2.0 * t_6fb24_sq * inv_t_06d1c;
+    let t_c3ee6_sq = t_c3ee6.powi(2);
+    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
+    let t_b5a1d = inv_sqrt_t_4f304 / t_4f304.powi(2);
+    let t_9bb75 = -(rE_3
+        * (sin_phi_i * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304
+            + cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1));
+    let t_e473b = rE_3_sq * sin_phi_i * inv_t_06d1c * inv_sqrt_t_4f304
+        + inv_sqrt_t_06d1c * t_297d7 * inv_sqrt_t_4f304 * w_E_1;
+    let t_e3b0f = t_eb5be - inv_sqrt_t_06d1c * t_297d7 * t_adcc8 * inv_sqrt_t_4f304;
+    let t_3b097 = t_c68e9 * inv_sqrt_t_4f304 - 0.5 * t_297d7 * t_4528c * t_c3ee6;
+    let t_526de = sin_phi_i
+            * (rE_3
+                    * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6
+                        + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                - inv_sqrt_t_06d1c * t_6fb24 * inv_sqrt_t_4f304)
+        - cos_phi_i * inv_sqrt_t_06d1c * phi_d * rE_3 * inv_sqrt_t_4f304;
+    let t_79d25 = cos_phi_i
+            * (inv_sqrt_t_06d1c * t_6fb24 * inv_sqrt_t_4f304
                 - rE_3
-                    * (0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
-        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3;
-    let t_1497d = t_497b2
-            * (t_2f17c * inv_sqrt_t_92daf * inv_sqrt_t_63522
+                    * (0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304
+                        + 0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6))
+        - inv_sqrt_t_06d1c * sin_phi_i * phi_d * rE_3 * inv_sqrt_t_4f304;
+    let t_fcc54 = t_297d7
+            * (inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_ff0db
                 - w_E_1
-                    * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                        + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532))
-        + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
-        + sin_phi_i
-            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
-                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522));
-    let t_16b32 = rE_3
+                    * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6
+                        + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304))
+        + inv_sqrt_t_06d1c * t_c68e9 * inv_sqrt_t_4f304 * w_E_1
+        + rE_3_sq
+            * (cos_phi_i * phi_d * inv_t_06d1c * inv_sqrt_t_4f304
+                - sin_phi_i * (inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + 0.5 * t_4528c * inv_t_06d1c * t_c3ee6))
+        + 2.0 * sin_phi_i * t_6fb24 * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304;
+    let t_b16c6 = rE_3
             * (cos_phi_i
-                    * (w_E_1 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
-                        - inv_t_92daf * t_2f17c * inv_sqrt_t_63522)
+                    * (w_E_1 * (0.5 * t_4528c * inv_t_06d1c * t_c3ee6 + inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        - inv_t_06d1c * inv_sqrt_t_4f304 * t_ff0db
+                        - phi_d * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304)
                 + sin_phi_i
-                    * (t_90b05 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_e0cd2))
-        - t_4097c
-            * (inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
-                + cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1);
-    let t_18178 = sin_phi_i
-            * (rE_3
-                    * (0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
-                - inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522)
-        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let t_2beed = rE_3
-            * (sin_phi_i
-                    * (t_90b05 * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                        + inv_t_92daf * phi_d * inv_sqrt_t_63522 * w_E_1
-                        - inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
-                + cos_phi_i
-                    * (w_E_1 * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
-                        - inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_796d0))
-        - t_cf1d0
-            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
-                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05);
-    let t_41ad2 = rE_3_sq
-            * (cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
-                - sin_phi_i * (0.5 * inv_t_92daf * t_d4ea7 * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
-        + t_497b2
-            * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_796d0
-                - w_E_1
-                    * (0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1;
-    let t_41f7a = sin_phi_i
-            * (rE_3
-                    * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                        + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
-                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0)
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3;
-    let t_4bd34 = t_497b2
-            * (t_90b05
-                    * (0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532
-                        + 0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd)
-                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_e0cd2)
+                    * (t_adcc8 * (0.5 * t_4528c * inv_t_06d1c * t_c3ee6 + inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        + phi_d * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1
+                        - inv_t_06d1c * t_89980 * inv_sqrt_t_4f304))
+        - t_6fb24
+            * (sin_phi_i * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304
+                + cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1);
+    let t_cc46b = t_297d7
+            * (t_adcc8
+                    * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6
+                        + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                - inv_sqrt_t_06d1c * t_89980 * inv_sqrt_t_4f304)
+        + 2.0 * cos_phi_i * t_6fb24 * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304
+        - rE_3_sq
+            * (cos_phi_i * (0.5 * t_4528c * inv_t_06d1c * t_c3ee6 + inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                + sin_phi_i * phi_d * inv_t_06d1c * inv_sqrt_t_4f304)
+        - inv_sqrt_t_06d1c * t_adcc8 * t_c68e9 * inv_sqrt_t_4f304;
+    let t_624a7 = t_297d7
+            * (t_adcc8
+                    * (0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304
+                        + 0.5 * inv_sqrt_t_06d1c * t_4528c * t_87ca1)
+                - inv_sqrt_t_06d1c * t_5b426 * inv_sqrt_t_4f304)
         + cos_phi_i
-            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
-                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522))
-        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05;
-    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_565d1 = cos_phi_i
+            * (2.0 * t_50c6c * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304
+                - rE_3_sq * (0.5 * t_4528c * inv_t_06d1c * t_87ca1 + inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304))
+        - inv_sqrt_t_06d1c * t_adcc8 * t_c6e58 * inv_sqrt_t_4f304;
+    let t_4e803 = t_297d7
+            * (inv_sqrt_t_06d1c * t_9a14e * inv_sqrt_t_4f304
+                - w_E_1
+                    * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_87ca1
+                        + 0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304))
+        + sin_phi_i
+            * (2.0 * t_50c6c * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304
+                - rE_3_sq * (inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304 + 0.5 * t_4528c * inv_t_06d1c * t_87ca1))
+        + inv_sqrt_t_06d1c * t_c6e58 * inv_sqrt_t_4f304 * w_E_1;
+    let t_1f2f5 = rE_3
+            * (cos_phi_i
+                    * (w_E_1 * (inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304 + 0.5 * t_4528c * inv_t_06d1c * t_87ca1)
+                        - inv_t_06d1c * t_9a14e * inv_sqrt_t_4f304)
+                + sin_phi_i
+                    * (t_adcc8 * (0.5 * t_4528c * inv_t_06d1c * t_87ca1 + inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304)
+                        - t_5b426 * inv_t_06d1c * inv_sqrt_t_4f304))
+        - t_50c6c
+            * (cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1
+                + sin_phi_i * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304);
+    let t_014eb = rE_3
+            * (cos_phi_i
+                    * (w_E_1 * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304)
+                        - t_68bd3 * inv_t_06d1c * inv_sqrt_t_4f304
+                        - inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304)
+                + sin_phi_i
+                    * (t_adcc8 * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304)
+                        + inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1
+                        - t_1b161 * inv_t_06d1c * inv_sqrt_t_4f304))
+        - t_565c5
+            * (sin_phi_i * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304
+                + cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1);
+    let t_1a9c6 = t_297d7
+            * (t_adcc8
+                    * (0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304
+                        + 0.5 * t_1c850 * inv_sqrt_t_06d1c * t_4528c)
+                - t_1b161 * inv_sqrt_t_06d1c * inv_sqrt_t_4f304)
+        + 2.0 * cos_phi_i * t_565c5 * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304
+        - rE_3_sq
+            * (sin_phi_i * inv_t_06d1c * inv_sqrt_t_4f304
+                + cos_phi_i * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304))
+        - inv_sqrt_t_06d1c * t_adcc8 * inv_sqrt_t_4f304 * t_f3e9b;
+    let t_84f31 = t_297d7
+            * (inv_sqrt_t_06d1c * t_68bd3 * inv_sqrt_t_4f304
+                - w_E_1
+                    * (0.5 * t_1c850 * inv_sqrt_t_06d1c * t_4528c
+                        + 0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304))
+        + sin_phi_i
+            * (2.0 * t_565c5 * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304
+                - rE_3_sq * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304))
+        + inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_f3e9b * w_E_1
+        + t_eb5be;
+    let t_00b89 = sin_phi_i
             * (rE_3
-                    * (0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq
-                        + 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532
-                        - pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522
-                        - 0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd)
-                + t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522
-                - t_cf1d0 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
+                    * (0.5 * t_1c850 * inv_sqrt_t_06d1c * t_4528c
+                        + 0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304)
+                - inv_sqrt_t_06d1c * t_565c5 * inv_sqrt_t_4f304)
+        - cos_phi_i * inv_sqrt_t_06d1c * rE_3 * inv_sqrt_t_4f304;
+    let t_fe3c2 = cos_phi_i
+            * (rE_3
+                    * (0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304
+                        + 0.75 * inv_sqrt_t_06d1c * t_b5a1d * t_c3ee6_sq
+                        + 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.5 * t_4e53d * t_97366 * inv_sqrt_t_4f304
+                        - 0.5 * inv_sqrt_t_06d1c * t_4528c * t_8ad8e
+                        - inv_sqrt_t_06d1c * pre.phi_d_sq * inv_sqrt_t_4f304)
+                + inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_f8475
+                - t_6fb24 * (inv_sqrt_t_06d1c * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304))
         + sin_phi_i
             * phi_d
-            * (rE_3 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - 2.0 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0);
-    let t_6373e = t_497b2
-            * (t_90b05
-                    * (0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - inv_sqrt_t_92daf * t_4b05f * inv_sqrt_t_63522)
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        - rE_3_sq
-            * (cos_phi_i * (inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + 0.5 * inv_t_92daf * t_d4ea7 * t_d7532)
-                + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522)
-        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05;
-    let t_a6b6e = rE_3
-            * (cos_phi_i
-                    * (t_796d0 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
+            * (rE_3 * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + inv_sqrt_t_06d1c * t_4528c * t_c3ee6)
+                - 2.0 * inv_sqrt_t_06d1c * t_6fb24 * inv_sqrt_t_4f304);
+    let t_e617e = sin_phi_i
+            * (t_6fb24 * (inv_sqrt_t_06d1c * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                + rE_3
+                    * (inv_sqrt_t_06d1c * pre.phi_d_sq * inv_sqrt_t_4f304
+                        + 0.5 * t_4e53d * t_97366 * inv_sqrt_t_4f304
+                        + 0.5 * inv_sqrt_t_06d1c * t_4528c * t_8ad8e
+                        - 0.75 * inv_sqrt_t_06d1c * t_b5a1d * t_c3ee6_sq
+                        - 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304)
+                - inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_f8475)
+        + cos_phi_i
+            * phi_d
+            * (rE_3 * (inv_sqrt_t_06d1c * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                - 2.0 * inv_sqrt_t_06d1c * t_6fb24 * inv_sqrt_t_4f304);
+    let t_8b491 = rE_3
+            * (sin_phi_i
+                    * (t_adcc8
+                            * (0.5 * t_4528c * inv_t_06d1c * t_8ad8e
+                                + inv_t_06d1c_sq * t_97366 * inv_sqrt_t_4f304
+                                + pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                                - 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                                - 2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304
+                                - inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6)
+                        + phi_d
+                            * (2.0 * inv_t_06d1c * inv_sqrt_t_4f304 * t_ff0db
+                                - w_E_1 * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6))
+                        + t_89980 * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        - t_0e954 * inv_t_06d1c * inv_sqrt_t_4f304)
+                + cos_phi_i
+                    * (phi_d
+                            * (t_adcc8 * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                                - 2.0 * inv_t_06d1c * t_89980 * inv_sqrt_t_4f304)
                         + w_E_1
-                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
-                                + inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
-                                + 0.5 * inv_t_92daf * t_5cd4d * t_d7532
-                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
-                        + phi_d
-                            * (t_90b05 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
-                                - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522)
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_d60d9)
-                + sin_phi_i
-                    * (t_90b05
-                            * (inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522
-                                + 0.5 * inv_t_92daf * t_5cd4d * t_d7532
-                                + inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
-                                - 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                                - 2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                                - inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532)
-                        + phi_d
-                            * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_796d0
-                                - w_E_1 * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532))
-                        + t_4b05f * (2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171 + inv_t_92daf * t_d4ea7 * t_d7532)
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_f42e1))
-        + t_cf1d0
+                            * (0.5 * t_4528c * inv_t_06d1c * t_8ad8e
+                                + pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                                + inv_t_06d1c_sq * t_97366 * inv_sqrt_t_4f304
+                                - 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                                - inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6
+                                - 2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304)
+                        + t_ff0db * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6)
+                        - inv_t_06d1c * inv_sqrt_t_4f304 * t_f6f30))
+        + t_6fb24
             * (cos_phi_i
-                    * (w_E_1 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                        - 2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05
-                        - 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_796d0)
+                    * (w_E_1 * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6)
+                        - 2.0 * phi_d * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304
+                        - 2.0 * inv_t_06d1c * inv_sqrt_t_4f304 * t_ff0db)
                 + sin_phi_i
-                    * (2.0 * inv_t_92daf * phi_d * inv_sqrt_t_63522 * w_E_1
-                        + t_90b05 * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                        - 2.0 * inv_t_92daf * t_4b05f * inv_sqrt_t_63522))
-        - t_26242
-            * (inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
-                + cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1);
-    let t_abbb2 = sin_phi_i
-            * (rE_3
-                    * (pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522
-                        + 0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd
-                        + 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532
-                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        - 0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq)
-                + t_cf1d0 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522)
+                    * (t_adcc8 * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                        + 2.0 * phi_d * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1
+                        - 2.0 * inv_t_06d1c * t_89980 * inv_sqrt_t_4f304))
+        - t_f8475
+            * (cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1
+                + sin_phi_i * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304);
+    let t_a134b = t_297d7
+            * (t_adcc8
+                    * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_8ad8e
+                        + 0.5 * t_4e53d * t_97366 * inv_sqrt_t_4f304
+                        - 0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304
+                        - 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.75 * inv_sqrt_t_06d1c * t_b5a1d * t_c3ee6_sq)
+                + t_89980 * (inv_sqrt_t_06d1c * t_4528c * t_c3ee6 + t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                - t_0e954 * inv_sqrt_t_06d1c * inv_sqrt_t_4f304)
         + cos_phi_i
-            * phi_d
-            * (rE_3 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - 2.0 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0);
-    let t_b43cf = t_497b2
-            * (w_E_1
-                    * (0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        + 0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq
-                        + 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd
-                        - 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532)
-                + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_d60d9
-                - t_796d0 * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd))
-        + sin_phi_i
             * (rE_3_sq
-                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
-                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                        - 0.5 * inv_t_92daf * t_5cd4d * t_d7532
-                        - inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
-                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522)
+                    * (2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304
+                        + inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6
+                        + 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                        - pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                        - inv_t_06d1c_sq * t_97366 * inv_sqrt_t_4f304
+                        - 0.5 * t_4528c * inv_t_06d1c * t_8ad8e)
                 + rE_3
-                    * (2.0 * t_26242 * inv_t_92daf * inv_sqrt_t_63522
-                        - t_cf1d0
-                            * (4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171
-                                + 2.0 * inv_t_92daf * t_d4ea7 * t_d7532))
-                + 2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq)
+                    * (2.0 * inv_t_06d1c * inv_sqrt_t_4f304 * t_f8475
+                        - t_6fb24
+                            * (4.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304
+                                + 2.0 * t_4528c * inv_t_06d1c * t_c3ee6))
+                + 2.0 * t_6fb24_sq * inv_t_06d1c * inv_sqrt_t_4f304)
+        + sin_phi_i
+            * phi_d
+            * (rE_3_sq * (t_4528c * inv_t_06d1c * t_c3ee6 + 2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)
+                - 4.0 * t_6fb24 * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304)
+        + t_adcc8
+            * (t_c68e9 * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + inv_sqrt_t_06d1c * t_4528c * t_c3ee6)
+                - inv_sqrt_t_06d1c * t_e01e8 * inv_sqrt_t_4f304)
+        - 2.0 * inv_sqrt_t_06d1c * t_89980 * t_c68e9 * inv_sqrt_t_4f304;
+    let t_ab018 = sin_phi_i
+            * (rE_3_sq
+                    * (inv_t_06d1c_sq * t_4528c * t_6fb71 * t_c3ee6
+                        + 2.0 * t_6fb71_sq * t_1bfb8 * inv_sqrt_t_4f304
+                        + 0.75 * inv_t_06d1c * t_b5a1d * t_c3ee6_sq
+                        - inv_t_06d1c_sq * t_97366 * inv_sqrt_t_4f304
+                        - 0.5 * t_4528c * inv_t_06d1c * t_8ad8e
+                        - pre.phi_d_sq * inv_t_06d1c * inv_sqrt_t_4f304)
+                + 2.0 * t_6fb24_sq * inv_t_06d1c * inv_sqrt_t_4f304
+                + rE_3
+                    * (2.0 * inv_t_06d1c * inv_sqrt_t_4f304 * t_f8475
+                        - t_6fb24
+                            * (2.0 * t_4528c * inv_t_06d1c * t_c3ee6
+                                + 4.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304)))
         + cos_phi_i
             * phi_d
-            * (4.0 * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-                - rE_3_sq * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
-        + t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * w_E_1
-        + t_651ee
-            * (2.0 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_796d0
-                - w_E_1 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + inv_sqrt_t_92daf * t_d4ea7 * t_d7532));
-    let t_cdbd0 = rE_3
-            * (sin_phi_i
-                    * (t_90b05 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
-                        + inv_t_92daf * inv_sqrt_t_63522 * w_E_1
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_84c2a)
-                + cos_phi_i
-                    * (w_E_1 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
-                        - t_17d3c * inv_t_92daf * inv_sqrt_t_63522
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_90b05))
-        - t_45222
-            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
-                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05);
-    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
-        + t_497b2
-            * (t_90b05
-                    * (0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
-                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_84c2a)
-        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
-        - rE_3_sq
-            * (cos_phi_i * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
-                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522);
-    let t_e5434 = t_497b2
-            * (t_17d3c * inv_sqrt_t_92daf * inv_sqrt_t_63522
-                - w_E_1
-                    * (0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd))
-        + sin_phi_i
-            * (2.0 * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
-                - rE_3_sq * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a))
-        + t_5246b
-        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1;
-    let t_f4c84 = cos_phi_i
-            * (2.0 * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-                + rE_3
-                    * (2.0 * t_26242 * inv_t_92daf * inv_sqrt_t_63522
-                        - t_cf1d0
-                            * (2.0 * inv_t_92daf * t_d4ea7 * t_d7532
-                                + 4.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171))
-                + rE_3_sq
-                    * (2.0 * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-                        + inv_t_92daf_sq * t_6e171 * t_d4ea7 * t_d7532
-                        + 0.75 * inv_t_92daf * t_72554 * t_d4ea7_sq
-                        - inv_t_92daf_sq * t_2ff3c * inv_sqrt_t_63522
-                        - 0.5 * inv_t_92daf * t_5cd4d * t_d7532
-                        - inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522))
-        + sin_phi_i
-            * phi_d
-            * (rE_3_sq * (inv_t_92daf * t_d4ea7 * t_d7532 + 2.0 * inv_t_92daf_sq * inv_sqrt_t_63522 * t_6e171)
-                - 4.0 * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0)
-        + t_651ee
-            * (t_90b05 * (inv_sqrt_t_63522 * t_6e171 * t_9f9fd + inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
-                - 2.0 * inv_sqrt_t_92daf * t_4b05f * inv_sqrt_t_63522)
-        + t_497b2
-            * (t_90b05
-                    * (0.5 * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd
-                        + 0.5 * inv_sqrt_t_92daf * t_5cd4d * t_d7532
-                        - 0.75 * t_23572 * inv_sqrt_t_63522 * t_6e171_sq
-                        - 0.5 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532
-                        - 0.75 * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq)
-                + t_4b05f * (inv_sqrt_t_92daf * t_d4ea7 * t_d7532 + inv_sqrt_t_63522 * t_6e171 * t_9f9fd)
-                - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f42e1)
-        - t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05;
-    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
-        + t_b144c * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1);
-    let t_c339d = (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
-        + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
-    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
-        + rE_3
-            * (t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522
-                - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522);
-    let t_4fbbf = t_497b2 * inv_sqrt_t_63522 * t_a6b6e
-        + rE_3
-            * (sin_phi_i
-                    * (t_6373e
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
-                        - inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522
-                        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f4c84)
-                + cos_phi_i
-                    * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b43cf
-                        - t_41ad2
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
-                        - inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522))
-        + t_cf1d0
-            * (cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522
-                - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522)
-        + t_2beed * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532);
-    let t_7e4ef = inv_sqrt_t_92daf
+            * (4.0 * t_6fb24 * inv_t_06d1c * rE_3 * inv_sqrt_t_4f304
+                - rE_3_sq * (2.0 * inv_t_06d1c_sq * t_6fb71 * inv_sqrt_t_4f304 + t_4528c * inv_t_06d1c * t_c3ee6))
+        + t_297d7
+            * (w_E_1
+                    * (0.75 * inv_sqrt_t_06d1c * t_b5a1d * t_c3ee6_sq
+                        + 0.75 * t_6fb71_sq * t_7ecf2 * inv_sqrt_t_4f304
+                        + 0.5 * t_4528c * t_4e53d * t_6fb71 * t_c3ee6
+                        - 0.5 * t_4e53d * t_97366 * inv_sqrt_t_4f304
+                        - 0.5 * inv_sqrt_t_06d1c * t_4528c * t_8ad8e)
+                + inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_f6f30
+                - t_ff0db * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + inv_sqrt_t_06d1c * t_4528c * t_c3ee6))
+        + t_c68e9
+            * (2.0 * inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_ff0db
+                - w_E_1 * (t_4e53d * t_6fb71 * inv_sqrt_t_4f304 + inv_sqrt_t_06d1c * t_4528c * t_c3ee6))
+        + inv_sqrt_t_06d1c * t_e01e8 * inv_sqrt_t_4f304 * w_E_1;
+    let t_4f16a = t_d36a4 * t_e473b + t_9bb75 * t_bcd40 + t_8c1f3 * t_e3b0f;
+    let t_a1615 = (inv_sqrt_t_06d1c * t_9a14e - 0.5 * t_4e53d * t_9e4cc * w_E_1) * t_e3b0f
+        + (inv_sqrt_t_06d1c * t_50c6c - 0.5 * t_4e53d * t_9e4cc * rE_3) * t_9bb75
+        + (inv_sqrt_t_06d1c * t_5b426 - 0.5 * t_4e53d * t_9e4cc * t_adcc8) * t_e473b;
+    let t_b3123 = t_9bb75 * (inv_sqrt_t_06d1c * t_565c5 - 0.5 * t_4e53d * rE_3 * t_d4021)
+        + (inv_sqrt_t_06d1c * t_68bd3 - 0.5 * t_4e53d * t_d4021 * w_E_1) * t_e3b0f
+        + (t_1b161 * inv_sqrt_t_06d1c - 0.5 * t_4e53d * t_adcc8 * t_d4021) * t_e473b;
+    let t_1cfee = inv_sqrt_t_06d1c * t_3b097 * rE_3
+        + inv_sqrt_t_06d1c * t_526de * w_E_1
+        + inv_sqrt_t_06d1c * t_79d25 * t_adcc8;
+    let t_a27ca = t_297d7 * t_4f16a * inv_sqrt_t_4f304;
+    let t_3b27b = rE_3
+            * (cos_phi_i * inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_fcc54
+                - inv_sqrt_t_06d1c * sin_phi_i * t_cc46b * inv_sqrt_t_4f304)
+        + t_297d7 * t_b16c6 * inv_sqrt_t_4f304;
+    let t_20d27 = cos_phi_i * inv_sqrt_t_06d1c * t_4f16a * rE_3 * inv_sqrt_t_4f304;
+    let t_1fe6c = -(inv_sqrt_t_06d1c * sin_phi_i * t_4f16a * rE_3 * inv_sqrt_t_4f304);
+    let t_628b0 = inv_sqrt_t_06d1c
             * (sin_phi_i
                 * (rE_3
-                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                            + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)
-                    - inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522))
+                        * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_87ca1
+                            + 0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304)
+                    - inv_sqrt_t_06d1c * t_50c6c * inv_sqrt_t_4f304))
             * w_E_1
-        + inv_sqrt_t_92daf
+        + inv_sqrt_t_06d1c
+            * t_adcc8
             * (cos_phi_i
-                * (inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
+                * (inv_sqrt_t_06d1c * t_50c6c * inv_sqrt_t_4f304
                     - rE_3
-                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                            + 0.5 * inv_sqrt_t_92daf * t_98430 * t_d7532)))
-            * t_90b05
-        + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
-    let t_953d9 = rE_3
-            * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_e5434
-                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_dc73d)
-        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0;
-    let t_97837 = t_289bf * t_497b2 * inv_sqrt_t_63522;
-    let t_99ccd = cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let t_9fc3e = t_18298 * t_6373e
-        + t_41ad2 * t_499a6
-        + t_0270f
-            * (rE_3 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_2ff3c * t_9f9fd)
-                + t_26242 * inv_sqrt_t_92daf
-                - t_6e171 * t_9f9fd * t_cf1d0)
-        + t_e9057
-            * (inv_sqrt_t_92daf * t_f42e1
-                + t_90b05 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_2ff3c * t_9f9fd)
-                - t_4b05f * t_6e171 * t_9f9fd)
-        + (inv_sqrt_t_92daf * t_d60d9
-                + w_E_1 * (0.75 * t_23572 * t_6e171_sq - 0.5 * t_2ff3c * t_9f9fd)
-                - t_6e171 * t_796d0 * t_9f9fd)
-            * t_b144c
-        + t_2beed * t_61f90;
-    let t_b74b5 = -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
-        + t_0587a * inv_sqrt_t_92daf * t_90b05
-        + inv_sqrt_t_92daf * t_4df74 * rE_3;
-    let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
-        + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
-        + (cos_phi_i
-                    * (inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
+                        * (0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304
+                            + 0.5 * inv_sqrt_t_06d1c * t_4528c * t_87ca1)))
+        + inv_sqrt_t_06d1c * rE_3 * (t_c6e58 * inv_sqrt_t_4f304 - 0.5 * t_297d7 * t_4528c * t_87ca1);
+    let t_f38a0 = rE_3
+            * (cos_phi_i * inv_sqrt_t_06d1c * t_4e803 * inv_sqrt_t_4f304
+                - inv_sqrt_t_06d1c * sin_phi_i * t_624a7 * inv_sqrt_t_4f304)
+        + t_1f2f5 * t_297d7 * inv_sqrt_t_4f304;
+    let t_a11db = t_014eb * t_297d7 * inv_sqrt_t_4f304
+        + rE_3
+            * (cos_phi_i * inv_sqrt_t_06d1c * t_84f31 * inv_sqrt_t_4f304
+                - t_1a9c6 * inv_sqrt_t_06d1c * sin_phi_i * inv_sqrt_t_4f304);
+    let t_883c5 = (cos_phi_i
+                    * (inv_sqrt_t_06d1c * t_565c5 * inv_sqrt_t_4f304
                         - rE_3
-                            * (0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd
-                                + 0.5 * inv_sqrt_t_92daf * t_c52ea * t_d7532))
+                            * (0.5 * t_1c850 * inv_sqrt_t_06d1c * t_4528c
+                                + 0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304))
                 + n_rod_1)
-            * inv_sqrt_t_92daf
-            * t_90b05;
-    let t_f5326 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
-        + t_0587a * inv_sqrt_t_92daf * t_4b05f
-        + inv_sqrt_t_92daf * t_abbb2 * w_E_1
-        + inv_sqrt_t_92daf * t_41f7a * t_796d0
-        + (t_392e5 * inv_sqrt_t_63522
-                + t_497b2 * (0.75 * t_72554 * t_d4ea7_sq - 0.5 * t_5cd4d * t_d7532)
-                - t_651ee * t_d4ea7 * t_d7532)
-            * inv_sqrt_t_92daf
+            * inv_sqrt_t_06d1c
+            * t_adcc8
+        + t_00b89 * inv_sqrt_t_06d1c * w_E_1
+        + inv_sqrt_t_06d1c * (inv_sqrt_t_4f304 * t_f3e9b - 0.5 * t_1c850 * t_297d7 * t_4528c) * rE_3;
+    let t_7bc5d = inv_sqrt_t_06d1c * t_adcc8 * t_fe3c2
+        + inv_sqrt_t_06d1c
             * rE_3
-        + inv_sqrt_t_92daf * t_565d1 * t_90b05
-        - t_6e171
-            * (0.5 * t_0587a * t_90b05 * t_9f9fd
-                + 0.5 * t_41f7a * t_9f9fd * w_E_1
-                + 0.5 * t_4df74 * t_9f9fd * rE_3);
-    let t_fd013 = rE_3
-            * (cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522
-                - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522)
-        + t_2beed * t_497b2 * inv_sqrt_t_63522;
-    let t_003a8 = inv_sqrt_t_92daf * w_E_1 * t_fd013;
-    let t_06e26 = t_e4ede * t_e9057;
-    let t_56c64 = t_0270f * t_e4ede;
-    let t_82026 = inv_sqrt_t_92daf * t_90b05 * t_fd013;
-    let t_e04d9 = t_b144c * t_e4ede;
-    let t_e2170 = inv_sqrt_t_92daf * rE_3 * t_fd013;
-    let w_ball_2 = t_06e26
-        + t_82026
-        + t_7921a * pre.sin_theta
-        + pre.cos_theta * sin_phi_bi * (theta_d * cos_phi_bi - t_39ba4)
-        + t_99ccd;
-    let t_4810f = t_36327 * inv_sqrt_t_92daf * w_E_1
-        + t_7e4ef * t_b144c
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
-    let t_5836c = rE_3 * (inv_sqrt_t_92daf * t_4fbbf - 0.5 * t_6e171 * t_9f9fd * t_fd013)
-        + t_289bf * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532)
-        + t_0270f * t_f5326
-        + t_2beed * t_e4ede
-        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
-        + t_497b2 * inv_sqrt_t_63522 * t_9fc3e;
-    let w_cup_1 = t_003a8 + t_b74b5 + t_e04d9;
-    let w_cup_2 = t_06e26 + t_82026 + t_99ccd;
-    let t_733cb = t_e599a * t_e9057
-        + inv_sqrt_t_92daf * t_90b05 * t_953d9
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
-    let t_7ea6a = t_36327 * inv_sqrt_t_92daf * t_90b05
-        + t_7e4ef * t_e9057
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
-    let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
-        + t_b144c * t_e599a
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
-    let t_a6898 = inv_sqrt_t_92daf * t_953d9 * rE_3
-        + t_0270f * t_e599a
-        + t_497b2 * inv_sqrt_t_63522 * t_aa384;
-    let t_af2e9 = t_36327 * inv_sqrt_t_92daf * rE_3
-        + t_0270f * t_7e4ef
-        + t_497b2 * inv_sqrt_t_63522 * t_c339d;
-    let t_b7d86 = cos_phi_i
-            * (t_289bf
-                    * (inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+            * (t_e01e8 * inv_sqrt_t_4f304
+                + t_297d7 * (0.75 * t_b5a1d * t_c3ee6_sq - 0.5 * t_4528c * t_8ad8e)
+                - t_4528c * t_c3ee6 * t_c68e9)
+        + inv_sqrt_t_06d1c * t_526de * t_ff0db
+        + inv_sqrt_t_06d1c * t_3b097 * t_6fb24
+        + inv_sqrt_t_06d1c * t_e617e * w_E_1
+        + inv_sqrt_t_06d1c * t_79d25 * t_89980
+        - t_6fb71
+            * (0.5 * t_4e53d * t_79d25 * t_adcc8
+                + 0.5 * t_4e53d * t_526de * w_E_1
+                + 0.5 * t_3b097 * t_4e53d * rE_3);
+    let t_60399 = t_8c1f3 * t_cc46b
+        + t_e473b
+            * (t_adcc8 * (0.75 * t_6fb71_sq * t_7ecf2 - 0.5 * t_4e53d * t_97366)
+                + t_0e954 * inv_sqrt_t_06d1c
+                - t_4e53d * t_6fb71 * t_89980)
+        + t_9bb75
+            * (rE_3 * (0.75 * t_6fb71_sq * t_7ecf2 - 0.5 * t_4e53d * t_97366)
+                + inv_sqrt_t_06d1c * t_f8475
+                - t_4e53d * t_6fb24 * t_6fb71)
+        + t_b16c6 * t_bcd40
+        + (w_E_1 * (0.75 * t_6fb71_sq * t_7ecf2 - 0.5 * t_4e53d * t_97366)
+                + inv_sqrt_t_06d1c * t_f6f30
+                - t_4e53d * t_6fb71 * t_ff0db)
+            * t_e3b0f
+        + t_d36a4 * t_fcc54;
+    let t_2f51d = t_6fb24
+            * (cos_phi_i * inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_fcc54
+                - inv_sqrt_t_06d1c * sin_phi_i * t_cc46b * inv_sqrt_t_4f304)
+        + rE_3
+            * (cos_phi_i
+                    * (inv_sqrt_t_06d1c * t_ab018 * inv_sqrt_t_4f304
+                        - t_fcc54
+                            * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6
+                                + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                        - inv_sqrt_t_06d1c * phi_d * t_cc46b * inv_sqrt_t_4f304)
+                + sin_phi_i
+                    * (t_cc46b
+                            * (0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304
+                                + 0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6)
+                        - inv_sqrt_t_06d1c * t_a134b * inv_sqrt_t_4f304
+                        - inv_sqrt_t_06d1c * phi_d * inv_sqrt_t_4f304 * t_fcc54))
+        + t_297d7 * (t_8b491 * inv_sqrt_t_4f304 - 0.5 * t_4528c * t_b16c6 * t_c3ee6)
+        + t_b16c6 * t_c68e9 * inv_sqrt_t_4f304;
+    let t_08769 = t_1cfee * t_9bb75;
+    let t_cacb2 = inv_sqrt_t_06d1c * t_3b27b * rE_3;
+    let t_3a59d = inv_sqrt_t_06d1c * t_3b27b * t_adcc8;
+    let t_e31a7 = t_1cfee * t_e473b;
+    let t_bb2b7 = inv_sqrt_t_06d1c * t_3b27b * w_E_1;
+    let t_d84f1 = t_1cfee * t_e3b0f;
+    let t_7ae4d = t_297d7 * t_a1615 * inv_sqrt_t_4f304
+        + t_628b0 * t_9bb75
+        + inv_sqrt_t_06d1c * rE_3 * t_f38a0;
+    let t_45eb2 = t_628b0 * t_e3b0f
+        + inv_sqrt_t_06d1c * t_f38a0 * w_E_1
+        - inv_sqrt_t_06d1c * sin_phi_i * t_a1615 * rE_3 * inv_sqrt_t_4f304;
+    let t_61055 = cos_phi_i * inv_sqrt_t_06d1c * t_a1615 * rE_3 * inv_sqrt_t_4f304
+        + inv_sqrt_t_06d1c * t_adcc8 * t_f38a0
+        + t_628b0 * t_e473b;
+    let t_5f006 = inv_sqrt_t_06d1c * t_a11db * t_adcc8
+        + cos_phi_i * inv_sqrt_t_06d1c * t_b3123 * rE_3 * inv_sqrt_t_4f304
+        + t_883c5 * t_e473b;
+    let t_fabf9 = t_883c5 * t_e3b0f
+        + inv_sqrt_t_06d1c * t_a11db * w_E_1
+        - inv_sqrt_t_06d1c * sin_phi_i * t_b3123 * rE_3 * inv_sqrt_t_4f304;
+    let t_0f794 = t_883c5 * t_9bb75
+        + t_297d7 * t_b3123 * inv_sqrt_t_4f304
+        + inv_sqrt_t_06d1c * t_a11db * rE_3;
+    let t_e5ece = t_3b27b * (inv_sqrt_t_06d1c * t_89980 - 0.5 * t_4e53d * t_6fb71 * t_adcc8)
+        + t_7bc5d * t_e473b
+        + cos_phi_i
+            * (t_4f16a
+                    * (inv_sqrt_t_06d1c * t_6fb24 * inv_sqrt_t_4f304
                         - rE_3
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532))
-                + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3)
-        + t_90b05 * (inv_sqrt_t_92daf * t_4fbbf - 0.5 * t_6e171 * t_9f9fd * t_fd013)
-        + t_e9057 * t_f5326
-        + inv_sqrt_t_92daf * t_4b05f * t_fd013
-        + t_41ad2 * t_e4ede
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3;
-    let w_cup_3 = t_56c64 + t_97837 + pre.minus_phi_d + t_e2170;
-    let w_ball_3 = pre.sin_theta * sin_phi_bi * (theta_d * cos_phi_bi - t_39ba4)
-        + t_56c64
-        + t_97837
-        + t_e2170
-        - pre.cos_theta * t_7921a;
-    let w_ball_1 = t_003a8
-        + t_b74b5
-        + t_e04d9
-        - t_39ba4 * cos_phi_bi
-        - theta_d * sin_phi_bi_sq;
-    let t_f2fc0 = t_289bf
-            * (sin_phi_i
+                            * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6
+                                + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304))
+                + inv_sqrt_t_06d1c * t_60399 * rE_3 * inv_sqrt_t_4f304)
+        + inv_sqrt_t_06d1c * t_2f51d * t_adcc8
+        + t_1cfee * t_fcc54
+        - inv_sqrt_t_06d1c * sin_phi_i * phi_d * t_4f16a * rE_3 * inv_sqrt_t_4f304;
+    let t_46246 = t_3b27b * (inv_sqrt_t_06d1c * t_6fb24 - 0.5 * t_4e53d * t_6fb71 * rE_3)
+        + t_297d7 * (t_60399 * inv_sqrt_t_4f304 - 0.5 * t_4528c * t_4f16a * t_c3ee6)
+        + t_4f16a * t_c68e9 * inv_sqrt_t_4f304
+        + inv_sqrt_t_06d1c * t_2f51d * rE_3
+        + t_7bc5d * t_9bb75
+        + t_1cfee * t_b16c6;
+    let t_c959b = sin_phi_i
+            * (t_4f16a
                     * (rE_3
-                            * (0.5 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-                                + 0.5 * inv_sqrt_t_92daf * t_d4ea7 * t_d7532)
-                        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0)
-                - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3)
-        + w_E_1 * (inv_sqrt_t_92daf * t_4fbbf - 0.5 * t_6e171 * t_9f9fd * t_fd013)
-        + inv_sqrt_t_92daf * t_796d0 * t_fd013
-        + t_b144c * t_f5326
-        + t_6373e * t_e4ede
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3;
+                            * (0.5 * inv_sqrt_t_06d1c * t_4528c * t_c3ee6
+                                + 0.5 * t_4e53d * t_6fb71 * inv_sqrt_t_4f304)
+                        - inv_sqrt_t_06d1c * t_6fb24 * inv_sqrt_t_4f304)
+                - inv_sqrt_t_06d1c * t_60399 * rE_3 * inv_sqrt_t_4f304)
+        + inv_sqrt_t_06d1c * t_2f51d * w_E_1
+        + t_3b27b * (inv_sqrt_t_06d1c * t_ff0db - 0.5 * t_4e53d * t_6fb71 * w_E_1)
+        + t_7bc5d * t_e3b0f
+        + t_1cfee * t_cc46b
+        - cos_phi_i * inv_sqrt_t_06d1c * phi_d * t_4f16a * rE_3 * inv_sqrt_t_4f304;
+    let w_ball_3 = t_08769 + t_a27ca + pre.t_44003 + t_cacb2;
+    let w_cup_2 = t_20d27 + t_3a59d + t_e31a7;
+    let w_cup_3 = t_08769 + pre.minus_phi_d + t_a27ca + t_cacb2;
+    let w_ball_2 = t_20d27 + t_3a59d + pre.t_c42f8 + t_e31a7;
+    let w_cup_1 = t_1fe6c + t_bb2b7 + t_d84f1;
+    let w_ball_1 = pre.minus_theta_d + t_1fe6c + t_bb2b7 + t_d84f1;
     let w_ball_1_sq = w_ball_1.powi(2);
-    let w_cup_1_sq = w_cup_1.powi(2);
+    let w_ball_2_sq = w_ball_2.powi(2);
     let w_ball_3_sq = w_ball_3.powi(2);
     let w_cup_3_sq = w_cup_3.powi(2);
+    let w_cup_1_sq = w_cup_1.powi(2);
     let w_cup_2_sq = w_cup_2.powi(2);
-    let w_ball_2_sq = w_ball_2.powi(2);
-    let t_3bef0 = inv_sqrt_t_92daf * t_90ab3 * w_E_1
-        + inv_sqrt_t_92daf * t_733cb * t_90b05
-        + inv_sqrt_t_92daf * t_a6898 * rE_3;
-    let t_4d826 = inv_sqrt_t_92daf * t_7ea6a * t_90b05
-        + inv_sqrt_t_92daf * t_4810f * w_E_1
-        + inv_sqrt_t_92daf * t_af2e9 * rE_3;
-    let t_65cf7 = t_497b2 * inv_sqrt_t_63522 * t_a6898
-        + rE_3
-            * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_733cb
-                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90ab3);
-    let t_6ad97 = t_90ab3 * t_b144c + t_0270f * t_a6898 + t_733cb * t_e9057;
-    let t_733a2 = t_4810f * t_b144c + t_7ea6a * t_e9057 + t_0270f * t_af2e9;
-    let t_a2811 = inv_sqrt_t_92daf * t_90b05 * t_b7d86
-        + inv_sqrt_t_92daf * t_f2fc0 * w_E_1
-        + inv_sqrt_t_92daf * t_5836c * rE_3;
-    let t_f6a0b = rE_3
-            * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a
-                - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522)
-        + t_497b2 * inv_sqrt_t_63522 * t_af2e9;
-    let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
-    let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
-    let t_2cc42 = own.ICR11
-            * (rE_3
-                        * (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b7d86
-                            - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f2fc0)
-                    + t_497b2 * t_5836c * inv_sqrt_t_63522
-                + t_e4ede * t_fd013)
-        - own.ICR33 * t_e4ede * t_fd013;
-    let t_7cba9 = t_289bf * t_fd013 * (own.ICR33 - own.ICR11)
-        + own.ICR11 * (t_b144c * t_f2fc0 + t_b7d86 * t_e9057 + t_0270f * t_5836c);
+    let t_6d3ee = t_7ae4d * t_9bb75 + t_45eb2 * t_e3b0f + t_61055 * t_e473b;
+    let t_894f7 = rE_3
+            * (cos_phi_i * inv_sqrt_t_06d1c * t_61055 * inv_sqrt_t_4f304
+                - inv_sqrt_t_06d1c * sin_phi_i * t_45eb2 * inv_sqrt_t_4f304)
+        + t_297d7 * t_7ae4d * inv_sqrt_t_4f304;
+    let t_88243 = inv_sqrt_t_06d1c * t_45eb2 * w_E_1
+        + inv_sqrt_t_06d1c * t_7ae4d * rE_3
+        + inv_sqrt_t_06d1c * t_61055 * t_adcc8;
+    let t_0ea98 = rE_3
+            * (cos_phi_i * inv_sqrt_t_06d1c * t_5f006 * inv_sqrt_t_4f304
+                - inv_sqrt_t_06d1c * sin_phi_i * inv_sqrt_t_4f304 * t_fabf9)
+        + t_0f794 * t_297d7 * inv_sqrt_t_4f304;
+    let t_f37fd = inv_sqrt_t_06d1c * t_5f006 * t_adcc8
+        + inv_sqrt_t_06d1c * w_E_1 * t_fabf9
+        + t_0f794 * inv_sqrt_t_06d1c * rE_3;
+    let t_9db81 = t_e3b0f * t_fabf9 + t_0f794 * t_9bb75 + t_5f006 * t_e473b;
+    let t_36d3d = inv_sqrt_t_06d1c * t_adcc8 * t_e5ece
+        + inv_sqrt_t_06d1c * t_46246 * rE_3
+        + inv_sqrt_t_06d1c * t_c959b * w_E_1;
+    let t_807ce = (w_cup_3_sq + w_cup_1_sq + w_cup_2_sq).sqrt();
+    let t_ad672 = (w_ball_1_sq + w_ball_2_sq + w_ball_3_sq).sqrt();
+    let t_8245c = t_3b27b * t_4f16a * (own.ICR33 - own.ICR11)
+        + (t_c959b * t_e3b0f + t_e473b * t_e5ece + t_46246 * t_9bb75) * own.ICR11;
+    let t_780f9 = own.ICR11
+            * (t_297d7 * t_46246 * inv_sqrt_t_4f304
+                + rE_3
+                    * (cos_phi_i * inv_sqrt_t_06d1c * inv_sqrt_t_4f304 * t_e5ece
+                        - inv_sqrt_t_06d1c * sin_phi_i * t_c959b * inv_sqrt_t_4f304))
+        + t_1cfee * t_3b27b * (own.ICR11 - own.ICR33);
     *out = crate::MotionIReactions {
         A_port,
         t_65bd2: -(pre.theta_d_sq * pre.cos_theta * own.rWP),
@@ -1800,249 +1702,224 @@ pub fn motion_i_reactions(
         t_9cb66: cos_phi_i * pre.phi_d_sq * p.R,
         t_f50dc: -(pre.phi_d_sq * sin_phi_i * p.R),
         t_19ec6: pre.t_0f737 + pre.e_flange_1 + t_50621,
-        t_c3c99: t_0bd70 + pre.e_flange_2 + pre.t_2f70a,
-        t_b99f9,
-        t_08e7a,
-        t_a1fa9,
-        t_23ae9,
-        t_a5559: p.Ac
-            * t_a1fa9
-            * ((pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta
-                + (t_b20ab + pre.t_dfafa) * pre.sin_theta),
+        t_2bb2e: pre.e_flange_2 + pre.t_2f70a + t_0bd70,
+        t_d51f9,
+        t_75ac7,
+        t_79af0: p.p_case + t_56afb + pre.minus_p_vap,
+        t_6518b,
         t_b0c6a: cos_phi_bi,
         t_cfc17: sin_phi_bi,
         t_0e23b: pre.sin_theta * cos_phi_bi,
         t_103d5,
+        t_1ed66: p.p_case - P_port,
         minus_t_cfc17: -sin_phi_bi,
-        t_4defa,
-        t_7622c: p.p_case - P_port,
+        t_4defa: pre.cos_theta * sin_phi_bi,
         t_bef76,
-        t_cc771,
+        t_cc771: pre.cos_theta * cos_phi_bi,
         t_dc3c8: pre.sin_theta * sin_phi_bi,
-        t_1ea12: web_1 + pre.minus_rvpx,
+        t_31856: web_1 + pre.minus_rvpx,
         t_93dc9: port_1 + pre.minus_rvpx,
-        t_336b4: sin_phi_bi_sq * (pre.cos_theta_sq + pre.sin_theta_sq) + cos_phi_bi_sq,
-        t_52b73: web_1 + pre.t_c4f3a,
-        t_61c14: port_1 + pre.e_barrel_1 + pre.t_c4f3a,
-        t_887a2: pre.t_03c3c + pre.t_06523 + pre.t_438eb + t_58694 + pre.plate_2,
-        t_b28ef: t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce,
+        t_336b4: sin_phi_bi_sq * (pre.cos_theta_sq + pre.sin_theta_sq) + cos_phi_bi.powi(2),
+        t_3739c: pre.t_06523 + pre.plate_2 + t_4c663 + t_58694,
+        t_41b6d: pre.t_06523 + pre.t_438eb + pre.plate_2 + pre.t_03c3c + t_58694,
+        t_96a8f: t_a93fe + pre.t_92304 + pre.t_1a4ff + pre.t_456da + pre.t_18d72,
+        t_9fbeb: web_1 + pre.t_c4f3a,
+        t_b6416: t_54cb7 + pre.t_dac2e + t_cffc9 + pre.t_df3ce,
+        t_bf65a: port_1 + pre.t_c4f3a + pre.e_barrel_1,
         t_d711f: port_1 + pre.t_c4f3a,
-        t_ed66a: pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2,
         w_E_1,
-        t_ff8b9: pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe,
-        t_05b70: t_b99f9
-            * (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47)
-                + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta),
+        t_402d2: theta_d * pre.w_barrel * pre.cos_theta * own.Ip33,
+        t_75932: theta_d * pre.w_barrel * pre.sin_theta * own.Ip33,
         t_a2066,
-        t_a94db: t_23ae9
-            * A_port
-            * ((t_58694 + pre.t_80e05 + pre.plate_2) * pre.cos_theta
-                + pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_a93fe)),
         t_cea7c,
+        t_de686: t_6518b
+            * A_port
+            * (pre.sin_theta * (t_a93fe + pre.t_92304 + pre.t_425c4)
+                + pre.cos_theta * (pre.plate_2 + pre.t_80e05 + t_58694)),
+        t_ebf10: t_d51f9
+            * ((pre.plate_2 + t_3d369 + pre.t_80e05) * pre.cos_theta
+                + (pre.t_92304 + pre.t_425c4 + t_5d0f9) * pre.sin_theta),
         t_148d8,
-        t_2f17c,
         t_43655,
         t_5dbd8,
-        t_b19b8: -(t_b99f9
-            * ((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta
-                + (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta)),
-        t_f00c0: pre.t_51e42 + t_5861a,
-        t_0dc2b,
-        t_766eb,
-        t_7bcbc,
-        t_d62a9: Q_port.powi(2),
-        t_3e8ab: -(pre.sin_theta * own.Ip11 * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi))
-            - t_28cb2 * pre.cos_theta * own.Ip33,
-        t_5edac,
-        t_7b345: t_28cb2 * pre.sin_theta * own.Ip33
-            - pre.cos_theta * own.Ip11 * (t_58b02 * sin_phi_bi + t_ae4f5 * cos_phi_bi),
-        t_8e9ca,
-        t_c72c6: own.Ip11 * (t_ae4f5 * sin_phi_bi - t_58b02 * cos_phi_bi),
-        t_02439: pre.t_1a4ff
-            + pre.t_456da
+        t_9a14e,
+        t_b8846: -(t_d51f9
+            * (pre.cos_theta * (pre.t_438eb + pre.plate_2 + t_3d369 + pre.t_03c3c)
+                + pre.sin_theta * (pre.t_92304 + pre.t_1a4ff + pre.t_456da + t_5d0f9))),
+        t_d8051: pre.t_377ac + t_5861a,
+        t_58d5e,
+        t_6735f,
+        t_aa033: -(pre.cos_theta * own.Ip33 * pre.t_bf1ad),
+        t_dc22d: pre.sin_theta * own.Ip33 * pre.t_bf1ad,
+        t_ebb9d,
+        t_ed6ef: Q_port.powi(2),
+        t_91c5d,
+        t_bdc33,
+        t_6de32: pre.e_barrel_2
+            + pre.t_438eb
+            + t_c7aa1
+            + t_9dcc0
+            + pre.rI_2
+            + pre.t_03c3c
+            + t_58694,
+        t_adcc8,
+        rE_3,
+        t_d4939: t_a93fe
             + pre.t_60f7c
             + pre.cos_theta * own.rWP
-            + t_a93fe
+            + t_95516
+            + pre.t_1a4ff
             + pre.e_barrel_3
-            + t_ef027,
-        t_90b05,
-        rE_3,
-        t_fea83: pre.t_03c3c
-            + pre.e_barrel_2
-            + pre.t_438eb
-            + t_58694
-            + t_9dcc0
-            + pre.rI_2
-            + t_bb589,
-        t_0718c: t_08e7a
-            * p.Ac
-            * (pre.cos_theta * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
-                + pre.sin_theta * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027)),
-        t_45222,
-        t_4769d: pre.t_19089
-            + t_340ea
-            + pre.t_36533
+            + pre.t_456da,
+        t_0dcd3: p.Ac
+            * t_75ac7
+            * (pre.cos_theta * (pre.e_barrel_2 + pre.t_9d879 + pre.t_68dc4 + pre.t_46dc1 + t_c7aa1 + pre.rI_2)
+                + (pre.t_60f7c + pre.t_dac2e + t_95516 + pre.e_barrel_3 + pre.t_df3ce + pre.t_dfafa) * pre.sin_theta),
+        t_565c5,
+        t_62e20: t_62e34 + pre.t_2e2cb + t_dc8c1,
+        t_6b0d3: pre.t_17978
             + t_54cb7
-            + t_90af1
-            + t_b20ab
-            + t_b7267,
-        t_5d6f8: t_43a7c
-            + t_58694
-            + pre.t_9438f
+            + pre.t_36533
+            + t_3370e
+            + t_2a2da
+            + t_cffc9
+            - pre.cos_theta * own.rWP,
+        t_8f635: pre.t_39ac9
+            + t_4c663
+            + t_c7aa1
+            + t_7b415
             + t_9dcc0
             + pre.rI_2
-            + t_bb589
-            + t_be3d9,
-        t_8c24d: t_19dfa * pre.sin_theta * own.Ip33,
+            + t_58694,
         V,
-        t_9bbab: t_83a46 + pre.t_baa6d + t_dc8c1,
-        t_c639a: -(t_19dfa * pre.cos_theta * own.Ip33),
-        t_13ebf: 0.5 * t_19dfa * V * pre.sin_theta * p.rho * pre.rp_sq,
-        t_3bcce: inv_sqrt_t_92daf,
-        t_7bb21: -(0.5 * t_19dfa * pre.cos_theta * V * p.rho * pre.rp_sq),
-        t_a1565,
-        t_cf5cc,
+        t_0d4b7: 0.5 * theta_d * pre.w_barrel * pre.sin_theta * V * p.rho * pre.rp_sq,
+        t_1f131,
+        t_233cc: inv_sqrt_t_06d1c,
+        t_44b53,
+        t_7fa9f: -(0.5 * pre.cos_theta * V * p.rho * pre.t_bf1ad * pre.rp_sq),
+        t_c2f1f: 0.5 * pre.sin_theta * V * p.rho * pre.t_bf1ad * pre.rp_sq,
+        t_c5ea0: 0.5 * theta_d * pre.w_barrel * pre.cos_theta * V * p.rho * pre.rp_sq,
         u_rod_3,
-        t_2970d: -(pre.cos_theta * sin_phi_bi * t_d36e6),
-        t_423f6: -(cos_phi_bi * t_d36e6),
-        t_4e4d0,
-        t_71bf6,
-        t_88187: -(pre.cos_theta * cos_phi_bi * t_d1a72),
-        t_8e387: -(pre.sin_theta * cos_phi_bi * t_d1a72),
-        t_9864b,
-        t_c234b: -(pre.sin_theta * sin_phi_bi * t_d36e6),
-        t_d88d5,
-        t_db47f: sin_phi_bi * t_d1a72,
-        t_dbd14,
-        t_ed8f8: inv_sqrt_t_92daf * own.rCR * t_d60d9,
-        t_fadb0,
         u_rod_2,
         u_rod_1,
-        t_2cc62: t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6 + t_d88d5,
-        t_2d4a0: pre.e_barrel_2
-            + t_58694
-            + t_71bf6
-            + t_7ecf0
-            + pre.rI_2
-            + t_bb589
-            + pre.t_c999f,
-        t_2ecb9,
-        t_713ba: t_4e4d0 + p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027,
-        t_7b2e0: std::f64::consts::TAU
-            * inv_h_bore
-            * p.nu_oil
-            * p.rp
-            * p.L_bore
-            * pre.cos_theta
-            * p.rho
-            * t_c3293,
-        t_89322: pre.minus_Lis
-            + pre.t_11e26
-            + pre.t_36533
-            + t_54cb7
-            + t_b7267
+        t_7921a: inv_sqrt_t_06d1c * own.rCR * t_f6f30,
+        t_7a5a7,
+        t_835ae,
+        t_84807,
+        t_b02ab,
+        t_e9902,
+        t_fa740,
+        t_08f62: t_a93fe + p.Ry + pre.t_60f7c + p.Lis + t_95516 + pre.e_barrel_3 + t_835ae,
+        t_150a0: pre.t_53fe2
+            + pre.e_flange_2
+            + pre.sin_theta * s_E
+            + t_7a5a7
+            + t_0bd70
+            + pre.t_937ca
+            + pre.cos_theta * cos_phi_bi * p.r,
+        t_20167: pre.e_flange_1 + t_50621 + pre.t_4b51d + t_b02ab - p.r * sin_phi_bi,
+        t_362a7: port_1 + pre.t_84dc6 + t_17061 + pre.e_barrel_1 + t_e9902,
+        t_59382,
+        t_62180,
+        t_66703: 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq + pre.t_69faa,
+        t_83ca3: t_54cb7
             + pre.minus_Ry
-            + t_dbd14,
-        t_a77e9,
-        t_c131a: -(std::f64::consts::TAU
+            + pre.t_36533
+            + pre.minus_Lis
+            + t_2a2da
+            + pre.t_11e26
+            + t_fa740,
+        t_b9ad9: -(std::f64::consts::TAU
             * inv_h_bore
             * p.nu_oil
             * p.rp
             * p.L_bore
             * pre.sin_theta
             * p.rho
-            * t_c3293),
-        t_c25db: pre.t_4b51d + pre.e_flange_1 + t_50621 + t_fadb0 - p.r * sin_phi_bi,
-        t_e9d67: t_0bd70
-            + pre.e_flange_2
-            + pre.t_53fe2
-            + pre.t_937ca
-            + t_9864b
-            + pre.sin_theta * s_E
-            + pre.cos_theta * cos_phi_bi * p.r,
-        t_21a0e: t_7ecf0
-            + pre.t_af328
-            + own.rCR * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1),
-        t_60c66: pre.e_flange_1
+            * t_eebc8),
+        t_cd425: std::f64::consts::TAU
+            * inv_h_bore
+            * p.nu_oil
+            * p.rp
+            * p.L_bore
+            * pre.cos_theta
+            * p.rho
+            * t_eebc8,
+        t_d1256: pre.e_barrel_2
+            + pre.t_c999f
+            + t_c7aa1
+            + t_84807
+            + t_7ecf0
+            + pre.rI_2
+            + t_58694,
+        t_0e240: own.rCR * (inv_sqrt_t_06d1c * t_50c6c - 0.5 * t_4e53d * t_9e4cc * rE_3),
+        t_48888: own.rCR * (inv_sqrt_t_06d1c * t_565c5 - 0.5 * t_4e53d * rE_3 * t_d4021),
+        t_6e11b: own.rCR * (inv_sqrt_t_06d1c * t_5b426 - 0.5 * t_4e53d * t_9e4cc * t_adcc8),
+        t_94065: own.rCR * (inv_sqrt_t_06d1c * t_68bd3 - 0.5 * t_4e53d * t_d4021 * w_E_1)
+            + t_7ecf0
+            + pre.t_f944e,
+        t_a0d85: pre.e_flange_1
             + t_50621
-            + own.rCR * (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd),
-        t_7d9ee: own.rCR * (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd),
-        t_a59d1: own.rCR * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3),
-        t_f02bd: own.rCR * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3),
-        t_fc233: own.rCR * (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1),
-        t_044f8: t_4833d * V * p.rho * (t_ae4f5 * sin_phi_bi - t_58b02 * cos_phi_bi),
-        t_0ebc1: -(t_6e171 * own.rCR * t_9f9fd * t_cf1d0),
-        t_3730e: -(t_4b05f * t_6e171 * own.rCR * t_9f9fd),
-        t_3f3f1: -(t_6e171 * own.rCR * t_796d0 * t_9f9fd),
-        t_4c617: inv_sqrt_t_92daf * own.rCR * t_f42e1,
-        t_5ee4c: -(V
-            * p.rho
-            * (t_4833d * pre.sin_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)
-                + 0.5 * t_28cb2 * pre.cos_theta * pre.rp_sq)),
-        t_8466d: V
-            * p.rho
-            * (0.5 * t_28cb2 * pre.sin_theta * pre.rp_sq
-                - t_4833d * pre.cos_theta * (t_ae4f5 * cos_phi_bi + t_58b02 * sin_phi_bi)),
-        t_e5b66: t_26242 * inv_sqrt_t_92daf * own.rCR,
-        t_2072c: -(t_7f7af * pre.sin_theta * cos_phi_bi),
-        t_2ce32: 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1,
-        t_2d7e4: -(pre.cos_theta * t_7f7af * cos_phi_bi),
-        t_3fc87: -(pre.cos_theta * t_7d374 * sin_phi_bi),
-        t_407a0: -(t_7d374 * pre.sin_theta * sin_phi_bi),
-        t_50c73: -(t_7d374 * cos_phi_bi),
-        t_724af: 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3,
-        t_92dff: 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05,
-        t_966fe: t_7f7af * sin_phi_bi,
-        t_82f59: -(0.5 * t_2ff3c * own.rCR * t_90b05 * t_9f9fd),
-        t_e5de3: -(0.5 * t_2ff3c * own.rCR * t_9f9fd * w_E_1),
-        t_eb7ab: -(0.5 * t_2ff3c * own.rCR * t_9f9fd * rE_3),
-        w_ball_2,
-        w_cup_1,
+            + own.rCR * (t_1b161 * inv_sqrt_t_06d1c - 0.5 * t_4e53d * t_adcc8 * t_d4021),
+        t_f5c30: own.rCR * (inv_sqrt_t_06d1c * t_9a14e - 0.5 * t_4e53d * t_9e4cc * w_E_1),
+        t_27a43: inv_sqrt_t_06d1c * own.rCR * t_f8475,
+        t_2eae5: -(t_4e53d * t_6fb24 * t_6fb71 * own.rCR),
+        t_6cd5e: -(t_4e53d * t_6fb71 * own.rCR * t_ff0db),
+        t_ad70f: -(t_4e53d * t_6fb71 * own.rCR * t_89980),
+        t_c824e: t_0e954 * inv_sqrt_t_06d1c * own.rCR,
+        t_59893: 0.75 * t_6fb71_sq * own.rCR * t_7ecf2 * w_E_1,
+        t_af806: 0.75 * t_6fb71_sq * own.rCR * t_7ecf2 * rE_3,
+        t_dfbf4: 0.75 * t_6fb71_sq * own.rCR * t_7ecf2 * t_adcc8,
+        t_a15a1: -(0.5 * t_4e53d * own.rCR * t_97366 * w_E_1),
+        t_dbe48: -(0.5 * t_4e53d * own.rCR * t_97366 * t_adcc8),
+        t_f818f: -(0.5 * t_4e53d * own.rCR * t_97366 * rE_3),
+        w_ball_3,
         w_cup_2,
         w_cup_3,
-        w_ball_3,
+        w_ball_2,
+        w_cup_1,
         w_ball_1,
-        t_0832a: -(inv_sqrt_t_92daf * t_3bef0 * rE_3 * own.ICR33)
-            - own.ICR11 * (t_0270f * t_6ad97 + t_497b2 * t_65cf7 * inv_sqrt_t_63522),
-        t_5a31f: own.ICR11
-                * (sin_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * rE_3
-                    - t_6ad97 * t_b144c)
-            - inv_sqrt_t_92daf * t_3bef0 * own.ICR33 * w_E_1,
-        t_6cfa0: 1.0 / (w_ball_1_sq + pre.w_slip_sq + w_ball_3_sq + w_ball_2_sq).sqrt(),
-        t_72bac: -(own.ICR11 * (t_497b2 * inv_sqrt_t_63522 * t_f6a0b + t_0270f * t_733a2))
-            - inv_sqrt_t_92daf * t_4d826 * rE_3 * own.ICR33,
-        t_9a0d0: own.ICR11
-                * (sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f6a0b
-                    - t_733a2 * t_b144c)
-            - inv_sqrt_t_92daf * t_4d826 * own.ICR33 * w_E_1,
-        t_b34cc: -(own.ICR11
-                * (cos_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * rE_3
-                    + t_6ad97 * t_e9057))
-            - inv_sqrt_t_92daf * t_3bef0 * t_90b05 * own.ICR33,
-        t_d0eb9: 1.0 / (w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq + w_cup_2_sq).sqrt(),
-        t_f47d5: -(own.ICR11
-                * (t_733a2 * t_e9057
-                    + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f6a0b))
-            - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33,
-        t_11f2a: -(inv_sqrt_t_92daf * t_a2811 * own.ICR33 * w_E_1),
-        t_a2a9d: -(inv_sqrt_t_92daf * t_a2811 * rE_3 * own.ICR33),
-        t_a3b1b: -(inv_sqrt_t_92daf * t_90b05 * t_a2811 * own.ICR33),
-        t_6938f: if p.R_CR2 * t_f8e78 < 0.7 {
-            0.0905 - 0.0716 * p.R_CR2 * t_f8e78
+        t_73fd8: -(own.ICR11 * (t_6d3ee * t_9bb75 + t_297d7 * t_894f7 * inv_sqrt_t_4f304))
+            - inv_sqrt_t_06d1c * t_88243 * rE_3 * own.ICR33,
+        t_a28b7: -(inv_sqrt_t_06d1c * t_88243 * t_adcc8 * own.ICR33)
+            - own.ICR11
+                * (t_6d3ee * t_e473b
+                    + cos_phi_i * inv_sqrt_t_06d1c * t_894f7 * rE_3 * inv_sqrt_t_4f304),
+        t_d5a9f: 1.0 / (w_ball_1_sq + w_ball_2_sq + pre.w_slip_sq + w_ball_3_sq).sqrt(),
+        t_d7277: own.ICR11
+                * (inv_sqrt_t_06d1c * sin_phi_i * t_894f7 * rE_3 * inv_sqrt_t_4f304
+                    - t_6d3ee * t_e3b0f)
+            - inv_sqrt_t_06d1c * t_88243 * own.ICR33 * w_E_1,
+        t_e6692: own.ICR11
+                * (t_0ea98 * inv_sqrt_t_06d1c * sin_phi_i * rE_3 * inv_sqrt_t_4f304
+                    - t_9db81 * t_e3b0f)
+            - inv_sqrt_t_06d1c * own.ICR33 * t_f37fd * w_E_1,
+        t_eb5ee: -(own.ICR11
+                * (t_9db81 * t_e473b
+                    + t_0ea98 * cos_phi_i * inv_sqrt_t_06d1c * rE_3 * inv_sqrt_t_4f304))
+            - inv_sqrt_t_06d1c * t_adcc8 * own.ICR33 * t_f37fd,
+        t_efd7d: 1.0 / (w_cup_3_sq + pre.w_slip_sq + w_cup_1_sq + w_cup_2_sq).sqrt(),
+        t_f53a3: -(own.ICR11 * (t_0ea98 * t_297d7 * inv_sqrt_t_4f304 + t_9bb75 * t_9db81))
+            - inv_sqrt_t_06d1c * rE_3 * own.ICR33 * t_f37fd,
+        t_19d91: -(inv_sqrt_t_06d1c * t_36d3d * t_adcc8 * own.ICR33),
+        t_37f1e: -(inv_sqrt_t_06d1c * t_36d3d * rE_3 * own.ICR33),
+        t_b4b74: -(inv_sqrt_t_06d1c * t_36d3d * own.ICR33 * w_E_1),
+        t_858b3: if p.R_CR1 * t_807ce < 0.7 {
+            0.0905 - 0.0716 * p.R_CR1 * t_807ce
         } else {
             0.04038
         },
-        t_752d9: if p.R_CR1 * t_7a477 < 0.7 {
-            0.0905 - 0.0716 * p.R_CR1 * t_7a477
+        t_f1b84: if p.R_CR2 * t_ad672 < 0.7 {
+            0.0905 - 0.0716 * p.R_CR2 * t_ad672
         } else {
             0.04038
         },
-        t_09bfe: -(t_7cba9 * t_e9057),
-        t_321bf: -(t_7cba9 * t_b144c),
-        t_38bb7: -(t_0270f * t_7cba9),
-        t_405e2: t_2cc42 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3,
-        t_7dec4: -(cos_phi_i * t_2cc42 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3),
-        t_da008: -(t_2cc42 * t_497b2 * inv_sqrt_t_63522),
+        t_1161f: -(t_8245c * t_e473b),
+        t_35204: -(t_297d7 * t_780f9 * inv_sqrt_t_4f304),
+        t_5cdd8: -(cos_phi_i * inv_sqrt_t_06d1c * t_780f9 * rE_3 * inv_sqrt_t_4f304),
+        t_79835: -(t_8245c * t_9bb75),
+        t_88197: inv_sqrt_t_06d1c * sin_phi_i * t_780f9 * rE_3 * inv_sqrt_t_4f304,
+        t_e84e4: -(t_8245c * t_e3b0f),
     };
 }
 /// Stage `member_i_reactions`, one of the family over `i`.
@@ -2050,7 +1927,7 @@ pub fn motion_i_reactions(
 /// What one member's reaction blocks, sums and friction share: computed once per member and
 /// instant, read by every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 151.
+/// From `family i / stage member_i_reactions`. Operations: 148.
 pub fn member_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2067,104 +1944,103 @@ pub fn member_i_reactions(
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
     *out = crate::MemberIReactions {
-        t_7f899: mot.t_148d8
-            + mot.t_b28ef * theta_dd
-            + mot.t_7bcbc
-            + pre.t_8b067
-            + mot.t_a2066
+        t_0902b: pre.sin_theta * own.Ip33 * (pre.t_573dd * theta_dd + pre.t_08f12 * phi_dd)
+            + mot.t_402d2
+            + mot.t_dc22d,
+        t_9f64f: mot.t_75932
+            + mot.t_aa033
+            - pre.cos_theta * own.Ip33 * (pre.t_573dd * theta_dd + pre.t_08f12 * phi_dd),
+        t_ab30b: mot.t_148d8
+            + mot.t_58d5e
             + pre.t_08f12 * phi_dd * pre.cos_theta * p.r * mot.t_cfc17
             + mot.t_bef76
-            + pre.t_c8dbd,
-        t_8c3af: mot.t_5dbd8
-            + mot.t_766eb
-            + mot.t_b0c6a * p.r * (pre.t_08f12 * phi_dd + pre.t_16ab9 * theta_dd),
-        t_e250a: mot.t_0dc2b
-            + mot.t_103d5
+            + mot.t_a2066
+            + pre.t_c8dbd
+            + mot.t_b6416 * theta_dd
+            + pre.t_8b067,
+        t_bde86: mot.t_103d5
             + mot.t_43655
-            + mot.t_ed66a * theta_dd
+            + mot.t_3739c * theta_dd
+            + mot.t_cea7c
+            + mot.t_6735f
             + pre.t_8339c
             + pre.t_a59ba
-            + mot.t_cea7c
             + pre.t_08f12 * phi_dd * pre.sin_theta * p.r * mot.t_cfc17,
-        t_50f1b: phi_dd * mot.t_f00c0 + mot.t_5dbd8 + mot.t_766eb + mot.t_2f17c * theta_dd + pre.t_d8d6a,
-        t_5d6d7: mot.t_423f6 + mot.t_c72c6 * theta_dd + mot.t_db47f,
-        t_728e6: mot.t_3e8ab * theta_dd
-            + mot.t_8e387
-            + mot.t_c234b
-            + mot.t_c639a
-            - pre.t_08f12 * phi_dd * pre.cos_theta * own.Ip33,
-        t_c4a76: mot.t_7b345 * theta_dd
-            + mot.t_2970d
-            + mot.t_88187
-            + mot.t_8c24d
-            + pre.t_08f12 * phi_dd * pre.sin_theta * own.Ip33,
-        t_6537c: mot.t_148d8
-            + mot.t_4769d * theta_dd
-            + mot.t_6e161
-            + mot.t_7bcbc
-            + mot.t_8e9ca
-            + pre.t_96d0b
-            + mot.t_a2066
-            + mot.t_a77e9
-            + mot.t_bef76
-            + phi_dd * mot.t_9bbab
-            + pre.t_cb311
-            + mot.t_cf5cc,
-        t_ddc4b: mot.t_0dc2b
-            + mot.t_103d5
-            + mot.t_2ecb9
-            + mot.t_5d6f8 * theta_dd
+        t_c7ff8: mot.t_b0c6a * p.r * (pre.t_573dd * theta_dd + pre.t_08f12 * phi_dd)
+            + mot.t_5dbd8
+            + mot.t_ebb9d,
+        t_bd667: phi_dd * mot.t_d8051 + mot.t_5dbd8 + mot.t_9a14e * theta_dd + pre.t_e3612 + mot.t_ebb9d,
+        t_955d8: mot.t_103d5
             + mot.t_43655
-            + pre.t_5503f
-            + mot.t_5edac
+            + mot.t_cea7c
+            + mot.t_62180
+            + mot.t_6735f
+            + mot.t_8f635 * theta_dd
             + mot.t_65bd2
+            + pre.t_9ed5f
+            + mot.t_1f131
             + pre.t_6c72d
-            + mot.t_a1565
-            + mot.t_45222 * phi_dd
-            + mot.t_cea7c,
-        t_12d77: mot.t_5ee4c * theta_dd
-            + mot.t_2072c
-            + mot.t_407a0
-            + mot.t_7bb21
-            - 0.5 * pre.t_08f12 * phi_dd * pre.cos_theta * mot.V * p.rho * pre.rp_sq,
-        t_e3957: mot.t_13ebf
-            + mot.t_2d7e4
-            + mot.t_3fc87
-            + mot.t_8466d * theta_dd
-            + 0.5 * pre.t_08f12 * phi_dd * mot.V * pre.sin_theta * p.rho * pre.rp_sq,
-        t_e654a: mot.t_50c73 + mot.t_044f8 * theta_dd + mot.t_966fe,
-        t_0492d: mot.t_0ebc1
-            + mot.t_724af
-            + phi_dd * mot.t_a59d1
-            + mot.t_f02bd * theta_dd
-            + mot.t_e5b66
-            + mot.t_eb7ab,
-        t_09441: mot.t_2ce32
-            + mot.t_3f3f1
-            + pre.t_a05a0
-            + theta_dd * mot.t_fc233
-            + mot.t_21a0e * phi_dd
-            + mot.t_e5de3
-            + mot.t_ed8f8
-            + mot.t_f50dc,
-        t_5515e: phi_dd * mot.t_60c66
-            + mot.t_3730e
-            + mot.t_4c617
-            + mot.t_7d9ee * theta_dd
-            + mot.t_82f59
-            + mot.t_92dff
+            + mot.t_565c5 * phi_dd
+            + mot.t_91c5d,
+        t_f4015: mot.t_148d8
+            + mot.t_58d5e
+            + pre.t_5b831
+            + mot.t_44b53
+            + phi_dd * mot.t_62e20
+            + mot.t_6e161
+            + pre.t_96d0b
+            + mot.t_bdc33
+            + mot.t_bef76
+            + mot.t_a2066
+            + mot.t_59382
+            + mot.t_6b0d3 * theta_dd,
+        t_38f89: mot.t_0d4b7
+            + mot.t_7fa9f
+            - pre.cos_theta
+                * mot.V
+                * p.rho
+                * pre.rp_sq
+                * (0.5 * pre.t_08f12 * phi_dd + 0.5 * pre.t_573dd * theta_dd),
+        t_91316: pre.sin_theta
+                * mot.V
+                * p.rho
+                * pre.rp_sq
+                * (0.5 * pre.t_08f12 * phi_dd + 0.5 * pre.t_573dd * theta_dd)
+            + mot.t_c2f1f
+            + mot.t_c5ea0,
+        t_a01b7: -(mot.t_66703 * mot.V * p.rho * theta_dd),
+        t_90fec: mot.t_dbe48
+            + mot.t_dfbf4
+            + phi_dd * mot.t_a0d85
+            + mot.t_ad70f
             + mot.t_9cb66
-            + pre.t_ba79e,
-        t_3c1d7: mot.t_38bb7 + mot.t_0832a * phi_dd + mot.t_a2a9d + mot.t_72bac * theta_dd + mot.t_da008,
-        t_54bd1: mot.t_09bfe + mot.t_f47d5 * theta_dd + mot.t_7dec4 + mot.t_a3b1b + phi_dd * mot.t_b34cc,
-        t_b8727: mot.t_11f2a + mot.t_321bf + mot.t_405e2 + phi_dd * mot.t_5a31f + mot.t_9a0d0 * theta_dd,
+            + pre.t_ba79e
+            + mot.t_6e11b * theta_dd
+            + mot.t_c824e,
+        t_c221b: phi_dd * mot.t_94065
+            + mot.t_f5c30 * theta_dd
+            + mot.t_7921a
+            + pre.t_a05a0
+            + mot.t_6cd5e
+            + mot.t_a15a1
+            + mot.t_59893
+            + mot.t_f50dc,
+        t_ee542: mot.t_27a43
+            + mot.t_48888 * phi_dd
+            + mot.t_af806
+            + mot.t_0e240 * theta_dd
+            + mot.t_f818f
+            + mot.t_2eae5,
+        t_6b5ac: mot.t_1161f + mot.t_19d91 + phi_dd * mot.t_eb5ee + mot.t_a28b7 * theta_dd + mot.t_5cdd8,
+        t_7afe5: mot.t_e84e4 + mot.t_88197 + phi_dd * mot.t_e6692 + mot.t_d7277 * theta_dd + mot.t_b4b74,
+        t_c0bf2: mot.t_73fd8 * theta_dd + mot.t_79835 + mot.t_37f1e + mot.t_35204 + phi_dd * mot.t_f53a3,
     };
 }
 /// Stage `prelude_i_dynamics`, one of the family over `i`.
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 655.
+/// From `family i / stage prelude_i_dynamics`. Operations: 519.
 pub fn prelude_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2176,121 +2052,113 @@ pub fn prelude_i_dynamics(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let inv_Mos = 1.0 / p.Mos;
-    let cos_theta = theta.cos();
-    let t_78ff9 = p.shaft_unbalance_phase.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
+    let rK_3 = p.Ry + p.Lis;
     let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let t_97fa5 = p.shaft_unbalance_phase.sin();
-    let inv_MMS = 1.0 / p.MMS;
+    let theta_d_sq = theta_d.powi(2);
+    let half_theta = 0.5 * theta;
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
+    let phi_d_sq = phi_d.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let t_c3f30 = p.barrel_unbalance_phase.cos();
     let t_e2edd = p.barrel_unbalance_phase.sin();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let inv_Mos = 1.0 / p.Mos;
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let r_sq = p.r.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
     let rK_3_sq = rK_3.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
+    let L_KI_sq = L_KI.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
     let sin_theta_sq = sin_theta.powi(2);
     let t_937ca = L_KI * sin_theta;
     let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
+    let t_bb1cf = -(sin_ecc_flange_phase * cos_phi) - cos_ecc_flange_phase * sin_phi;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_05160 = p.Ry + t_60f7c;
     let t_4829c = sin_theta_sq * L_KI_sq;
-    let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
-    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let t_a5265 = t_4829c + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
     let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let cos_phi_b = phi_b.cos();
     let sin_phi_b = phi_b.sin();
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_2d02e = sin_ecc_barrel_phase * cos_theta * cos_phi_b;
     let t_3f639 = cos_theta * sin_phi_b * cos_ecc_barrel_phase;
-    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
-    let t_16ab9 = if cv_exact > 0.0 {
+    let t_573dd = if cv_exact > 0.0 {
         let t_e6321 = if abs_cv_offset > 0.0 {
             inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
         } else {
             0.5
         };
-        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
-            - sin_t_24c23
+        let t_90bf2 = -(sin_t_24c23
                 * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
-        t_33558 * inv_t_a6fc5
+                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23))
+            - sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321;
+        t_90bf2 * inv_t_a6fc5
     } else {
         0.0
     };
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let e_barrel_2 = p.ecc_barrel * (t_2d02e + t_3f639);
     let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-    let t_09c26 = t_2d02e
-        + t_3f639
-        + t_16ab9 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let t_0bf9e = t_16ab9 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
-        + cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd);
-    let t_28d95 = t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_4407a = t_08f12 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd);
-    let t_5472c = -(t_16ab9 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
-    let t_5e399 = -(t_08f12 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-    let t_86185 = t_16ab9 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
-        - sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30);
-    let t_9fa20 = t_08f12 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd);
+    let t_04a73 = cos_ecc_barrel_phase * (t_573dd * cos_theta * cos_phi_b - sin_phi_b * sin_theta)
+        - sin_ecc_barrel_phase * (t_573dd * cos_theta * sin_phi_b + sin_theta * cos_phi_b);
+    let t_83fc8 = t_08f12 * cos_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let t_d1548 = t_08f12 * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let t_d6f31 = cos_ecc_barrel_phase * (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta)
-        - sin_ecc_barrel_phase * (sin_theta * cos_phi_b + t_16ab9 * cos_theta * sin_phi_b);
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
-        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
-    let t_e3b03 = cos_phi_b
-            * (sin_theta * (cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b)
-                + (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta) * cos_theta)
-        + t_16ab9 * sin_phi_b_sq;
-    let t_f42f9 = if cv_exact > 0.0 {
-        let t_5dec9 = if abs_cv_offset > 0.0 {
-            inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
-                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                    * t_316c8
+    let t_c2bdd = -(t_08f12 * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
+    let t_76467 = t_2d02e
+        + t_3f639
+        + t_573dd * sin_theta * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let w_barrel = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_3f064 = inv_Mos
+        * p.barrel_unbalance
+        * (t_573dd * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+            - sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30));
+    let w_barrel_sq = w_barrel.powi(2);
+    let t_17c75 = (t_573dd * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+                + cos_theta * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd))
+            * inv_Mos
+            * p.barrel_unbalance
+        - p.rOSz * sin_theta;
+    let t_bf1ad = if cv_exact > 0.0 {
+        let t_b2e07 = if abs_cv_offset > 0.0 {
+            let Ry_sq = p.Ry.powi(2);
+            -(theta_d_sq * sin_theta * (Ry_sq + p.Ry * p.cv_offset)) * inv_t_a5265
+                - t_316c8
+                    * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * Ry_sq))
                     / t_a5265.powi(2)
         } else {
             0.0
@@ -2298,49 +2166,44 @@ pub fn prelude_i_dynamics(
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
         let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_2b603 = (-(sin_phi * (sin_beta1 * t_5dec9 + cos_beta1 * (t_93f5c.powi(2) + phi_d_sq)))
-                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi)
-            * cos_phi;
+        let t_166cf = -(cos_beta1 * sin_phi * cos_phi * t_93f5c.powi(2))
+            - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_b2e07);
         let t_63466_sq = t_63466.powi(2);
-        let t_72833 = t_2b603
-            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-        let t_51c89 = cos_t_6bfe1
-                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+        let t_c5762 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)
                     - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
-            + sin_t_6bfe1 * (t_5dec9 * cos_t_24c23 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
-        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+            + sin_t_6bfe1 * (cos_t_24c23 * t_b2e07 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
+        let t_5ae6f = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_166cf * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268)
+            - sin_t_24c23 * t_c5762;
+        let t_2a2f6 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
                 - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
             * t_dc0e1
             / t_a6fc5.powi(2));
-        let t_850d1 = cos_t_6bfe1
-                * (cos_t_24c23_sq * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
-            - t_51c89 * sin_t_24c23
-            - t_63466
-                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
-                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
-        t_0a063 + t_850d1 * inv_t_a6fc5
+        t_5ae6f * inv_t_a6fc5 + t_2a2f6
     } else {
         0.0
     };
-    let t_056ea = cos_theta
-            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (t_34a92_sq + theta_d_sq))
-                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
-        + theta_d
-            * t_34a92
+    let t_537fb = theta_d
+            * w_barrel
             * sin_theta
-            * (2.0 * sin_ecc_barrel_phase * sin_phi_b - 2.0 * cos_phi_b * cos_ecc_barrel_phase);
-    let t_428d2 = sin_theta
-            * (cos_ecc_barrel_phase * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq))
-                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + sin_phi_b * t_f42f9))
+            * (2.0 * sin_ecc_barrel_phase * sin_phi_b - 2.0 * cos_phi_b * cos_ecc_barrel_phase)
+        + cos_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_bf1ad - sin_phi_b * (theta_d_sq + w_barrel_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (w_barrel_sq + theta_d_sq) + sin_phi_b * t_bf1ad));
+    let t_e8100 = sin_theta
+            * (cos_ecc_barrel_phase * (cos_phi_b * t_bf1ad - sin_phi_b * (w_barrel_sq + theta_d_sq))
+                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + w_barrel_sq) + sin_phi_b * t_bf1ad))
         + theta_d
-            * t_34a92
+            * w_barrel
             * cos_theta
             * (2.0 * cos_phi_b * cos_ecc_barrel_phase - 2.0 * sin_ecc_barrel_phase * sin_phi_b);
     *out = crate::PreludeIDynamics {
         inv_N: 1.0 / p.N,
-        inv_Mos,
         LCR_sq: p.LCR.powi(2),
         cos_theta,
         sin_theta,
@@ -2351,8 +2214,6 @@ pub fn prelude_i_dynamics(
         t_1a298: -(cos_theta * rK_3),
         cos_theta_sq: cos_theta.powi(2),
         t_36533: -(cos_theta * L_KI),
-        t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
-        t_438eb: p.rOSz * sin_theta,
         t_60f7c,
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
         t_6e500: sin_half_theta,
@@ -2363,73 +2224,54 @@ pub fn prelude_i_dynamics(
         t_937ca,
         t_96d0b: theta_d_sq * L_KI * sin_theta,
         t_a59ba: theta_d_sq * cos_theta * p.LC2,
-        t_a65b1: p.rOSz * cos_theta,
         rI_2,
         t_b28ff: sin_theta * rK_3,
+        t_c3064: sin_ecc_flange_phase * cos_phi * p.ecc_flange,
         minus_r_sq: -r_sq,
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
+        t_eded3: 2.0 * p.Ry + 2.0 * p.Lis,
+        t_f111f: cos_ecc_flange_phase * sin_phi * p.ecc_flange,
         t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
         t_365b2: -(rK_3_sq * sin_theta_sq),
         t_6e500_sq: sin_half_theta.powi(2),
-        t_a8240: p.r - p.R * cos_theta,
-        e_flange_2,
-        t_178d2: -(p.shaft_unbalance * inv_MMS * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)),
-        t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
+        t_7774d: p.r - p.R * cos_theta,
         e_flange_1,
+        t_6b3ac: -(t_bb1cf * p.ecc_flange),
         t_84dc6: -(t_32e8f * p.ecc_flange),
         t_a05a0: phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi) * p.ecc_flange,
-        t_af328: t_b0940 * p.ecc_flange,
         t_ba79e: -(phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)) * p.ecc_flange,
-        t_c5e6b: -(t_b0940 * p.ecc_flange),
-        t_c999f: -(p.ecc_flange * t_e24f0),
+        t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
+        t_f944e: t_bb1cf * p.ecc_flange,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
-        t_27e3c: sin_phi_b * sin_theta * cos_phi_b,
-        t_2e831: cos_theta * sin_phi_b * cos_phi_b,
         t_08f12,
-        t_16ab9,
-        t_59546: cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b,
-        t_85465: -sin_phi_b_sq,
+        t_573dd,
         e_barrel_2,
         t_10ab8: -(t_08f12 * cos_theta),
+        t_6e08b: -(t_573dd * cos_theta),
         t_79c51: t_08f12 * sin_theta,
-        t_16ab9_sq: t_16ab9.powi(2),
+        t_a8779: t_573dd * sin_theta,
         e_barrel_3,
+        t_573dd_sq: t_573dd.powi(2),
         t_08f12_sq: t_08f12.powi(2),
-        t_4407a,
-        t_9fa20,
-        t_1885b: -(p.ecc_barrel * t_5e399),
-        t_19089: p.ecc_barrel * t_d6f31,
-        t_222cf: -(inv_Mos * -(t_16ab9 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)) * p.barrel_unbalance),
+        t_17978: t_04a73 * p.ecc_barrel,
+        t_2906a: -(p.ecc_barrel * -(t_573dd * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b))),
+        t_2e2cb: p.ecc_barrel * t_83fc8,
         t_3752e: p.ecc_barrel * t_d1548,
-        t_412e2: -(inv_Mos * -(t_08f12 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)) * p.barrel_unbalance),
-        t_51e42: p.ecc_barrel * t_5e399,
-        t_6f08e: -(t_09c26 * p.ecc_barrel),
-        t_83803: -(t_0bf9e * inv_Mos * p.barrel_unbalance),
-        t_88c5a: -(inv_Mos * t_86185 * p.barrel_unbalance),
-        t_9438f: t_09c26 * p.ecc_barrel,
-        t_9e130: p.ecc_barrel * t_5472c,
-        t_9f6b4: -(t_4407a * inv_Mos * p.barrel_unbalance),
-        t_afae0: -(inv_Mos * t_9fa20 * p.barrel_unbalance),
-        t_baa6d: t_28d95 * p.ecc_barrel,
-        t_c433d: -(p.ecc_barrel * t_d6f31),
+        t_377ac: p.ecc_barrel * t_c2bdd,
+        t_39ac9: p.ecc_barrel * t_76467,
+        t_7398c: -(p.ecc_barrel * t_83fc8),
+        t_8e84b: -(t_04a73 * p.ecc_barrel),
+        t_a3c84: -(p.ecc_barrel * t_76467),
+        t_cbb06: -(p.ecc_barrel * t_c2bdd),
         t_d00f2: -(p.ecc_barrel * t_d1548),
-        t_dd4e3: -(t_28d95 * p.ecc_barrel),
-        t_e5484: -(p.ecc_barrel * t_5472c),
-        t_b94d3: inv_Mos * t_86185 * p.barrel_unbalance - p.rOSz * cos_theta,
-        t_c551c: t_0bf9e * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
-        t_0057d: -(t_08643 * cos_phi_b),
-        t_22b9d: sin_theta * t_e3b03,
-        t_4bf8b: -(t_08643 * sin_phi_b * sin_theta),
-        t_ba84b: -(t_08643 * cos_theta * sin_phi_b),
-        t_e0ffb: -(cos_theta * t_e3b03),
-        t_6614c: sin_phi_b_sq + t_08643 * cos_phi_b,
-        t_88450: cos_theta * t_e3b03 + sin_phi_b * sin_theta * (t_08643 - cos_phi_b),
-        t_b681d: cos_theta * sin_phi_b * (t_08643 - cos_phi_b) - sin_theta * t_e3b03,
-        t_5503f: p.ecc_barrel * t_428d2,
-        t_cb311: t_056ea * p.ecc_barrel,
-        t_d8d6a: p.ecc_barrel
-            * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - cos_phi_b * t_f42f9)
-                - cos_ecc_barrel_phase * (sin_phi_b * t_f42f9 + t_34a92_sq * cos_phi_b)),
+        t_17c75,
+        t_30cd4: t_3f064 - p.rOSz * cos_theta,
+        t_bf1ad,
+        t_5b831: p.ecc_barrel * t_537fb,
+        t_9ed5f: p.ecc_barrel * t_e8100,
+        t_e3612: (sin_ecc_barrel_phase * (w_barrel_sq * sin_phi_b - cos_phi_b * t_bf1ad)
+                - cos_ecc_barrel_phase * (sin_phi_b * t_bf1ad + w_barrel_sq * cos_phi_b))
+            * p.ecc_barrel,
     };
 }
 /// Stage `member_i_dynamics`, one of the family over `i`.
@@ -2437,7 +2279,7 @@ pub fn prelude_i_dynamics(
 /// What one member's dynamics compute before they read its reactions and accelerations: computed
 /// once per member and instant, read by every iterate of the accelerations.
 ///
-/// From `family i / stage member_i_dynamics`. Operations: 1201.
+/// From `family i / stage member_i_dynamics`. Operations: 1041.
 pub fn member_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2453,493 +2295,418 @@ pub fn member_i_dynamics(
     let phi = q.phi[0];
     let own = p.member_i(i);
     let i = i as f64;
-    let t_cfc17_sq = mot.t_cfc17.powi(2);
-    let t_54cb7 = pre.sin_theta * mot.t_b0c6a * p.r;
-    let t_5861a = pre.t_08f12 * mot.t_b0c6a * p.r;
     let t_58694 = -(pre.cos_theta * mot.t_b0c6a * p.r);
-    let t_78f67 = -(pre.cos_theta * mot.t_b0c6a * mot.t_cfc17);
-    let t_7abb2 = -(pre.sin_theta * mot.t_b0c6a * mot.t_cfc17);
-    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * mot.t_cfc17;
-    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17;
     let t_a93fe = -(pre.sin_theta * mot.t_b0c6a * p.r);
-    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * mot.t_cfc17;
-    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * mot.t_cfc17;
-    let t_3290b = mot.t_2f17c * mot.t_3bcce * own.rCR;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let rE_3_sq = mot.rE_3.powi(2);
-    let t_5568b = pre.t_16ab9 * t_cfc17_sq
-        + mot.t_b0c6a
-            * (pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * mot.t_b0c6a - pre.sin_theta * mot.t_cfc17)
-                + pre.sin_theta * (mot.t_4defa + pre.t_16ab9 * pre.sin_theta * mot.t_b0c6a));
-    let phi_i = phi + pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
-    let t_e4b3e = pre.cos_theta * (mot.t_cc771 - pre.t_16ab9 * pre.sin_theta * mot.t_cfc17)
-        - (-(pre.sin_theta * mot.t_b0c6a) - pre.t_16ab9 * pre.cos_theta * mot.t_cfc17) * pre.sin_theta;
-    let t_151c2 = t_5568b * pre.cos_theta;
-    let cos_phi_i = phi_i.cos();
-    let t_1e988 = -(t_5568b * pre.sin_theta);
-    let sin_phi_i = phi_i.sin();
-    let t_9e325 = mot.t_b0c6a * t_e4b3e;
-    let t_d7075 = pre.sin_theta * mot.t_cfc17 * t_e4b3e;
-    let t_f9745 = pre.cos_theta * mot.t_cfc17 * t_e4b3e;
-    let t_17061 = -(sin_phi_i * p.R);
-    let t_2f95b = t_cfc17_sq + t_9e325;
-    let t_377d0 = t_1e988 + t_78f67 + t_f9745;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5a72e = t_151c2 + t_7abb2 + t_d7075;
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let t_b4f1f = t_17d3c * mot.t_3bcce * own.rCR;
     let w_E_1_sq = mot.w_E_1.powi(2);
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
+    let t_54cb7 = pre.sin_theta * mot.t_b0c6a * p.r;
+    let w_E_3 = t_a93fe + p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3;
+    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * mot.t_cfc17;
+    let t_4c663 = pre.t_573dd * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_cffc9 = pre.t_573dd * pre.cos_theta * p.r * mot.t_cfc17;
+    let t_16e83 = mot.t_233cc * own.rCR * mot.t_9a14e;
+    let rE_3_sq = mot.rE_3.powi(2);
+    let phi_i = phi + pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
+    let t_7d794 = mot.t_233cc * mot.t_565c5 * own.rCR;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_17061 = -(sin_phi_i * p.R);
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let w_E_2 = pre.e_barrel_2 + pre.t_c999f + t_7ecf0 + pre.rI_2 + t_58694;
+    let t_68bd3 = pre.t_377ac + pre.t_08f12 * mot.t_b0c6a * p.r + pre.t_6b3ac - cos_phi_i * p.R;
+    let t_b2379 = mot.t_233cc * t_68bd3 * own.rCR;
+    let t_71fde = pre.cos_theta * w_E_3 - w_E_2 * pre.sin_theta;
+    let t_06d1c = rE_3_sq + mot.t_adcc8.powi(2) + w_E_1_sq;
+    let t_297d7 = mot.t_233cc * sin_phi_i * mot.w_E_1 - cos_phi_i * mot.t_233cc * mot.t_adcc8;
+    let t_ea15e = pre.LCR_sq
         + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
-        + pre.minus_r_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
+        + cos_phi_i * pre.t_7774d * pre.sin_theta * pre.t_eded3
+        + pre.t_365b2
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq)
+        + pre.minus_r_sq;
+    let inv_t_06d1c = 1.0 / t_06d1c;
+    let inv_t_06d1c_sq = 1.0 / t_06d1c.powi(2);
+    let t_7ffd1 = pre.LCR_sq
+        + t_71fde.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let inv_sqrt_t_ea15e = 1.0 / t_ea15e.sqrt();
+    let t_4e53d = mot.t_233cc / t_06d1c;
+    let inv_sqrt_t_7ffd1 = 1.0 / t_7ffd1.sqrt();
+    let t_4f304 = rE_3_sq * inv_t_06d1c + t_297d7.powi(2);
+    let inv_sqrt_t_4f304 = 1.0 / t_4f304.sqrt();
+    let n_rod_1 = -(mot.t_233cc * sin_phi_i * mot.rE_3 * inv_sqrt_t_4f304);
+    let t_eb5be = rE_3_sq * cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304;
     let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+        t_7ffd1.sqrt() + w_E_2 * pre.sin_theta - pre.cos_theta * w_E_3
     } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+        cos_phi_i * p.R * pre.sin_theta + t_ea15e.sqrt() + pre.minus_Ry + pre.t_1a298
     };
-    let t_18177 = if pre.t_906eb > 0.0 {
-        let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
-        let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
-        let t_4f3dd = 2.0
-                * t_f021f
-                * (pre.cos_theta * (t_4818e - w_E_2) - pre.sin_theta * (w_E_3 + t_0315b))
-            - 2.0 * t_4818e * w_E_3
-            - 2.0 * mot.t_2f17c * mot.w_E_1
-            - 2.0 * t_0315b * w_E_2;
-        pre.cos_theta * (w_E_2 - t_4818e)
-            + 0.5 * t_4f3dd * inv_sqrt_t_4983b
-            + pre.sin_theta * (w_E_3 + t_0315b)
-    } else {
-        let t_a769c = pre.t_29fdc
-            + cos_phi_i_sq
-                * (2.0 * pre.cos_theta * pre.sin_theta * pre.R_sq
-                    - 4.0 * p.R * pre.t_6e500 * pre.t_8d4ad * p.r)
-            + cos_phi_i * pre.t_3ae81 * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240);
-        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
-    };
-    let t_35016 = if pre.t_906eb > 0.0 {
-        let t_d45b7 = pre.t_3752e + t_96b8b;
-        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-        let t_827b7 = 0.5
-            * inv_sqrt_t_4983b
-            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
+    let t_9bb75 = -(mot.rE_3
+        * (sin_phi_i * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304
+            + cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1));
+    let t_e3b0f = t_eb5be - mot.t_233cc * t_297d7 * mot.t_adcc8 * inv_sqrt_t_4f304;
+    let t_e473b = rE_3_sq * sin_phi_i * inv_t_06d1c * inv_sqrt_t_4f304
+        + mot.t_233cc * t_297d7 * inv_sqrt_t_4f304 * mot.w_E_1;
+    let t_68ba0 = if pre.t_906eb > 0.0 {
+        let t_d45b7 = pre.t_3752e + pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17;
+        let t_bff12 = pre.t_2e2cb + pre.t_84dc6 + t_17061 + t_dc8c1;
+        let t_92dc4 = 0.5
+            * inv_sqrt_t_7ffd1
+            * (2.0 * (pre.cos_theta * t_d45b7 - pre.sin_theta * t_bff12) * t_71fde
+                - 2.0 * w_E_2 * t_bff12
                 - 2.0 * w_E_3 * t_d45b7
-                - 2.0 * t_17d3c * mot.w_E_1
-                - 2.0 * t_20743 * w_E_2);
-        t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
+                - 2.0 * t_68bd3 * mot.w_E_1);
+        t_92dc4 + pre.sin_theta * t_bff12 - pre.cos_theta * t_d45b7
     } else {
         0.5
                 * (sin_phi_i
                     * (cos_phi_i * (8.0 * p.R * pre.t_6e500_sq * p.r - 2.0 * pre.sin_theta_sq * pre.R_sq)
-                        - pre.t_3ae81 * pre.sin_theta * pre.t_a8240))
-                * inv_sqrt_t_b2ff6
+                        - pre.t_7774d * pre.sin_theta * pre.t_eded3))
+                * inv_sqrt_t_ea15e
             - sin_phi_i * p.R * pre.sin_theta
     };
-    let t_b7267 = -(pre.cos_theta * s_E);
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_340ea = -(t_18177 * pre.sin_theta);
-    let t_43a7c = t_18177 * pre.cos_theta;
-    let t_83a46 = -(t_35016 * pre.sin_theta);
-    let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
-    let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-    let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
-    let t_497b2 = sin_phi_i * mot.t_3bcce * mot.w_E_1 - cos_phi_i * mot.t_3bcce * mot.t_90b05;
-    let t_7e7a5 = mot.t_3bcce * mot.t_45222 * own.rCR;
-    let t_92daf = rE_3_sq + mot.t_90b05.powi(2) + w_E_1_sq;
-    let t_98661 = mot.t_3bcce * own.rCR * t_84c2a;
-    let t_ca97a = mot.t_3bcce * own.rCR * t_e0cd2;
-    let t_f3218 = mot.t_3bcce * t_4097c * own.rCR;
-    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / t_92daf;
-    let t_57867 = 2.0 * mot.t_90b05 * t_e0cd2
-        + 2.0 * mot.t_2f17c * mot.w_E_1
-        + 2.0 * t_4097c * mot.rE_3;
-    let t_74f9a = 2.0 * mot.t_45222 * mot.rE_3
-        + 2.0 * t_84c2a * mot.t_90b05
-        + 2.0 * t_17d3c * mot.w_E_1;
-    let t_9f9fd = mot.t_3bcce / t_92daf;
-    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_7572f = -(0.5 * own.rCR * t_74f9a * mot.t_90b05 * t_9f9fd);
-    let t_91e73 = -(0.5 * t_57867 * own.rCR * t_9f9fd * mot.rE_3);
-    let t_baee9 = -(0.5 * t_57867 * own.rCR * t_9f9fd * mot.w_E_1);
-    let t_ebbab = -(0.5 * own.rCR * t_74f9a * t_9f9fd * mot.w_E_1);
-    let t_f2064 = -(0.5 * t_57867 * own.rCR * mot.t_90b05 * t_9f9fd);
-    let t_f5df6 = -(0.5 * own.rCR * t_74f9a * t_9f9fd * mot.rE_3);
-    let t_5dbaf = cos_phi_i * (0.5 * t_57867 * mot.t_90b05 * t_9f9fd - mot.t_3bcce * t_e0cd2)
-        + sin_phi_i * (mot.t_2f17c * mot.t_3bcce - 0.5 * t_57867 * t_9f9fd * mot.w_E_1);
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_df730 = sin_phi_i
-            * (mot.t_3bcce * mot.t_90b05
-                + t_17d3c * mot.t_3bcce
-                - 0.5 * t_74f9a * t_9f9fd * mot.w_E_1)
-        + cos_phi_i
-            * (mot.t_3bcce * mot.w_E_1
-                + 0.5 * t_74f9a * mot.t_90b05 * t_9f9fd
-                - mot.t_3bcce * t_84c2a);
-    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
-    let n_rod_1 = -(sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(mot.rE_3
-        * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-            + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05));
-    let t_98430 = 2.0 * inv_t_92daf * t_4097c * mot.rE_3
-        + 2.0 * t_497b2 * t_5dbaf
-        - rE_3_sq * inv_t_92daf_sq * t_57867;
-    let t_b144c = t_5246b - mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.t_90b05;
-    let t_c52ea = 2.0 * t_497b2 * t_df730
-        + 2.0 * inv_t_92daf * mot.t_45222 * mot.rE_3
-        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
-    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        + mot.t_3bcce * t_497b2 * inv_sqrt_t_63522 * mot.w_E_1;
-    let t_1497d = t_497b2
-            * (mot.t_2f17c * mot.t_3bcce * inv_sqrt_t_63522
-                - mot.w_E_1
-                    * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                        + 0.5 * mot.t_3bcce * t_98430 * t_d7532))
-        + mot.t_3bcce * t_5dbaf * inv_sqrt_t_63522 * mot.w_E_1
+    let t_ea9a6 = if pre.t_906eb > 0.0 {
+        let t_2eea2 = pre.t_39ac9 + t_4c663 + pre.rI_2 + t_58694;
+        let t_442f7 = pre.t_17978 + t_54cb7 + pre.t_36533 + t_cffc9;
+        let t_08552 = 2.0
+                * (pre.cos_theta * (t_2eea2 - w_E_2) - pre.sin_theta * (w_E_3 + t_442f7))
+                * t_71fde
+            - 2.0 * t_2eea2 * w_E_3
+            - 2.0 * mot.t_9a14e * mot.w_E_1
+            - 2.0 * w_E_2 * t_442f7;
+        pre.sin_theta * (w_E_3 + t_442f7)
+            + pre.cos_theta * (w_E_2 - t_2eea2)
+            + 0.5 * t_08552 * inv_sqrt_t_7ffd1
+    } else {
+        let t_fd9b6 = cos_phi_i_sq
+                * (2.0 * pre.cos_theta * pre.sin_theta * pre.R_sq
+                    - 4.0 * p.R * pre.t_6e500 * pre.t_8d4ad * p.r)
+            + cos_phi_i * pre.t_eded3 * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_7774d)
+            + pre.t_29fdc;
+        0.5 * inv_sqrt_t_ea15e * t_fd9b6 + pre.t_b28ff + cos_phi_i * p.R * pre.cos_theta
+    };
+    let t_1b161 = pre.t_2e2cb + pre.t_84dc6 + t_17061 + t_dc8c1 - t_68ba0 * pre.sin_theta;
+    let t_5b426 = pre.t_17978
+        + t_54cb7
+        + pre.t_36533
+        + t_cffc9
+        - pre.sin_theta * t_ea9a6
+        - pre.cos_theta * s_E;
+    let t_50c6c = pre.t_39ac9
+        + t_4c663
+        + pre.cos_theta * t_ea9a6
+        + pre.rI_2
+        + t_58694
+        - pre.sin_theta * s_E;
+    let t_904ef = mot.t_233cc * t_5b426 * own.rCR;
+    let t_b25e0 = mot.t_233cc * t_50c6c * own.rCR;
+    let t_53d9f = t_1b161 * mot.t_233cc * own.rCR;
+    let t_d4021 = 2.0 * t_1b161 * mot.t_adcc8
+        + 2.0 * mot.t_565c5 * mot.rE_3
+        + 2.0 * t_68bd3 * mot.w_E_1;
+    let t_9e4cc = 2.0 * mot.t_9a14e * mot.w_E_1
+        + 2.0 * t_5b426 * mot.t_adcc8
+        + 2.0 * t_50c6c * mot.rE_3;
+    let t_e1007 = -(0.5 * t_4e53d * own.rCR * t_9e4cc * mot.t_adcc8);
+    let t_99f8f = -(0.5 * t_4e53d * own.rCR * t_9e4cc * mot.rE_3);
+    let t_bac0c = -(0.5 * t_4e53d * own.rCR * t_9e4cc * mot.w_E_1);
+    let t_14e6c = -(0.5 * t_4e53d * own.rCR * mot.rE_3 * t_d4021);
+    let t_d2aa3 = -(0.5 * t_4e53d * own.rCR * t_d4021 * mot.w_E_1);
+    let t_cc9eb = -(0.5 * t_4e53d * own.rCR * mot.t_adcc8 * t_d4021);
+    let t_f3e9b = cos_phi_i
+            * (mot.t_233cc * mot.w_E_1
+                + 0.5 * t_4e53d * mot.t_adcc8 * t_d4021
+                - t_1b161 * mot.t_233cc)
         + sin_phi_i
-            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.rE_3
-                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522));
-    let t_16b32 = mot.rE_3
-            * (cos_phi_i
-                    * (mot.w_E_1 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
-                        - inv_t_92daf * mot.t_2f17c * inv_sqrt_t_63522)
-                + sin_phi_i
-                    * (mot.t_90b05 * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522)
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_e0cd2))
-        - t_4097c
-            * (inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05
-                + cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1);
-    let t_18178 = sin_phi_i
+            * (mot.t_233cc * t_68bd3
+                + mot.t_233cc * mot.t_adcc8
+                - 0.5 * t_4e53d * t_d4021 * mot.w_E_1);
+    let t_c6e58 = sin_phi_i * (mot.t_233cc * mot.t_9a14e - 0.5 * t_4e53d * t_9e4cc * mot.w_E_1)
+        + cos_phi_i * (0.5 * t_4e53d * t_9e4cc * mot.t_adcc8 - mot.t_233cc * t_5b426);
+    let t_1c850 = 2.0 * t_297d7 * t_f3e9b
+        + 2.0 * mot.t_565c5 * inv_t_06d1c * mot.rE_3
+        - inv_t_06d1c_sq * rE_3_sq * t_d4021;
+    let t_b3123 = t_9bb75 * (mot.t_233cc * mot.t_565c5 - 0.5 * t_4e53d * mot.rE_3 * t_d4021)
+        + (mot.t_233cc * t_68bd3 - 0.5 * t_4e53d * t_d4021 * mot.w_E_1) * t_e3b0f
+        + (t_1b161 * mot.t_233cc - 0.5 * t_4e53d * mot.t_adcc8 * t_d4021) * t_e473b;
+    let t_a1615 = (mot.t_233cc * mot.t_9a14e - 0.5 * t_4e53d * t_9e4cc * mot.w_E_1) * t_e3b0f
+        + (mot.t_233cc * t_50c6c - 0.5 * t_4e53d * t_9e4cc * mot.rE_3) * t_9bb75
+        + (mot.t_233cc * t_5b426 - 0.5 * t_4e53d * t_9e4cc * mot.t_adcc8) * t_e473b;
+    let t_87ca1 = 2.0 * t_297d7 * t_c6e58
+        + 2.0 * t_50c6c * inv_t_06d1c * mot.rE_3
+        - inv_t_06d1c_sq * rE_3_sq * t_9e4cc;
+    let t_770f1 = t_297d7 * t_b3123 * inv_sqrt_t_4f304;
+    let t_03268 = t_297d7 * t_a1615 * inv_sqrt_t_4f304;
+    let t_0f16f = -(mot.t_233cc * sin_phi_i * t_a1615 * mot.rE_3 * inv_sqrt_t_4f304);
+    let t_c04cd = cos_phi_i * mot.t_233cc * t_b3123 * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_38b48 = cos_phi_i * mot.t_233cc * t_a1615 * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_00b89 = sin_phi_i
             * (mot.rE_3
-                    * (0.5 * mot.t_3bcce * t_c52ea * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
-                - mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522)
-        - cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3;
-    let t_4bd34 = t_497b2
-            * (mot.t_90b05
-                    * (0.5 * mot.t_3bcce * t_98430 * t_d7532
-                        + 0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd)
-                - mot.t_3bcce * inv_sqrt_t_63522 * t_e0cd2)
-        + cos_phi_i
-            * (2.0 * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * mot.rE_3
-                - rE_3_sq * (0.5 * inv_t_92daf * t_98430 * t_d7532 + inv_t_92daf_sq * t_57867 * inv_sqrt_t_63522))
-        - mot.t_3bcce * t_5dbaf * inv_sqrt_t_63522 * mot.t_90b05;
-    let t_aa384 = (mot.t_3bcce * t_84c2a - 0.5 * t_74f9a * mot.t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (mot.t_3bcce * mot.t_45222 - 0.5 * t_74f9a * t_9f9fd * mot.rE_3)
-        + t_b144c * (t_17d3c * mot.t_3bcce - 0.5 * t_74f9a * t_9f9fd * mot.w_E_1);
-    let t_c339d = (mot.t_3bcce * t_e0cd2 - 0.5 * t_57867 * mot.t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (mot.t_3bcce * t_4097c - 0.5 * t_57867 * t_9f9fd * mot.rE_3)
-        + (mot.t_2f17c * mot.t_3bcce - 0.5 * t_57867 * t_9f9fd * mot.w_E_1) * t_b144c;
-    let t_cdbd0 = mot.rE_3
-            * (sin_phi_i
-                    * (mot.t_90b05 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
-                        + inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-                        - inv_t_92daf * inv_sqrt_t_63522 * t_84c2a)
-                + cos_phi_i
-                    * (mot.w_E_1 * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
-                        - t_17d3c * inv_t_92daf * inv_sqrt_t_63522
-                        - inv_t_92daf * inv_sqrt_t_63522 * mot.t_90b05))
-        - mot.t_45222
-            * (cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * mot.w_E_1
-                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * mot.t_90b05);
-    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * mot.t_45222 * inv_sqrt_t_63522 * mot.rE_3
-        + t_497b2
-            * (mot.t_90b05
-                    * (0.5 * mot.t_3bcce * t_c52ea * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd)
-                - mot.t_3bcce * inv_sqrt_t_63522 * t_84c2a)
-        - mot.t_3bcce * inv_sqrt_t_63522 * mot.t_90b05 * t_df730
+                    * (0.5 * t_1c850 * mot.t_233cc * t_4528c
+                        + 0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304)
+                - mot.t_233cc * mot.t_565c5 * inv_sqrt_t_4f304)
+        - cos_phi_i * mot.t_233cc * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_014eb = mot.rE_3
+            * (cos_phi_i
+                    * (mot.w_E_1 * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304)
+                        - t_68bd3 * inv_t_06d1c * inv_sqrt_t_4f304
+                        - inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304)
+                + sin_phi_i
+                    * (mot.t_adcc8 * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304)
+                        + inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1
+                        - t_1b161 * inv_t_06d1c * inv_sqrt_t_4f304))
+        - mot.t_565c5
+            * (sin_phi_i * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304
+                + cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1);
+    let t_1a9c6 = t_297d7
+            * (mot.t_adcc8
+                    * (0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304
+                        + 0.5 * t_1c850 * mot.t_233cc * t_4528c)
+                - t_1b161 * mot.t_233cc * inv_sqrt_t_4f304)
+        + 2.0 * cos_phi_i * mot.t_565c5 * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304
         - rE_3_sq
-            * (cos_phi_i * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a)
-                + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522);
-    let t_e5434 = t_497b2
-            * (t_17d3c * mot.t_3bcce * inv_sqrt_t_63522
+            * (sin_phi_i * inv_t_06d1c * inv_sqrt_t_4f304
+                + cos_phi_i * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304))
+        - mot.t_233cc * mot.t_adcc8 * inv_sqrt_t_4f304 * t_f3e9b;
+    let t_84f31 = t_297d7
+            * (mot.t_233cc * t_68bd3 * inv_sqrt_t_4f304
                 - mot.w_E_1
-                    * (0.5 * mot.t_3bcce * t_c52ea * t_d7532
-                        + 0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd))
+                    * (0.5 * t_1c850 * mot.t_233cc * t_4528c
+                        + 0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304))
         + sin_phi_i
-            * (2.0 * inv_t_92daf * mot.t_45222 * inv_sqrt_t_63522 * mot.rE_3
-                - rE_3_sq * (0.5 * inv_t_92daf * t_c52ea * t_d7532 + inv_t_92daf_sq * inv_sqrt_t_63522 * t_74f9a))
-        + t_5246b
-        + mot.t_3bcce * inv_sqrt_t_63522 * t_df730 * mot.w_E_1;
-    let t_90ac4 = t_497b2 * inv_sqrt_t_63522 * t_aa384;
-    let t_b2a37 = -(sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_c339d);
-    let t_b743c = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_aa384 * mot.rE_3;
-    let t_dc767 = cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * mot.rE_3 * t_c339d;
-    let t_eba81 = t_497b2 * inv_sqrt_t_63522 * t_c339d;
-    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
+            * (2.0 * mot.t_565c5 * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304
+                - rE_3_sq * (0.5 * t_1c850 * t_4528c * inv_t_06d1c + inv_t_06d1c_sq * t_d4021 * inv_sqrt_t_4f304))
+        + mot.t_233cc * inv_sqrt_t_4f304 * t_f3e9b * mot.w_E_1
+        + t_eb5be;
+    let t_624a7 = t_297d7
+            * (mot.t_adcc8
+                    * (0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304
+                        + 0.5 * mot.t_233cc * t_4528c * t_87ca1)
+                - mot.t_233cc * t_5b426 * inv_sqrt_t_4f304)
+        + cos_phi_i
+            * (2.0 * t_50c6c * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304
+                - rE_3_sq * (0.5 * t_4528c * inv_t_06d1c * t_87ca1 + inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304))
+        - mot.t_233cc * mot.t_adcc8 * t_c6e58 * inv_sqrt_t_4f304;
+    let t_4e803 = t_297d7
+            * (mot.t_233cc * mot.t_9a14e * inv_sqrt_t_4f304
+                - mot.w_E_1
+                    * (0.5 * mot.t_233cc * t_4528c * t_87ca1
+                        + 0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304))
+        + sin_phi_i
+            * (2.0 * t_50c6c * inv_t_06d1c * mot.rE_3 * inv_sqrt_t_4f304
+                - rE_3_sq * (inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304 + 0.5 * t_4528c * inv_t_06d1c * t_87ca1))
+        + mot.t_233cc * t_c6e58 * inv_sqrt_t_4f304 * mot.w_E_1;
+    let t_1f2f5 = mot.rE_3
+            * (cos_phi_i
+                    * (mot.w_E_1 * (inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304 + 0.5 * t_4528c * inv_t_06d1c * t_87ca1)
+                        - inv_t_06d1c * mot.t_9a14e * inv_sqrt_t_4f304)
+                + sin_phi_i
+                    * (mot.t_adcc8 * (0.5 * t_4528c * inv_t_06d1c * t_87ca1 + inv_t_06d1c_sq * t_9e4cc * inv_sqrt_t_4f304)
+                        - t_5b426 * inv_t_06d1c * inv_sqrt_t_4f304))
+        - t_50c6c
+            * (cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1
+                + sin_phi_i * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304);
+    let t_883c5 = (cos_phi_i
+                    * (mot.t_233cc * mot.t_565c5 * inv_sqrt_t_4f304
+                        - mot.rE_3
+                            * (0.5 * t_1c850 * mot.t_233cc * t_4528c
+                                + 0.5 * t_4e53d * t_d4021 * inv_sqrt_t_4f304))
+                + n_rod_1)
+            * mot.t_233cc
+            * mot.t_adcc8
+        + t_00b89 * mot.t_233cc * mot.w_E_1
+        + mot.t_233cc * (inv_sqrt_t_4f304 * t_f3e9b - 0.5 * t_1c850 * t_297d7 * t_4528c) * mot.rE_3;
+    let t_a11db = t_014eb * t_297d7 * inv_sqrt_t_4f304
         + mot.rE_3
-            * (t_1497d * cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522
-                - sin_phi_i * mot.t_3bcce * t_4bd34 * inv_sqrt_t_63522);
-    let t_7e4ef = mot.t_3bcce
+            * (cos_phi_i * mot.t_233cc * t_84f31 * inv_sqrt_t_4f304
+                - t_1a9c6 * mot.t_233cc * sin_phi_i * inv_sqrt_t_4f304);
+    let t_628b0 = mot.t_233cc
             * (sin_phi_i
                 * (mot.rE_3
-                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                            + 0.5 * mot.t_3bcce * t_98430 * t_d7532)
-                    - mot.t_3bcce * t_4097c * inv_sqrt_t_63522))
+                        * (0.5 * mot.t_233cc * t_4528c * t_87ca1
+                            + 0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304)
+                    - mot.t_233cc * t_50c6c * inv_sqrt_t_4f304))
             * mot.w_E_1
-        + mot.t_3bcce
+        + mot.t_233cc
+            * mot.t_adcc8
             * (cos_phi_i
-                * (mot.t_3bcce * t_4097c * inv_sqrt_t_63522
+                * (mot.t_233cc * t_50c6c * inv_sqrt_t_4f304
                     - mot.rE_3
-                        * (0.5 * t_57867 * inv_sqrt_t_63522 * t_9f9fd
-                            + 0.5 * mot.t_3bcce * t_98430 * t_d7532)))
-            * mot.t_90b05
-        + mot.t_3bcce * mot.rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
-    let t_953d9 = mot.rE_3
-            * (cos_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_e5434
-                - sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_dc73d)
-        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0;
-    let t_e599a = t_18178 * mot.t_3bcce * mot.w_E_1
-        + mot.t_3bcce * mot.rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
-        + (cos_phi_i
-                    * (mot.t_3bcce * mot.t_45222 * inv_sqrt_t_63522
-                        - mot.rE_3
-                            * (0.5 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd
-                                + 0.5 * mot.t_3bcce * t_c52ea * t_d7532))
-                + n_rod_1)
-            * mot.t_3bcce
-            * mot.t_90b05;
-    let t_014ae = t_e599a * t_e9057;
-    let t_0843e = t_36327 * mot.t_3bcce * mot.w_E_1;
-    let t_2d715 = t_36327 * mot.t_3bcce * mot.rE_3;
-    let t_61b65 = mot.t_3bcce * t_953d9 * mot.rE_3;
-    let t_6de69 = t_36327 * mot.t_3bcce * mot.t_90b05;
-    let t_760cd = t_0270f * t_7e4ef;
-    let t_83df2 = t_0270f * t_e599a;
-    let t_84147 = t_7e4ef * t_b144c;
-    let t_9a88f = mot.t_3bcce * mot.t_90b05 * t_953d9;
-    let t_c4b41 = t_7e4ef * t_e9057;
-    let t_0812f = t_61b65 + t_83df2 + t_90ac4 - 1.0;
-    let t_4810f = t_0843e + t_84147 + t_b2a37;
-    let t_733cb = t_014ae + t_9a88f + t_b743c;
-    let t_7ea6a = t_6de69 + t_c4b41 + t_dc767;
-    let t_90ab3 = mot.t_3bcce * t_953d9 * mot.w_E_1
-        + t_b144c * t_e599a
-        - sin_phi_i * mot.t_3bcce * inv_sqrt_t_63522 * t_aa384 * mot.rE_3;
-    let t_a6898 = t_61b65 + t_83df2 + t_90ac4;
-    let t_af2e9 = t_2d715 + t_760cd + t_eba81;
-    let t_37000 = pre.t_6f08e
-        + pre.sin_theta
-            * (own.rWP + s_E - t_2f95b * own.rWP - pre.t_16ab9 * p.r * mot.t_cfc17)
-        + t_91e73
-        + pre.t_937ca
-        + pre.cos_theta * (mot.t_b0c6a * p.r - t_18177)
-        + mot.t_2d4a0 * t_4810f
-        + t_f3218
-        - mot.t_2cc62 * t_7ea6a;
-    let t_868e5 = pre.cos_theta
-            * (own.rWP + s_E - t_2f95b * own.rWP - pre.t_16ab9 * p.r * mot.t_cfc17)
-        + pre.t_60f7c
+                        * (0.5 * t_4e53d * t_9e4cc * inv_sqrt_t_4f304
+                            + 0.5 * mot.t_233cc * t_4528c * t_87ca1)))
+        + mot.t_233cc * mot.rE_3 * (t_c6e58 * inv_sqrt_t_4f304 - 0.5 * t_297d7 * t_4528c * t_87ca1);
+    let t_f38a0 = mot.rE_3
+            * (cos_phi_i * mot.t_233cc * t_4e803 * inv_sqrt_t_4f304
+                - mot.t_233cc * sin_phi_i * t_624a7 * inv_sqrt_t_4f304)
+        + t_1f2f5 * t_297d7 * inv_sqrt_t_4f304;
+    let t_2928e = t_883c5 * t_9bb75;
+    let t_d9d3b = mot.t_233cc * t_a11db * mot.rE_3;
+    let t_2e237 = t_628b0 * t_9bb75;
+    let t_99573 = mot.t_233cc * mot.rE_3 * t_f38a0;
+    let t_42c5d = t_628b0 * t_e3b0f;
+    let t_fa719 = mot.t_233cc * t_f38a0 * mot.w_E_1;
+    let t_0a128 = mot.t_233cc * t_a11db * mot.t_adcc8;
+    let t_d430c = t_883c5 * t_e473b;
+    let t_91b9a = mot.t_233cc * mot.t_adcc8 * t_f38a0;
+    let t_a24fd = t_628b0 * t_e473b;
+    let t_0f794 = t_2928e + t_770f1 + t_d9d3b;
+    let t_45eb2 = t_0f16f + t_42c5d + t_fa719;
+    let t_5f006 = t_0a128 + t_c04cd + t_d430c;
+    let t_61055 = t_38b48 + t_91b9a + t_a24fd;
+    let t_7ae4d = t_03268 + t_2e237 + t_99573;
+    let t_b5728 = t_2928e + t_770f1 + t_d9d3b - 1.0;
+    let t_fabf9 = t_883c5 * t_e3b0f
+        + mot.t_233cc * t_a11db * mot.w_E_1
+        - mot.t_233cc * sin_phi_i * t_b3123 * mot.rE_3 * inv_sqrt_t_4f304;
+    let t_05ff8 = pre.t_8e84b
         + t_a93fe
-        + mot.t_2cc62 * t_af2e9
-        + pre.t_c433d
-        + t_ca97a
-        + t_f2064
-        + t_18177 * pre.sin_theta
-        - t_4810f * mot.t_713ba;
+        + pre.t_60f7c
+        + pre.sin_theta * t_ea9a6
+        + t_e1007
+        + t_904ef
+        + pre.cos_theta * (s_E - pre.t_573dd * p.r * mot.t_cfc17)
+        + mot.t_362a7 * t_7ae4d
+        - mot.t_08f62 * t_45eb2;
+    let t_4e9ab = pre.t_a3c84
+        + pre.sin_theta * (s_E - pre.t_573dd * p.r * mot.t_cfc17)
+        + t_99f8f
+        + pre.cos_theta * (mot.t_b0c6a * p.r - t_ea9a6)
+        + pre.t_937ca
+        + t_b25e0
+        + t_45eb2 * mot.t_d1256
+        - mot.t_362a7 * t_61055;
     *out = crate::MemberIDynamics {
-        t_cfc17_sq,
+        t_cfc17_sq: mot.t_cfc17.powi(2),
         t_b0c6a_sq: mot.t_b0c6a.powi(2),
-        t_ed66a_sq: mot.t_ed66a.powi(2),
-        t_b28ef_sq: mot.t_b28ef.powi(2),
-        t_f00c0_sq: mot.t_f00c0.powi(2),
-        t_2f17c_sq: mot.t_2f17c.powi(2),
-        t_18b3e: mot.t_148d8 + mot.t_7bcbc + pre.t_8b067 + mot.t_a2066 + mot.t_bef76 + pre.t_c8dbd,
-        t_2f95b,
-        t_377d0,
-        t_4b1eb: mot.t_0dc2b + mot.t_103d5 + mot.t_43655 + pre.t_8339c + pre.t_a59ba + mot.t_cea7c,
-        t_5a72e,
-        t_8545e: t_151c2 + pre.t_27e3c + pre.t_4bf8b + t_7abb2 + t_d7075 + pre.t_e0ffb,
-        t_b5a8a: t_1e988 + pre.t_22b9d + pre.t_2e831 + t_78f67 + pre.t_ba84b + t_f9745,
-        t_c2bdf: mot.t_5dbd8 + mot.t_766eb,
-        t_ec816: pre.t_0057d + t_cfc17_sq + pre.t_85465 + t_9e325,
-        t_26776: mot.t_5dbd8 + mot.t_766eb + pre.t_d8d6a,
-        t_a552f: t_83a46
-            + pre.t_afae0
-            + pre.t_baa6d
-            + t_dc8c1
-            - pre.t_08f12 * mot.t_61c14 * pre.cos_theta,
-        t_aa45b: pre.t_3752e
-            + t_35016 * pre.cos_theta
-            + t_96b8b
-            + pre.t_9f6b4
-            - pre.t_08f12 * mot.t_61c14 * pre.sin_theta,
-        t_b5b2a: mot.t_61c14 * pre.t_b681d
-            + pre.t_438eb
-            + t_43a7c
-            + t_58694
-            + pre.t_83803
-            + pre.t_9438f
-            + pre.rI_2
-            + t_bb589
-            + t_be3d9
-            - pre.t_6614c * mot.t_fea83
-            - pre.sin_theta * own.rWP,
-        t_b8243: pre.t_412e2
-            + pre.t_51e42
-            + t_5861a
-            + pre.t_08f12 * (mot.t_02439 * pre.sin_theta + pre.cos_theta * mot.t_fea83),
-        t_bd6e5: pre.t_19089
-            + t_340ea
-            + pre.t_36533
-            + t_54cb7
-            + pre.t_88c5a
-            + t_90af1
-            + pre.t_a65b1
-            + t_b7267
-            + mot.t_02439 * pre.t_6614c
-            - mot.t_61c14 * pre.t_88450
-            - pre.cos_theta * own.rWP,
-        t_ed0b2: pre.t_222cf
-            + pre.t_9e130
-            + pre.t_16ab9 * mot.t_b0c6a * p.r
-            + pre.t_88450 * mot.t_fea83
-            - mot.t_02439 * pre.t_b681d,
-        t_4769d_sq: mot.t_4769d.powi(2),
-        t_45222_sq: mot.t_45222.powi(2),
-        t_5d6f8_sq: mot.t_5d6f8.powi(2),
-        t_9bbab_sq: mot.t_9bbab.powi(2),
-        t_8c14d: mot.t_423f6 + mot.t_db47f,
-        t_a5c32: mot.t_2970d + mot.t_88187 + mot.t_8c24d,
-        t_d8fc6: mot.t_8e387 + mot.t_c234b + mot.t_c639a,
-        t_32a04: mot.t_0dc2b
-            + mot.t_103d5
-            + mot.t_2ecb9
+        t_b6416_sq: mot.t_b6416.powi(2),
+        t_3739c_sq: mot.t_3739c.powi(2),
+        t_9a14e_sq: mot.t_9a14e.powi(2),
+        t_d8051_sq: mot.t_d8051.powi(2),
+        t_4f4e6: mot.t_148d8 + mot.t_58d5e + mot.t_bef76 + mot.t_a2066 + pre.t_c8dbd + pre.t_8b067,
+        t_9e5a7: mot.t_5dbd8 + mot.t_ebb9d,
+        t_c32b7: mot.t_103d5 + mot.t_43655 + mot.t_cea7c + mot.t_6735f + pre.t_8339c + pre.t_a59ba,
+        t_9f289: mot.t_5dbd8 + pre.t_e3612 + mot.t_ebb9d,
+        t_68ba0,
+        t_ea9a6,
+        t_62e20_sq: mot.t_62e20.powi(2),
+        t_8f635_sq: mot.t_8f635.powi(2),
+        t_6b0d3_sq: mot.t_6b0d3.powi(2),
+        t_565c5_sq: mot.t_565c5.powi(2),
+        t_0f4d7: mot.t_c2f1f + mot.t_c5ea0,
+        t_196a2: mot.t_0d4b7 + mot.t_7fa9f,
+        t_28eda: mot.t_103d5
             + mot.t_43655
-            + pre.t_5503f
-            + mot.t_5edac
+            + mot.t_cea7c
+            + mot.t_62180
+            + mot.t_6735f
             + mot.t_65bd2
+            + pre.t_9ed5f
+            + mot.t_1f131
             + pre.t_6c72d
-            + mot.t_a1565
-            + mot.t_cea7c,
-        t_ffab0: mot.t_148d8
+            + mot.t_91c5d,
+        t_5eda8: mot.t_148d8
+            + mot.t_58d5e
+            + pre.t_5b831
+            + mot.t_44b53
             + mot.t_6e161
-            + mot.t_7bcbc
-            + mot.t_8e9ca
             + pre.t_96d0b
-            + mot.t_a2066
-            + mot.t_a77e9
+            + mot.t_bdc33
             + mot.t_bef76
-            + pre.t_cb311
-            + mot.t_cf5cc,
-        t_a59d1_sq: mot.t_a59d1.powi(2),
-        t_21a0e_sq: mot.t_21a0e.powi(2),
-        t_fc233_sq: mot.t_fc233.powi(2),
-        t_7d9ee_sq: mot.t_7d9ee.powi(2),
-        t_f02bd_sq: mot.t_f02bd.powi(2),
-        t_60c66_sq: mot.t_60c66.powi(2),
-        t_83a69: mot.t_50c73 + mot.t_966fe,
-        t_a60a6: mot.t_13ebf + mot.t_2d7e4 + mot.t_3fc87,
-        t_e8407: mot.t_2072c + mot.t_407a0 + mot.t_7bb21,
-        t_1b930: mot.t_3730e + mot.t_4c617 + mot.t_82f59 + mot.t_92dff + mot.t_9cb66 + pre.t_ba79e,
-        t_e787d: mot.t_2ce32 + mot.t_3f3f1 + pre.t_a05a0 + mot.t_e5de3 + mot.t_ed8f8 + mot.t_f50dc,
-        t_ed6a1: mot.t_0ebc1 + mot.t_724af + mot.t_e5b66 + mot.t_eb7ab,
-        t_0812f,
-        t_4810f,
-        t_5a64a: t_014ae + pre.t_79c51 + t_9a88f + t_b743c,
-        t_733cb,
-        t_7ea6a,
-        t_81e83: t_2d715
-            + t_760cd
-            + pre.sin_theta * mot.t_cfc17 * (mot.t_b0c6a - t_e4b3e)
-            + t_eba81
-            - t_5568b * pre.cos_theta,
-        t_90ab3,
-        t_a6898,
-        t_af2e9,
-        t_b1f1b: pre.t_10ab8 + t_61b65 + t_83df2 + t_90ac4,
-        t_ce4f1: t_5568b * pre.sin_theta
-            + pre.cos_theta * mot.t_cfc17 * (mot.t_b0c6a - t_e4b3e)
-            + t_6de69
-            + t_c4b41
-            + t_dc767,
-        t_ee959: t_0843e + t_84147 + t_b2a37 - t_cfc17_sq - mot.t_b0c6a * t_e4b3e,
-        t_036ad: pre.e_flange_1
-            + sin_phi_i * p.R
-            + t_35016 * pre.sin_theta
-            + t_7572f
-            + t_98661
-            + pre.t_dd4e3
-            + mot.t_2cc62 * t_a6898
-            - mot.t_713ba * t_90ab3
-            - pre.t_08f12 * pre.cos_theta * p.r * mot.t_cfc17,
-        t_0cb19: pre.t_1885b
-            + t_7ecf0
-            + mot.t_713ba * t_733cb
-            + pre.t_af328
-            + t_b4f1f
-            + t_ebbab
-            - pre.t_08f12 * mot.t_b0c6a * p.r
-            - mot.t_2d4a0 * t_a6898,
-        t_16deb: own.rCR * (mot.t_3bcce * t_90ab3 * mot.rE_3 - mot.t_3bcce * t_a6898 * mot.w_E_1)
-            + t_7572f
-            + t_98661,
-        t_25c2a: mot.t_2d4a0 * t_90ab3
-            + t_7e7a5
+            + mot.t_a2066
+            + mot.t_59382,
+        t_0e240_sq: mot.t_0e240.powi(2),
+        t_48888_sq: mot.t_48888.powi(2),
+        t_f5c30_sq: mot.t_f5c30.powi(2),
+        t_a0d85_sq: mot.t_a0d85.powi(2),
+        t_6e11b_sq: mot.t_6e11b.powi(2),
+        t_94065_sq: mot.t_94065.powi(2),
+        t_4ddf1: mot.t_27a43 + mot.t_af806 + mot.t_f818f + mot.t_2eae5,
+        t_a0d14: mot.t_dbe48 + mot.t_dfbf4 + mot.t_ad70f + mot.t_9cb66 + pre.t_ba79e + mot.t_c824e,
+        t_eb91d: mot.t_7921a + pre.t_a05a0 + mot.t_6cd5e + mot.t_a15a1 + mot.t_59893 + mot.t_f50dc,
+        t_0f794,
+        t_24d0b: t_03268 + t_2e237 + t_99573 + pre.t_6e08b,
+        t_45eb2,
+        t_5f006,
+        t_61055,
+        t_7ae4d,
+        t_87a9d: t_38b48 + t_91b9a + t_a24fd + pre.t_a8779,
+        t_b5728,
+        t_bf8ae: t_0f16f + t_42c5d + t_fa719 - 1.0,
+        t_d5df9: t_2928e + pre.t_10ab8 + t_770f1 + t_d9d3b,
+        t_f95b1: t_0a128 + pre.t_79c51 + t_c04cd + t_d430c,
+        t_fabf9,
+        t_05ff8,
+        t_4e9ab,
+        t_4ed32: t_16e83
+            + t_bac0c
+            + own.rCR * (mot.t_233cc * t_7ae4d * mot.t_adcc8 - mot.t_233cc * t_61055 * mot.rE_3),
+        t_5220d: -(mot.t_233cc * t_5f006 * mot.t_adcc8)
+            - mot.t_233cc * mot.w_E_1 * t_fabf9
+            - mot.t_233cc * t_b5728 * mot.rE_3,
+        t_554a5: t_16e83
+            + t_bac0c
+            + pre.t_2906a
+            + mot.t_08f62 * t_61055
+            - t_7ae4d * mot.t_d1256
+            - pre.t_573dd * mot.t_b0c6a * p.r,
+        t_5effb: mot.t_d1256 * t_fabf9
             + pre.t_d00f2
-            + t_f5df6
-            - mot.t_2cc62 * t_733cb
-            - t_35016 * pre.cos_theta
-            - pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17,
-        t_37000,
-        t_4dcdc: own.rCR * (mot.t_3bcce * t_7ea6a * mot.w_E_1 - mot.t_3bcce * t_4810f * mot.t_90b05)
-            + t_91e73
-            + t_f3218,
-        t_5bed7: t_7e7a5
-            + own.rCR * (mot.t_3bcce * t_733cb * mot.w_E_1 - mot.t_3bcce * t_90ab3 * mot.t_90b05)
-            + t_f5df6,
-        t_791c8: -(t_0812f * mot.t_3bcce * mot.rE_3)
-            - mot.t_3bcce * t_90ab3 * mot.w_E_1
-            - mot.t_3bcce * t_733cb * mot.t_90b05,
-        t_868e5,
-        t_a65d9: own.rWP * (t_5a72e * pre.sin_theta + t_377d0 * pre.cos_theta)
-            + mot.t_713ba * t_7ea6a
-            + t_3290b
-            + t_baee9
-            + pre.t_e5484
-            - pre.t_16ab9 * mot.t_b0c6a * p.r
-            - mot.t_2d4a0 * t_af2e9,
-        t_bf727: -(mot.t_3bcce * t_4810f * mot.w_E_1)
-            - mot.t_3bcce * t_7ea6a * mot.t_90b05
-            - mot.t_3bcce * t_af2e9 * mot.rE_3,
-        t_d173c: own.rCR * (mot.t_3bcce * mot.t_90b05 * t_af2e9 - mot.t_3bcce * t_7ea6a * mot.rE_3)
-            + t_3290b
-            + t_baee9,
-        t_e899f: pre.e_flange_2
-            + pre.t_178d2
-            + pre.t_2f70a
-            + own.rCR * (mot.t_3bcce * mot.t_90b05 * t_a6898 - mot.t_3bcce * t_733cb * mot.rE_3)
-            + pre.t_af328
-            + t_b4f1f
-            + t_ebbab,
-        t_ea096: own.rCR * (mot.t_3bcce * t_4810f * mot.rE_3 - mot.t_3bcce * t_af2e9 * mot.w_E_1)
-            + t_ca97a
-            + t_f2064,
-        t_0dab2: mot.t_11f2a + mot.t_321bf + mot.t_405e2,
-        t_7ff67: mot.t_38bb7 + mot.t_a2a9d + mot.t_da008,
-        t_83ca3: mot.t_09bfe + mot.t_7dec4 + mot.t_a3b1b,
+            + t_14e6c
+            + t_7d794
+            - pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17
+            - t_68ba0 * pre.cos_theta
+            - mot.t_362a7 * t_5f006,
+        t_66b39: own.rCR * (mot.t_233cc * t_5f006 * mot.w_E_1 - mot.t_233cc * mot.t_adcc8 * t_fabf9)
+            + t_14e6c
+            + t_7d794,
+        t_8232d: pre.t_cbb06
+            + mot.t_08f62 * t_5f006
+            + t_d2aa3
+            + t_7ecf0
+            + t_b2379
+            + pre.t_f944e
+            - pre.t_08f12 * mot.t_b0c6a * p.r
+            - t_0f794 * mot.t_d1256,
+        t_85fae: t_0f794 * mot.t_362a7
+            + t_68ba0 * pre.sin_theta
+            + pre.t_7398c
+            + pre.e_flange_1
+            + sin_phi_i * p.R
+            + t_53d9f
+            + t_cc9eb
+            - mot.t_08f62 * t_fabf9
+            - pre.t_08f12 * pre.cos_theta * p.r * mot.t_cfc17,
+        t_8bb6b: t_d2aa3
+            + own.rCR * (t_0f794 * mot.t_233cc * mot.t_adcc8 - mot.t_233cc * t_5f006 * mot.rE_3)
+            + t_b2379
+            + pre.t_c3064
+            + pre.t_f111f
+            + pre.t_f944e,
+        t_8de3d: -(mot.t_233cc * t_45eb2 * mot.w_E_1)
+            - mot.t_233cc * t_7ae4d * mot.rE_3
+            - mot.t_233cc * t_61055 * mot.t_adcc8,
+        t_94adb: own.rCR * (mot.t_233cc * t_45eb2 * mot.rE_3 - mot.t_233cc * t_7ae4d * mot.w_E_1)
+            + t_e1007
+            + t_904ef,
+        t_951d1: t_53d9f
+            + own.rCR * (mot.t_233cc * mot.rE_3 * t_fabf9 - t_0f794 * mot.t_233cc * mot.w_E_1)
+            + t_cc9eb,
+        t_c451e: t_99f8f
+            + own.rCR * (mot.t_233cc * t_61055 * mot.w_E_1 - mot.t_233cc * t_45eb2 * mot.t_adcc8)
+            + t_b25e0,
+        t_6ec52: mot.t_e84e4 + mot.t_88197 + mot.t_b4b74,
+        t_c6f46: mot.t_1161f + mot.t_19d91 + mot.t_5cdd8,
+        t_d05d0: mot.t_79835 + mot.t_37f1e + mot.t_35204,
     };
 }
 /// Stage `prelude_i_frame`, one of the family over `i`.
 ///
 /// What the members' frame share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_frame`. Operations: 541.
+/// From `family i / stage prelude_i_frame`. Operations: 539.
 pub fn prelude_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2953,89 +2720,90 @@ pub fn prelude_i_frame(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let inv_N = 1.0 / p.N;
+    let rK_3 = p.Ry + p.Lis;
+    let L_KI = p.Ry + p.cv_offset;
+    let half_theta = 0.5 * theta;
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let inv_N = 1.0 / p.N;
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
+    let rK_3_sq = rK_3.powi(2);
+    let L_KI_sq = L_KI.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
     let cos_theta_sq = cos_theta.powi(2);
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
-    let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_42b5e = -(phi_d * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
-    let t_909da = phi_dd * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)
+    let t_6d2ff = -(phi_d * (cos_ecc_flange_phase * sin_phi + sin_ecc_flange_phase * cos_phi));
+    let t_36a5c = phi_dd * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase)
         - phi_d_sq * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let t_921d4 = phi_d * (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase);
     let t_c6d21 = phi_d_sq * (sin_phi * sin_ecc_flange_phase - cos_ecc_flange_phase * cos_phi)
         - phi_dd * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_05160 = p.Ry + t_60f7c;
     let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
     } else {
         half_theta
     };
     let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
     let cos_beta1 = beta1.cos();
+    let sin_beta1 = beta1.sin();
+    let inv_t_a5265 = 1.0 / t_a5265;
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let sin_t_6bfe1 = t_6bfe1.sin();
     let t_24c23 = delta + p.cv_phase_error;
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
     let sin_t_24c23 = t_24c23.sin();
+    let cos_t_24c23 = t_24c23.cos();
     let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let cos_phi_b = phi_b.cos();
     let sin_phi_b = phi_b.sin();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let e_barrel_2 = p.ecc_barrel * (cos_theta * (sin_ecc_barrel_phase * cos_phi_b + sin_phi_b * cos_ecc_barrel_phase));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_theta * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b));
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_1ee57 = if cv_exact > 0.0 {
-        let t_58484 = if abs_cv_offset > 0.0 {
+    let w_barrel = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let w_barrel_sq = w_barrel.powi(2);
+    let t_904a8 = if cv_exact > 0.0 {
+        let t_deffd = if abs_cv_offset > 0.0 {
             inv_t_a5265
                     * (t_05160 * L_KI * (cos_theta * theta_dd - theta_d_sq * sin_theta)
                         + L_KI_sq * (theta_d_sq * cos_theta * sin_theta + sin_theta_sq * theta_dd))
-                - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                    * t_316c8
+                - t_316c8
+                    * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * p.Ry.powi(2)))
                     / t_a5265.powi(2)
         } else {
             0.5 * theta_dd
@@ -3043,54 +2811,52 @@ pub fn prelude_i_frame(
         let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
         let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
             - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = cos_beta1 * (phi_dd * cos_phi - sin_phi * (t_93f5c.powi(2) + phi_d_sq))
-            - sin_beta1 * (2.0 * phi_d * t_93f5c * cos_phi + t_58484 * sin_phi);
+        let t_3cd49 = cos_beta1 * (phi_dd - sin_phi * cos_phi * t_93f5c.powi(2))
+            - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_deffd);
         let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = cos_beta1 * (phi_dd * sin_phi_sq + 2.0 * phi_d_sq * sin_phi * cos_phi)
-            + cos_phi * t_e54b6
-            - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-        let t_1d716 = cos_t_6bfe1
-                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_91ed8 * inv_t_b8a82)
+        let t_f7576 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_3cd49 * inv_t_b8a82)
                     - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
             + sin_t_6bfe1
                 * (2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-                    - (theta_dd - t_58484) * cos_t_24c23);
-        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1
-                * (cos_t_24c23_sq * (t_91ed8 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - cos_t_24c23 * (theta_dd - t_deffd));
+        let t_e961f = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_3cd49 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
                     - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
-            - t_1d716 * sin_t_24c23
+            - sin_t_24c23 * t_f7576
             - t_63466
                 * (cos_t_24c23 * t_97b2b * inv_t_b8a82
                     + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
-        t_0a063 + t_950b4 * inv_t_a6fc5
+        let t_2a2f6 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        inv_t_a6fc5 * t_e961f + t_2a2f6
     } else {
         phi_dd
     };
-    let t_269b7 = p.ecc_barrel
-        * (cos_ecc_barrel_phase * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
-            - sin_ecc_barrel_phase * (t_34a92 * cos_theta * sin_phi_b + theta_d * sin_theta * cos_phi_b));
-    let t_67cb6 = cos_theta
-            * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (t_34a92_sq + theta_d_sq))
-                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
-        + sin_theta
-            * (sin_ecc_barrel_phase * (2.0 * theta_d * t_34a92 * sin_phi_b - cos_phi_b * theta_dd)
-                - cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
-    let t_e3b24 = sin_theta
-            * (cos_ecc_barrel_phase * (t_1ee57 * cos_phi_b - sin_phi_b * (theta_d_sq + t_34a92_sq))
-                - sin_ecc_barrel_phase * (cos_phi_b * (theta_d_sq + t_34a92_sq) + t_1ee57 * sin_phi_b))
+    let t_eb8ef = p.ecc_barrel
+        * (cos_ecc_barrel_phase * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+            - sin_ecc_barrel_phase * (theta_d * sin_theta * cos_phi_b + w_barrel * cos_theta * sin_phi_b));
+    let t_e7bc9 = sin_theta
+            * (sin_ecc_barrel_phase * (2.0 * theta_d * w_barrel * sin_phi_b - cos_phi_b * theta_dd)
+                - cos_ecc_barrel_phase * (2.0 * theta_d * w_barrel * cos_phi_b + sin_phi_b * theta_dd))
         + cos_theta
-            * (sin_ecc_barrel_phase * (cos_phi_b * theta_dd - 2.0 * theta_d * t_34a92 * sin_phi_b)
-                + cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * t_34a92 * cos_phi_b));
+            * (cos_ecc_barrel_phase * (t_904a8 * cos_phi_b - sin_phi_b * (theta_d_sq + w_barrel_sq))
+                - sin_ecc_barrel_phase * (sin_phi_b * t_904a8 + cos_phi_b * (w_barrel_sq + theta_d_sq)));
+    let t_0d02e = sin_theta
+            * (cos_ecc_barrel_phase * (t_904a8 * cos_phi_b - sin_phi_b * (w_barrel_sq + theta_d_sq))
+                - sin_ecc_barrel_phase * (sin_phi_b * t_904a8 + cos_phi_b * (theta_d_sq + w_barrel_sq)))
+        + cos_theta
+            * (sin_ecc_barrel_phase * (cos_phi_b * theta_dd - 2.0 * theta_d * w_barrel * sin_phi_b)
+                + cos_ecc_barrel_phase * (sin_phi_b * theta_dd + 2.0 * theta_d * w_barrel * cos_phi_b));
     *out = crate::PreludeIFrame {
         inv_N,
         theta_d_sq,
         phi_d_sq,
         LCR_sq: p.LCR.powi(2),
         cos_theta,
+        minus_r: -p.r,
         sin_theta,
         minus_Ry: -p.Ry,
         R_sq: p.R.powi(2),
@@ -3101,7 +2867,6 @@ pub fn prelude_i_frame(
         t_1f474: -(cos_theta * L_KI * theta_dd),
         cos_theta_sq,
         t_2af67: -(L_KI * sin_theta * theta_dd),
-        t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
         t_3ae9a: theta_d * sin_theta * rK_3,
         rm_port,
         t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
@@ -3133,43 +2898,47 @@ pub fn prelude_i_frame(
         t_dfafa: p.Lp1 * cos_theta,
         plate_2,
         t_eb25b: theta_d * p.LC2 * sin_theta,
+        t_eded3: 2.0 * p.Ry + 2.0 * p.Lis,
         t_365b2: -(rK_3_sq * sin_theta_sq),
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta.powi(2),
-        t_a8240: p.r - p.R * cos_theta,
+        t_7774d: p.r - p.R * cos_theta,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad: -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta),
+        t_02de3: t_6d2ff * p.ecc_flange,
+        t_07a5e: t_36a5c * p.ecc_flange,
         e_flange_2,
-        t_35f1c: t_909da * p.ecc_flange,
         t_3c8eb: -(t_921d4 * p.ecc_flange),
         e_flange_1,
-        t_64963: -(t_909da * p.ecc_flange),
         t_8e7bc: t_c6d21 * p.ecc_flange,
-        t_940ce: -(t_42b5e * p.ecc_flange),
         t_c999f: -(p.ecc_flange * t_e24f0),
+        t_e740c: -(t_36a5c * p.ecc_flange),
+        t_f75b9: -(t_6d2ff * p.ecc_flange),
         t_f7dbb: -(t_c6d21 * p.ecc_flange),
         t_f97c4: t_921d4 * p.ecc_flange,
-        t_ff93c: t_42b5e * p.ecc_flange,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         phi_b,
         e_barrel_2,
         e_barrel_1,
         e_barrel_3,
-        t_34a92,
-        t_34a92_sq,
-        t_1ee57,
-        t_269b7,
-        t_9a51a: p.ecc_barrel * -(t_34a92 * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        w_barrel,
+        t_ba021: -(w_barrel * sin_theta),
+        t_c95fa: w_barrel * cos_theta,
+        t_904a8,
+        t_9a51a: p.ecc_barrel * -(w_barrel * (sin_phi_b * cos_ecc_barrel_phase + sin_ecc_barrel_phase * cos_phi_b)),
+        t_eb8ef,
         t_f670a: p.ecc_barrel
-            * (cos_ecc_barrel_phase * (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
-                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta)),
-        t_5f9e5: p.ecc_barrel * t_67cb6,
-        t_89106: p.ecc_barrel * t_e3b24,
-        t_e9976: p.ecc_barrel
-            * (sin_ecc_barrel_phase * (t_34a92_sq * sin_phi_b - t_1ee57 * cos_phi_b)
-                - cos_ecc_barrel_phase * (t_34a92_sq * cos_phi_b + t_1ee57 * sin_phi_b)),
+            * (cos_ecc_barrel_phase * (w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+                + sin_ecc_barrel_phase * (theta_d * cos_theta * cos_phi_b - w_barrel * sin_phi_b * sin_theta)),
+        t_46e29: -(theta_d * w_barrel * cos_theta) - t_904a8 * sin_theta,
+        t_54eeb: cos_theta * t_904a8 - theta_d * w_barrel * sin_theta,
+        t_c7f8e: (sin_ecc_barrel_phase * (w_barrel_sq * sin_phi_b - t_904a8 * cos_phi_b)
+                - cos_ecc_barrel_phase * (sin_phi_b * t_904a8 + w_barrel_sq * cos_phi_b))
+            * p.ecc_barrel,
+        t_d0045: p.ecc_barrel * t_e7bc9,
+        t_fd141: t_0d02e * p.ecc_barrel,
     };
 }
 /// Stage `member_i_frame`, one of the family over `i`.
@@ -3177,7 +2946,7 @@ pub fn prelude_i_frame(
 /// What two or more of one member's bodies' motions, joints' geometry and loads share: computed
 /// once per member and instant, read by each of them.
 ///
-/// From `family i / stage member_i_frame`. Operations: 723.
+/// From `family i / stage member_i_frame`. Operations: 513.
 pub fn member_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3197,226 +2966,186 @@ pub fn member_i_frame(
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
     let i = i as f64;
+    let t_a93fe = -(pre.sin_theta * mot.t_b0c6a * p.r);
     let t_1daaf = -(pre.cos_theta * mot.t_b0c6a * p.r * theta_dd);
     let t_34bac = pre.sin_theta * mot.t_b0c6a * p.r * theta_dd;
     let port_1 = p.r * mot.t_cfc17;
     let t_3e707 = -(theta_d * pre.cos_theta * mot.t_b0c6a * p.r);
-    let t_cfc17_sq = mot.t_cfc17.powi(2);
-    let t_b0c6a_sq = mot.t_b0c6a.powi(2);
     let t_58694 = -(pre.cos_theta * mot.t_b0c6a * p.r);
     let t_6924d = theta_d * pre.sin_theta * mot.t_b0c6a * p.r;
-    let t_a93fe = -(pre.sin_theta * mot.t_b0c6a * p.r);
-    let t_10aec = pre.t_1ee57 * mot.t_b0c6a * p.r;
-    let oil_cg_3 = pre.t_18d72 + p.Ry + p.Lis + pre.t_92304 + t_a93fe;
-    let port_2 = t_58694 + pre.plate_2;
-    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * mot.t_cfc17;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * mot.t_cfc17;
-    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * mot.t_cfc17;
-    let port_3 = p.Ry + p.Lis + pre.t_92304 + t_a93fe;
-    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * mot.t_cfc17;
-    let t_b90a4 = pre.t_34a92 * mot.t_b0c6a * p.r;
+    let w_E_3 = t_a93fe + p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3;
+    let oil_cg_2 = pre.t_06523 + pre.plate_2 + t_58694;
+    let port_3 = t_a93fe + p.Ry + p.Lis + pre.t_92304;
+    let port_2 = pre.plate_2 + t_58694;
+    let oil_cg_3 = t_a93fe + p.Ry + p.Lis + pre.t_92304 + pre.t_18d72;
     let rE_1 = port_1 + pre.e_barrel_1;
-    let oil_cg_2 = pre.t_06523 + t_58694 + pre.plate_2;
-    let t_15737 = theta_d * pre.cos_theta * mot.t_cfc17 + pre.t_34a92 * pre.sin_theta * mot.t_b0c6a;
-    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
-    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * mot.t_cfc17) - theta_d * pre.sin_theta * mot.t_b0c6a;
-    let t_5c2bf = theta_d * pre.cos_theta * mot.t_b0c6a - pre.t_34a92 * pre.sin_theta * mot.t_cfc17;
+    let t_619ca = pre.w_barrel * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_9abe8 = pre.w_barrel * pre.cos_theta * p.r * mot.t_cfc17;
+    let t_b90a4 = pre.w_barrel * mot.t_b0c6a * p.r;
+    let t_0a92e = pre.t_904a8 * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_884ec = pre.t_904a8 * mot.t_b0c6a * p.r;
+    let t_c67a8 = pre.cos_theta * pre.t_904a8 * p.r * mot.t_cfc17;
     let t_bf276 = pre.inv_N * (std::f64::consts::TAU * i - std::f64::consts::TAU);
     let w_E_1_sq = mot.w_E_1.powi(2);
-    let t_ec421 = pre.t_34a92 * pre.cos_theta * mot.t_b0c6a - theta_d * pre.sin_theta * mot.t_cfc17;
-    let t_1ad8a = pre.cos_theta * (mot.t_b0c6a * theta_dd - 2.0 * theta_d * pre.t_34a92 * mot.t_cfc17)
-        - pre.sin_theta * (pre.t_1ee57 * mot.t_cfc17 + mot.t_b0c6a * (pre.theta_d_sq + pre.t_34a92_sq));
+    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
     let phi_i = phi + t_bf276;
-    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
-    let t_a2a2d = pre.sin_theta * (2.0 * theta_d * pre.t_34a92 * mot.t_cfc17 - mot.t_b0c6a * theta_dd)
-        - pre.cos_theta * (mot.t_b0c6a * (pre.t_34a92_sq + pre.theta_d_sq) + pre.t_1ee57 * mot.t_cfc17);
-    let t_b80e0 = pre.cos_theta * (pre.t_1ee57 * mot.t_b0c6a - mot.t_cfc17 * (pre.theta_d_sq + pre.t_34a92_sq))
-        - pre.sin_theta * (2.0 * theta_d * pre.t_34a92 * mot.t_b0c6a + mot.t_cfc17 * theta_dd);
-    let t_fde8a = pre.cos_theta * (2.0 * theta_d * pre.t_34a92 * mot.t_b0c6a + mot.t_cfc17 * theta_dd)
-        + pre.sin_theta * (pre.t_1ee57 * mot.t_b0c6a - mot.t_cfc17 * (pre.theta_d_sq + pre.t_34a92_sq));
+    let t_5b688 = pre.t_cbddb + t_bf276 + pre.phi_b;
+    let cos_t_5b688 = t_5b688.cos();
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
-    let cos_t_91a70 = t_91a70.cos();
-    let t_7921a = mot.t_b0c6a * (t_15737 * pre.sin_theta + pre.cos_theta * t_ec421)
-        + pre.t_34a92 * t_cfc17_sq;
-    let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let web_1 = pre.rm_port * t_91a70.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_58209 = t_1ad8a * pre.cos_theta
-        - pre.sin_theta * t_a2a2d
-        - theta_d * (t_5c2bf * pre.sin_theta + t_3ca1f * pre.cos_theta);
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_eb6aa = pre.t_1ee57 * t_cfc17_sq
-        + mot.t_b0c6a
-            * (pre.cos_theta * t_b80e0
-                + theta_d * (t_15737 * pre.cos_theta - pre.sin_theta * t_ec421)
-                + 2.0 * pre.t_34a92_sq * mot.t_cfc17
-                + pre.sin_theta * t_fde8a)
-        - pre.t_34a92 * mot.t_cfc17 * (pre.cos_theta * t_ec421 + t_15737 * pre.sin_theta);
     let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
-    let web_2 = pre.plate_2 - pre.rm_port * cos_t_91a70 * pre.cos_theta;
-    let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - cos_phi_i * phi_d * p.R;
-    let web_3 = p.Ry + p.Lis + pre.t_92304 - pre.rm_port * cos_t_91a70 * pre.sin_theta;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + cos_phi_i * p.R + pre.rI_2 + pre.t_c999f;
-    let t_e72ad = t_10aec
-        + mot.t_5dbd8
+    let web_1 = pre.rm_port * t_5b688.sin();
+    let w_E_2 = pre.e_barrel_2 + pre.t_c999f + cos_phi_i * p.R + pre.rI_2 + t_58694;
+    let t_f68fd = t_6924d + pre.t_a7a95 + t_9abe8 + t_10d79 + pre.t_eb8ef + pre.t_3c8eb;
+    let web_2 = pre.plate_2 - pre.rm_port * cos_t_5b688 * pre.cos_theta;
+    let web_3 = p.Ry + p.Lis + pre.t_92304 - pre.rm_port * cos_t_5b688 * pre.sin_theta;
+    let t_ff0db = pre.t_f75b9 + pre.t_9a51a + t_b90a4 - cos_phi_i * phi_d * p.R;
+    let t_f0267 = mot.t_5dbd8
         + p.R * (pre.phi_d_sq * sin_phi_i - cos_phi_i * phi_dd)
-        + pre.t_e9976
-        + pre.t_f7dbb;
-    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
-    let t_796d0_sq = t_796d0.powi(2);
-    let t_5f68a = t_cfc17_sq * theta_dd
-        + t_58209 * mot.t_b0c6a
-        + pre.t_34a92 * mot.t_cfc17 * (2.0 * theta_d * mot.t_b0c6a - t_39ba4);
-    let t_bb3e1 = pre.sin_theta
-            * (t_58209 * mot.t_cfc17
-                + theta_d * (pre.t_34a92 * (t_cfc17_sq - t_b0c6a_sq) - t_7921a)
-                + mot.t_b0c6a * (pre.t_34a92 * t_39ba4 - mot.t_cfc17 * theta_dd))
-        + pre.cos_theta * (mot.t_cfc17 * (theta_d * t_39ba4 - pre.theta_d_sq * mot.t_b0c6a) + t_eb6aa);
-    let t_cfb99 = pre.sin_theta * (mot.t_cfc17 * (pre.theta_d_sq * mot.t_b0c6a - theta_d * t_39ba4) - t_eb6aa)
-        + pre.cos_theta
-            * (t_58209 * mot.t_cfc17
-                + theta_d * (pre.t_34a92 * (t_cfc17_sq - t_b0c6a_sq) - t_7921a)
-                + mot.t_b0c6a * (pre.t_34a92 * t_39ba4 - mot.t_cfc17 * theta_dd));
-    let t_5faad = t_32537 * pre.cos_theta
-        - pre.sin_theta * t_e8005
-        - theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2);
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_81a0f = 2.0
+        + t_884ec
+        + pre.t_f7dbb
+        + pre.t_c7f8e;
+    let t_ff0db_sq = t_ff0db.powi(2);
+    let t_71fde = pre.cos_theta * w_E_3 - w_E_2 * pre.sin_theta;
+    let t_c62b6 = t_32537 * pre.cos_theta
+        - theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+        - pre.sin_theta * t_f68fd;
+    let t_ea15e = pre.LCR_sq
+        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
+        + cos_phi_i * pre.t_7774d * pre.sin_theta * pre.t_eded3
+        + pre.t_365b2
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq)
+        + pre.t_c40a0;
+    let t_1975f = 2.0
             * p.R
             * p.r
             * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
                 - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + pre.t_3ae81
-            * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_a8240)
-                - sin_phi_i * phi_d * pre.sin_theta * pre.t_a8240)
         + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
                 - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
             * pre.R_sq
+        + pre.t_eded3
+            * (theta_d * cos_phi_i * (p.R * pre.sin_theta_sq + pre.cos_theta * pre.t_7774d)
+                - sin_phi_i * phi_d * pre.t_7774d * pre.sin_theta)
         + pre.t_e69ad;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (cos_phi_i_sq * pre.sin_theta_sq - 1.0) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
+    let t_7ffd1 = pre.LCR_sq
+        + t_71fde.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_b6cce = 2.0 * t_5faad * t_f021f
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let t_e6233 = 2.0 * t_71fde * t_c62b6
         - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * mot.w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+        - 2.0 * w_E_2 * t_f68fd
+        - 2.0 * mot.w_E_1 * t_ff0db;
+    let inv_sqrt_t_ea15e = 1.0 / t_ea15e.sqrt();
+    let inv_sqrt_t_7ffd1 = 1.0 / t_7ffd1.sqrt();
     let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+        t_7ffd1.sqrt() + w_E_2 * pre.sin_theta - pre.cos_theta * w_E_3
     } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+        cos_phi_i * p.R * pre.sin_theta + t_ea15e.sqrt() + pre.minus_Ry + pre.t_1a298
     };
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * (w_E_3 * pre.sin_theta + pre.cos_theta * w_E_2)
-            + 0.5 * inv_sqrt_t_4983b * t_b6cce
-            + pre.sin_theta * t_e8005
+    let t_95516 = pre.cos_theta * s_E;
+    let t_9bb7b = if pre.t_906eb > 0.0 {
+        theta_d * (pre.sin_theta * w_E_3 + w_E_2 * pre.cos_theta)
+            + 0.5 * inv_sqrt_t_7ffd1 * t_e6233
+            + pre.sin_theta * t_f68fd
             - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
             + p.R * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
-            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            + 0.5 * t_1975f * inv_sqrt_t_ea15e
     };
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_ef027 = pre.cos_theta * s_E;
-    let t_480f0 = if pre.t_906eb > 0.0 {
-        let t_bcbd4 = mot.t_103d5
-            + t_1daaf
-            + pre.t_2af67
+    let t_c7aa1 = -(pre.sin_theta * s_E);
+    let t_4379f = if pre.t_906eb > 0.0 {
+        let t_37a1a = t_0a92e
+            + mot.t_103d5
             + mot.t_43655
-            + t_4ca9e
+            + mot.t_cea7c
+            + pre.t_2af67
+            + t_1daaf
             + pre.t_6c72d
-            + pre.t_89106
-            + mot.t_cea7c;
-        let t_26672 = mot.t_148d8
-            + pre.t_1f474
+            + pre.t_fd141;
+        let t_67d2f = pre.t_e740c
+            + mot.t_148d8
             + t_34bac
-            + pre.t_5f9e5
-            + pre.t_64963
-            + t_8e8af
-            + pre.t_96d0b
-            + mot.t_a2066
-            + mot.t_bef76
             + t_c9f9e
-            + t_f252b;
-        let t_2d8b0 = pre.sin_theta
-                * (pre.theta_d_sq * w_E_2
-                    - w_E_3 * theta_dd
-                    - 2.0 * theta_d * t_32537
-                    - t_26672)
-            + pre.cos_theta
-                * (t_bcbd4
+            + pre.t_96d0b
+            + t_f252b
+            + mot.t_bef76
+            + mot.t_a2066
+            + t_c67a8
+            + pre.t_d0045
+            + pre.t_1f474;
+        let t_e89af = pre.cos_theta
+                * (t_37a1a
                     - w_E_2 * theta_dd
                     - pre.theta_d_sq * w_E_3
-                    - 2.0 * theta_d * t_e8005);
-        let t_29d69 = 2.0 * t_5faad.powi(2)
-            + 2.0 * t_2d8b0 * t_f021f
-            - 2.0 * t_e72ad * mot.w_E_1
+                    - 2.0 * theta_d * t_f68fd)
+            + pre.sin_theta
+                * (w_E_2 * pre.theta_d_sq
+                    - t_67d2f
+                    - w_E_3 * theta_dd
+                    - 2.0 * theta_d * t_32537);
+        let t_a6cd4 = 2.0 * t_c62b6.powi(2)
+            + 2.0 * t_71fde * t_e89af
+            - 2.0 * t_ff0db_sq
+            - 2.0 * t_37a1a * w_E_3
+            - 2.0 * w_E_2 * t_67d2f
             - 2.0 * t_32537.powi(2)
-            - 2.0 * t_26672 * w_E_2
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0_sq
-            - 2.0 * w_E_3 * t_bcbd4;
-        pre.sin_theta
-                * (w_E_3 * theta_dd
-                    + 2.0 * theta_d * t_32537
-                    + t_26672
-                    - pre.theta_d_sq * w_E_2)
-            + pre.cos_theta
+            - 2.0 * t_f68fd.powi(2)
+            - 2.0 * t_f0267 * mot.w_E_1;
+        pre.cos_theta
                 * (w_E_2 * theta_dd
                     + pre.theta_d_sq * w_E_3
-                    + 2.0 * theta_d * t_e8005
-                    - t_bcbd4)
-            + 0.5 * t_29d69 * inv_sqrt_t_4983b
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+                    + 2.0 * theta_d * t_f68fd
+                    - t_37a1a)
+            + pre.sin_theta
+                * (t_67d2f
+                    + w_E_3 * theta_dd
+                    + 2.0 * theta_d * t_32537
+                    - w_E_2 * pre.theta_d_sq)
+            + 0.5 * inv_sqrt_t_7ffd1 * t_a6cd4
+            - 0.25 * t_e6233.powi(2) / (t_7ffd1 * t_7ffd1.sqrt())
     } else {
         let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_90fb9 = cos_phi_i_sq
-                * (4.0 * pre.phi_d_sq * pre.t_6e500_sq
-                    + pre.theta_d_sq * (pre.t_6e500_sq - pre.t_8d4ad_sq)
-                    - 2.0 * pre.t_6e500 * pre.t_8d4ad * theta_dd)
-            + cos_phi_i
-                * sin_phi_i
-                * (4.0 * phi_dd * pre.t_6e500_sq + 8.0 * theta_d * phi_d * pre.t_6e500 * pre.t_8d4ad)
-            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-        let t_97796 = cos_phi_i_sq
+        let t_ed927 = cos_phi_i_sq
                 * (pre.theta_d_sq * (2.0 * pre.cos_theta_sq - 2.0 * pre.sin_theta_sq)
                     + 2.0 * pre.cos_theta * pre.sin_theta * theta_dd
                     - 2.0 * pre.phi_d_sq * pre.sin_theta_sq)
             + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
             - cos_phi_i
                 * sin_phi_i
-                * (8.0 * theta_d * phi_d * pre.cos_theta * pre.sin_theta + 2.0 * phi_dd * pre.sin_theta_sq);
-        let t_8beeb = t_97796 * pre.R_sq
-            + pre.t_45584
-            + pre.t_3ae81
+                * (2.0 * phi_dd * pre.sin_theta_sq + 8.0 * theta_d * phi_d * pre.cos_theta * pre.sin_theta);
+        let t_0495f = cos_phi_i_sq
+                * (pre.theta_d_sq * (pre.t_6e500_sq - pre.t_8d4ad_sq)
+                    + 4.0 * pre.phi_d_sq * pre.t_6e500_sq
+                    - 2.0 * pre.t_6e500 * pre.t_8d4ad * theta_dd)
+            + cos_phi_i
+                * sin_phi_i
+                * (4.0 * phi_dd * pre.t_6e500_sq + 8.0 * theta_d * phi_d * pre.t_6e500 * pre.t_8d4ad)
+            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+        let t_dbdba = pre.t_d35e1
+            + pre.t_eded3
                 * (cos_phi_i
-                        * (pre.sin_theta * (pre.theta_d_sq * (3.0 * p.R * pre.cos_theta - pre.t_a8240) - pre.phi_d_sq * pre.t_a8240)
-                            + theta_dd * (pre.cos_theta * pre.t_a8240 + p.R * pre.sin_theta_sq))
+                        * (p.R * (3.0 * pre.theta_d_sq * pre.cos_theta * pre.sin_theta + pre.sin_theta_sq * theta_dd)
+                            + pre.t_7774d * (pre.cos_theta * theta_dd - pre.sin_theta * (pre.phi_d_sq + pre.theta_d_sq)))
                     - sin_phi_i
-                        * (theta_d * phi_d * (2.0 * pre.cos_theta * pre.t_a8240 + 2.0 * p.R * pre.sin_theta_sq)
-                            + phi_dd * pre.sin_theta * pre.t_a8240))
-            + 2.0 * p.R * t_90fb9 * p.r
-            + pre.t_d35e1
-            + pre.t_e4e39;
+                        * (theta_d * phi_d * (2.0 * pre.cos_theta * pre.t_7774d + 2.0 * p.R * pre.sin_theta_sq)
+                            + phi_dd * pre.t_7774d * pre.sin_theta))
+            + pre.t_e4e39
+            + pre.R_sq * t_ed927
+            + 2.0 * t_0495f * p.R * p.r
+            + pre.t_45584;
         p.R
                 * (cos_phi_i * (pre.cos_theta * theta_dd - pre.sin_theta * (pre.phi_d_sq + pre.theta_d_sq))
                     - sin_phi_i * (2.0 * theta_d * phi_d * pre.cos_theta + phi_dd * pre.sin_theta))
-            + 0.5 * t_8beeb * inv_sqrt_t_b2ff6
             + pre.t_75c8b
+            + 0.5 * inv_sqrt_t_ea15e * t_dbdba
             + pre.t_c183b
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - 0.25 * t_1975f.powi(2) / (t_ea15e * t_ea15e.sqrt())
     };
     let rE_3_sq = mot.rE_3.powi(2);
     *out = crate::MemberIFrame {
@@ -3428,67 +3157,53 @@ pub fn member_i_frame(
         t_c9f9e,
         t_f252b,
         t_163b8: -(theta_d * mot.t_cfc17),
-        t_1daaf,
-        t_34bac,
         web_1,
+        t_1daaf,
+        t_26f29: theta_d * mot.t_b0c6a,
+        t_34bac,
         port_1,
         t_3e707,
-        t_cfc17_sq,
-        t_b0c6a_sq,
         t_58694,
         t_6924d,
-        oil_cg_3,
-        port_2,
         web_2,
+        oil_cg_2,
         port_3,
         web_3,
-        oil_cg_2,
+        port_2,
+        oil_cg_3,
         rE_1,
         t_619ca,
         t_9abe8,
         t_b90a4,
-        t_10aec,
-        t_4ca9e,
-        t_8e8af,
-        t_39ba4,
-        t_7921a,
-        t_796d0,
-        t_796d0_sq,
-        t_1225b: pre.cos_theta * mot.t_cfc17 * (t_39ba4 - theta_d * mot.t_b0c6a)
-            - t_7921a * pre.sin_theta,
-        t_292ed: pre.sin_theta * mot.t_cfc17 * (t_39ba4 - theta_d * mot.t_b0c6a)
-            + pre.cos_theta * t_7921a,
-        t_e72ad,
-        t_fbc76: theta_d * t_cfc17_sq + t_39ba4 * mot.t_b0c6a,
-        t_06729: -(theta_d * pre.sin_theta * s_E),
-        t_4a45b: -(pre.cos_theta * s_E * theta_dd),
-        t_5f68a,
-        t_bb3e1,
-        t_bb589,
-        t_c170c: -(theta_d * pre.cos_theta * s_E),
-        t_cfb99,
-        t_fb0df: -(pre.sin_theta * s_E * theta_dd),
-        t_8b2e1: p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.t_dfafa + t_ef027,
-        t_df2fa: pre.e_barrel_2 + t_58694 + pre.rI_2 + t_bb589 - pre.sin_theta * own.rWP,
-        t_eabb8: pre.e_barrel_2 + t_58694 + pre.t_68dc4 + pre.rI_2 + t_bb589,
-        t_fe5ae: p.Ry
+        t_df119: -(theta_d * pre.w_barrel * mot.t_b0c6a) - mot.t_cfc17 * theta_dd,
+        t_fb41b: mot.t_b0c6a * theta_dd - theta_d * pre.w_barrel * mot.t_cfc17,
+        t_0a92e,
+        t_884ec,
+        t_c67a8,
+        t_ff0db,
+        t_ff0db_sq,
+        t_f0267,
+        t_4ed78: -(theta_d * pre.cos_theta * s_E),
+        t_87762: -(theta_d * pre.sin_theta * s_E),
+        t_8824e: -(pre.cos_theta * s_E * theta_dd),
+        t_a48e0: -(pre.sin_theta * s_E * theta_dd),
+        t_c7aa1,
+        t_3ed7e: pre.e_barrel_2 + t_c7aa1 + pre.rI_2 + t_58694 - pre.sin_theta * own.rWP,
+        t_a6f28: t_a93fe + p.Ry + pre.t_60f7c + p.Lis + t_95516 + pre.e_barrel_3 + pre.t_dfafa,
+        t_c57e9: pre.e_barrel_2 + pre.t_68dc4 + t_c7aa1 + pre.rI_2 + t_58694,
+        t_f8837: t_a93fe
+            + p.Ry
             + pre.t_60f7c
             + pre.cos_theta * own.rWP
             + p.Lis
-            + t_a93fe
-            + pre.e_barrel_3
-            + t_ef027,
-        t_0ea6b: pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99,
+            + t_95516
+            + pre.e_barrel_3,
         rE_3_sq,
-        t_21597: t_5f68a * mot.t_b0c6a
-            + mot.t_cfc17 * (pre.cos_theta * t_cfb99 + pre.sin_theta * t_bb3e1),
-        t_3f519: mot.t_b0c6a * (pre.cos_theta * t_cfb99 + pre.sin_theta * t_bb3e1)
-            - t_5f68a * mot.t_cfc17,
-        t_92daf: rE_3_sq + mot.t_90b05.powi(2) + w_E_1_sq,
-        t_38a06: -(t_3f4f3 * pre.sin_theta),
-        t_c75c7: t_3f4f3 * pre.cos_theta,
-        t_3c038: -(t_480f0 * pre.sin_theta),
-        t_62f2f: t_480f0 * pre.cos_theta,
+        t_06d1c: rE_3_sq + mot.t_adcc8.powi(2) + w_E_1_sq,
+        t_5d6f5: -(pre.sin_theta * t_9bb7b),
+        t_ed8ae: pre.cos_theta * t_9bb7b,
+        t_87054: t_4379f * pre.cos_theta,
+        t_e7add: -(t_4379f * pre.sin_theta),
     };
 }
 /// Stage `motion_global_reactions`.
@@ -3497,7 +3212,7 @@ pub fn member_i_frame(
 /// and velocities, read by the global stage, every block of every solve and the global generalized
 /// forces.
 ///
-/// From `stage motion_global_reactions`. Operations: 3954.
+/// From `stage motion_global_reactions`. Operations: 3325.
 pub fn motion_global_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3510,307 +3225,276 @@ pub fn motion_global_reactions(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
+    let phi_d_sq = phi_d.powi(2);
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
     let theta_d_sq = theta_d.powi(2);
+    let cos_gamma5 = p.gamma5.cos();
+    let minus_rvpx = -p.rvpx;
+    let sin_gamma5 = p.gamma5.sin();
+    let minus_rwmsz = -p.rwmsz;
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let minus_rOSz = -p.rOSz;
+    let alpha_y = theta + p.eps + p.gamma5;
+    let w_slip_sq = p.w_slip.powi(2);
+    let abs_cv_offset = p.cv_offset.abs();
+    let half_theta = 0.5 * theta;
+    let minus_p_case = -p.p_case;
+    let Ry_sq = p.Ry.powi(2);
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let L3_sq = p.L3.powi(2);
+    let t_b41f1 = 1.0 / p.Lac.powi(3);
     let t_27a15 = p.R2 + p.R1;
     let t_293cc = -(2.0 * p.p_case);
-    let phi_d_sq = phi_d.powi(2);
-    let R1_sq = p.R1.powi(2);
-    let inv_Mos = 1.0 / p.Mos;
     let t_4bd5c = -(6.0 * p.p_case);
-    let L3_sq = p.L3.powi(2);
-    let t_4ed3d = -(0.5 * p.zeta_2);
-    let cos_theta = theta.cos();
-    let minus_rwmsz = -p.rwmsz;
-    let t_78ff9 = p.shaft_unbalance_phase.cos();
-    let t_79d69 = -(5.0 * p.p_case);
-    let w_slip_sq = p.w_slip.powi(2);
-    let inv_h_leak = 1.0 / p.h_leak;
-    let minus_rvpx = -p.rvpx;
     let t_859d9 = p.R3 + p.R4;
-    let alpha_y = theta + p.eps + p.gamma5;
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let R1_sq = p.R1.powi(2);
+    let t_79d69 = -(5.0 * p.p_case);
+    let t_d9946 = -(30.0 * p.p_case);
+    let t_91afd = -(90.0 * p.p_case);
+    let t_e2edd = p.barrel_unbalance_phase.sin();
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
+    let inv_h_leak = 1.0 / p.h_leak;
+    let inv_Mos = 1.0 / p.Mos;
+    let cos_theta = theta.cos();
     let sin_phi = phi.sin();
     let L_KI = p.Ry + p.cv_offset;
-    let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let t_97fa5 = p.shaft_unbalance_phase.sin();
     let sin_theta_L = p.theta_L.sin();
-    let Ry_sq = p.Ry.powi(2);
     let cos_phi = phi.cos();
     let inv_Lac = 1.0 / p.Lac;
-    let t_b41f1 = 1.0 / p.Lac.powi(3);
     let cos_theta_L = p.theta_L.cos();
-    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let sin_eps = p.eps.sin();
-    let cos_gamma5 = p.gamma5.cos();
-    let t_d9946 = -(30.0 * p.p_case);
-    let t_e2edd = p.barrel_unbalance_phase.sin();
     let cos_eps = p.eps.cos();
-    let minus_p_case = -p.p_case;
-    let sin_gamma5 = p.gamma5.sin();
-    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let half_theta = 0.5 * theta;
-    let t_066cc = -(p.rB3StoBz * sin_theta);
-    let t_1a4ff = -(p.rOSz * cos_theta);
-    let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
-    let u_ram_3 = -cos_eps;
     let t_425c4 = -(cos_theta * p.rvpz);
-    let t_438eb = p.rOSz * sin_theta;
-    let t_56497 = 2.0 * p.R3 + p.R4;
+    let t_d8c76 = p.rB3StoBz * cos_theta;
+    let t_bdc7d = -(sin_theta * p.rB3FtoBz);
+    let t_b3e99 = cos_theta * p.rB3FtoBz;
+    let t_993cb = cos_theta * p.rB4toBz;
+    let t_93a58 = -(p.rB4toBz * sin_theta);
+    let t_066cc = -(p.rB3StoBz * sin_theta);
+    let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
+    let t_937ca = L_KI * sin_theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_half_theta = half_theta.sin();
-    let cos_phi_sq = cos_phi.powi(2);
-    let t_75ba8 = p.Lac - p.DG;
-    let t_80e05 = sin_theta * p.rvpz;
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let sin_phi_sq = sin_phi.powi(2);
-    let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
+    let L_KI_sq = L_KI.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_alpha_y = alpha_y.sin();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_92304 = cos_theta * p.LYtoVP;
-    let t_937ca = L_KI * sin_theta;
-    let t_93a58 = -(p.rB4toBz * sin_theta);
-    let t_993cb = cos_theta * p.rB4toBz;
-    let t_9d81d = p.R1 - p.R2;
-    let t_a080d = 3.0 * p.R2.powi(2);
-    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
-    let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
-    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let cos_alpha_y = alpha_y.cos();
     let rI_2 = -(L_KI * sin_theta);
-    let t_b3e99 = cos_theta * p.rB3FtoBz;
-    let L_KI_sq = L_KI.powi(2);
-    let t_bdc7d = -(sin_theta * p.rB3FtoBz);
-    let u_ram_2 = -sin_eps;
-    let t_d8c76 = p.rB3StoBz * cos_theta;
-    let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
-    let t_e02a1 = p.R3 - p.R4;
+    let sin_theta_sq = sin_theta.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let t_75ba8 = p.Lac - p.DG;
     let t_e1760 = sin_theta * p.L3 * sin_gamma5;
-    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
+    let t_9d81d = p.R1 - p.R2;
     let t_e8342 = 2.0 * p.R2 + p.R1;
+    let zeta_k = std::f64::consts::PI - p.zeta_2 - p.zeta_1;
+    let t_5a179 = p.R3 - p.R4;
+    let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
+    let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_phi_sq = cos_phi.powi(2);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_92304 = cos_theta * p.LYtoVP;
+    let a_S = std::f64::consts::FRAC_PI_2 + t_4ed3d + 0.5 * p.zeta_1;
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let t_438eb = p.rOSz * sin_theta;
+    let t_1a4ff = -(p.rOSz * cos_theta);
+    let u_ram_3 = -cos_eps;
+    let t_80e05 = sin_theta * p.rvpz;
+    let cos_alpha_y = alpha_y.cos();
+    let u_ram_2 = -sin_eps;
     let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
-    let cos_a_S = a_S.cos();
-    let t_9d81d_sq = t_9d81d.powi(2);
-    let t_e02a1_sq = t_e02a1.powi(2);
-    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let t_32a50 = 2.0 * p.Ry * cos_theta * L_KI + Ry_sq + L_KI_sq;
     let t_4829c = sin_theta_sq * L_KI_sq;
-    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
+    let t_9d81d_sq = t_9d81d.powi(2);
+    let t_5a179_sq = t_5a179.powi(2);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let cos_a_S = a_S.cos();
     let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_08bb4 = 2.0 * p.R2 * p.R1 + R1_sq + t_a080d;
     let sin_t_a11d5 = t_a11d5.sin();
     let u_S_1 = a_S.sin();
-    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_3edf8 = -(2.0
-        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
-        * t_e02a1_sq
-        * phi_d_sq
-        * p.rho);
-    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
-    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
+    let t_db793 = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
-    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
+    let inv_sqrt_t_32a50 = 1.0 / t_32a50.sqrt();
+    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_0e666 = -(phi_d_sq * t_5a179_sq * t_859d9 * p.rho);
+    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let t_09a82 = -(2.0
+        * phi_d_sq
+        * t_5a179_sq
+        * (4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4 + 4.0 * p.R4.powi(2))
+        * p.rho);
+    let t_61fd2 = -(15.0 * phi_d_sq * t_5a179_sq * t_859d9 * p.rho);
     let t_483f0 = if t_27cd4 >= 2000.0 {
         1e-7 * t_27cd4.powf(0.6666666666666666)
     } else {
         1.6e-5
     };
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
         p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
     };
-    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
     let P_H = if p.p_discharge > 0.0 {
         p.p_discharge
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let Lim = if abs_cv_offset > 0.0 { t_32a50.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
     let t_a5265 = t_4829c + t_05160.powi(2);
-    let t_17c41 = Lim - p.IP;
+    let t_316c8 = theta_d * (t_05160 * cos_theta * L_KI + sin_theta_sq * L_KI_sq);
+    let t_39de1 = Lim - p.IP;
     let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
-    let cos_beta1 = beta1.cos();
-    let t_6c905 = if abs_cv_offset > 0.0 {
-        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    let t_744ad = if abs_cv_offset > 0.0 {
+        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_32a50)
     } else {
         -(theta_d * p.Ry * sin_half_theta)
     };
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let t_8ed64 = if abs_cv_offset > 0.0 {
-        -(p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    let t_22923 = if abs_cv_offset > 0.0 {
+        -(p.Ry * L_KI * sin_theta * inv_sqrt_t_32a50)
     } else {
         -(p.Ry * sin_half_theta)
     };
-    let PSg = P_L + minus_p_case - p.PlossL;
-    let t_0c0b2 = cos_beta1 * Lim;
-    let t_59555 = t_17c41 * sin_beta1;
-    let t_63e01 = -(t_17c41 * cos_beta1);
-    let t_6bfe1 = theta - beta1;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let PSg = minus_p_case + P_L - p.PlossL;
+    let PDg = minus_p_case + P_H + p.PlossH;
     let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let sin_beta1_sq = sin_beta1.powi(2);
-    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
-    let t_a7eff = sin_beta1 * p.rim1z;
-    let cos_beta1_sq = cos_beta1.powi(2);
-    let t_c9df7 = -(p.rim1z * cos_beta1);
     let gamma8 = -(inv_Lac * t_f360f).asin();
-    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let t_d4a27 = -(sin_beta1 * Lim);
-    let t_1de52 = t_59555 + t_d4a27;
-    let t_2295f = t_0c0b2 + t_63e01;
-    let sin_t_6bfe1 = t_6bfe1.sin();
-    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_57055 = t_a7eff + t_d4a27;
+    let t_68bf8 = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
+    let t_d7c43 = t_293cc + 2.0 * P_H + 2.0 * p.PlossH;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let sin_beta1_sq = sin_beta1.powi(2);
+    let t_6bfe1 = theta - beta1;
+    let t_a7eff = sin_beta1 * p.rim1z;
+    let t_c9df7 = -(p.rim1z * cos_beta1);
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let t_9ec79 = gamma8 - p.eps;
-    let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_d66cf = if abs_cv_offset > 0.0 {
+    let t_5fb90 = if abs_cv_offset > 0.0 {
         -(theta_d_sq
-            * (sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())
-                + p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc))
+            * (sin_theta_sq * Ry_sq * L_KI_sq / (t_32a50 * t_32a50.sqrt())
+                + p.Ry * cos_theta * L_KI * inv_sqrt_t_32a50))
     } else {
         -(0.5 * theta_d_sq * p.Ry * cos_half_theta)
     };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_4548e = gamma8 - p.eps;
+    let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let t_24879 = t_c9df7 + Lim * cos_beta1;
+    let t_36215 = t_a7eff - Lim * sin_beta1;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
     let t_e6321 = if abs_cv_offset > 0.0 {
         inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
     } else {
         0.5
     };
-    let t_f45f2 = t_0c0b2 + t_c9df7;
-    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
+    let sin_t_4548e = t_4548e.sin();
+    let cos_t_4548e = t_4548e.cos();
+    let t_93f5c_sq = t_93f5c.powi(2);
     let t_24c23 = delta + p.cv_phase_error;
-    let t_5dec9 = if abs_cv_offset > 0.0 {
-        inv_t_a5265 * (theta_d_sq * sin_theta * (cos_theta * L_KI_sq - t_05160 * L_KI))
-            - theta_d * sin_theta * (2.0 * cos_theta * L_KI_sq - 2.0 * t_05160 * L_KI)
-                * t_316c8
+    let t_b2e07 = if abs_cv_offset > 0.0 {
+        -(theta_d_sq * sin_theta * (Ry_sq + p.Ry * p.cv_offset)) * inv_t_a5265
+            - t_316c8
+                * -(theta_d * sin_theta * (2.0 * p.Ry * p.cv_offset + 2.0 * Ry_sq))
                 / t_a5265.powi(2)
     } else {
         0.0
     };
-    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
-    let sin_delta = delta.sin();
-    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
-    let cos_delta = delta.cos();
-    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
-    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
+    let t_44c58 = t_8ff4b + t_68bf8 * t_e8342;
+    let t_378e8 = (t_4bd5c + 6.0 * P_H + 6.0 * p.PlossH) * p.R3 + t_0e666;
+    let t_7f9c1 = (t_4bd5c + 6.0 * P_L - 6.0 * p.PlossL) * p.R3 + t_0e666;
+    let t_ba2b4 = t_8ff4b + t_d7c43 * t_e8342;
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
-    let sin_t_9ec79 = t_9ec79.sin();
-    let t_93f5c_sq = t_93f5c.powi(2);
-    let cos_t_9ec79 = t_9ec79.cos();
-    let t_04dab = sin_beta1 * sin_phi * cos_delta;
-    let t_4da41 = -(t_75ba8 * cos_t_9ec79);
-    let t_59495 = -(t_75ba8 * sin_t_9ec79);
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let minus_t_93f5c = -t_93f5c;
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
+    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
+    let cos_delta_sq = cos_delta.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_f8268 = theta_d + minus_t_93f5c;
     let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
     let t_6f898 = phi_d * sin_phi * cos_phi * (2.0 * cos_beta1_sq - 2.0)
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let cos_delta_sq = cos_delta.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
-    let sin_delta_sq = sin_delta.powi(2);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_f6a6f = sin_beta1 * cos_delta * cos_phi;
-    let t_f8268 = theta_d - t_93f5c;
-    let t_52e94 = 0.08333333333333333
-        * t_0972d
-        * zeta_k
+    let t_48ff5 = 0.08333333333333333
+        * t_44c58
         * t_9d81d
-        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
-        / (t_b072f + 5.0 * t_9899c * t_e8342);
-    let F_film = zeta_k
-        * (t_9d81d * (0.08333333333333333 * t_93963 + 0.08333333333333333 * t_0972d)
-            + t_e02a1 * (0.08333333333333333 * t_6382c + 0.08333333333333333 * t_88bc6));
-    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
-    let t_726e8 = phi_d * (cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi);
-    let t_8333a = -(zeta_k
-        * (t_e02a1 * (0.08333333333333333 * t_88bc6 + 0.08333333333333333 * t_6382c)
-            + t_9d81d * (0.08333333333333333 * t_0972d + 0.08333333333333333 * t_93963)));
-    let t_83e5f = -(0.08333333333333333
-        * t_6382c
+        * (t_5fedb + t_08bb4 * (t_79d69 + 5.0 * P_L - 5.0 * p.PlossL))
         * zeta_k
-        * (t_3edf8
-            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
-        * t_e02a1
-        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
-    let t_84296 = 0.08333333333333333
-        * (t_3edf8
-            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
-        * zeta_k
-        * t_88bc6
-        * t_e02a1
-        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
-    let t_9586e = -(0.08333333333333333
-        * zeta_k
-        * t_93963
+        / (t_b072f + 5.0 * t_68bf8 * t_e8342);
+    let t_7cd01 = -(0.08333333333333333
         * t_9d81d
-        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
-        / (5.0 * t_d3356 * t_e8342 + t_b072f));
+        * t_ba2b4
+        * zeta_k
+        * (t_08bb4 * (t_79d69 + 5.0 * P_H + 5.0 * p.PlossH) + t_5fedb)
+        / (t_b072f + 5.0 * t_d7c43 * t_e8342));
+    let t_9c0f2 = 0.08333333333333333
+        * (t_09a82
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * P_L - 30.0 * p.PlossL))
+        * t_5a179
+        * t_7f9c1
+        * zeta_k
+        / ((t_91afd + 90.0 * P_L - 90.0 * p.PlossL) * p.R3 + t_61fd2);
+    let t_0f439 = -(0.08333333333333333
+        * t_378e8
+        * t_5a179
+        * (t_09a82
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * P_H + 30.0 * p.PlossH))
+        * zeta_k
+        / ((t_91afd + 90.0 * P_H + 90.0 * p.PlossH) * p.R3 + t_61fd2));
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
+    let t_726e8 = phi_d * (cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi);
+    let t_166cf = -(cos_beta1 * sin_phi * cos_phi * t_93f5c_sq)
+        - sin_beta1 * (2.0 * phi_d * cos_phi_sq * t_93f5c + sin_phi * cos_phi * t_b2e07);
+    let F_film = zeta_k
+        * (t_9d81d * (0.08333333333333333 * t_44c58 + 0.08333333333333333 * t_ba2b4)
+            + t_5a179 * (0.08333333333333333 * t_378e8 + 0.08333333333333333 * t_7f9c1));
+    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
+    let t_97e08 = -(zeta_k
+        * (t_9d81d * (0.08333333333333333 * t_44c58 + 0.08333333333333333 * t_ba2b4)
+            + t_5a179 * (0.08333333333333333 * t_378e8 + 0.08333333333333333 * t_7f9c1)));
+    let t_9c675 = t_48ff5 + t_7cd01 + t_9c0f2 + t_0f439;
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * inv_t_b8a82
         + cos_beta1 * (sin_delta_sq * inv_t_b8a82 + cos_delta_sq * sin_beta1_sq * inv_t_b8a82);
-    let t_c6c2f = sin_beta1
-        * t_e6321
-        * (cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 - cos_delta);
-    let t_cf7f9 = t_e6321
-        * (cos_beta1 * cos_delta
-            + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82);
-    let t_63466_sq = t_63466.powi(2);
-    let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
-    let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let t_72833 = cos_phi
-            * (-(sin_phi * (sin_beta1 * t_5dec9 + cos_beta1 * (t_93f5c_sq + phi_d_sq)))
-                    - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-                + 2.0 * phi_d_sq * cos_beta1 * sin_phi)
-        - phi_d * (sin_phi * t_dd4df + sin_beta1 * sin_phi_sq * t_93f5c);
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
-    let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let t_bd5ba = sin_beta1
-        * (sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
-            - cos_beta1 * (t_69026 * sin_delta * inv_t_b8a82 + cos_delta_sq * sin_phi * inv_t_b8a82));
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
-        - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_07d6f = cos_delta
-            * (sin_phi * (t_63466 * inv_t_b8a82 - phi_d * cos_beta1)
-                - sin_beta1 * t_93f5c * cos_phi)
-        + sin_delta * cos_phi * (phi_d - t_63466 * cos_beta1 * inv_t_b8a82);
-    let t_11809 = phi_d
-            * (t_63466
-                    * (sin_phi * cos_delta * inv_t_b8a82
-                        - cos_beta1 * sin_delta * cos_phi * inv_t_b8a82)
-                - sin_beta1 * cos_delta * t_93f5c * cos_phi)
-        + phi_d_sq * (sin_delta * cos_phi - cos_beta1 * sin_phi * cos_delta);
-    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
-        + cos_beta1 * sin_delta * t_93f5c;
-    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
-        - sin_beta1 * cos_delta * t_93f5c;
-    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
-    let t_3f00e = sin_phi * (t_04dab + sin_beta1 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82)
-        + cos_phi * (t_f6a6f - sin_beta1 * cos_beta1 * sin_delta * sin_phi * inv_t_b8a82);
-    let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
-        - sin_beta1 * sin_delta * t_93f5c;
-    let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1
-            * (phi_d * cos_delta * cos_phi
-                - t_63466 * sin_delta * sin_phi * inv_t_b8a82);
-    let t_5e13f = sin_beta1
-            * (phi_d * sin_phi * cos_delta
-                + t_63466 * sin_delta * cos_phi * inv_t_b8a82)
-        - cos_beta1 * cos_delta * t_93f5c * cos_phi;
-    let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
-        - sin_beta1 * cos_t_24c23 * t_93f5c;
-    let sin_phi_b = phi_b.sin();
+    let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_9c675 * sin_t_a11d5);
+    let t_e1b99 = cos_delta_sq * sin_beta1_sq + t_69026.powi(2);
+    let t_a4828 = sin_beta1
+        * (sin_phi * (t_69026 * cos_delta - cos_beta1 * cos_phi * inv_t_b8a82)
+            - sin_delta * cos_delta);
+    let t_3fcda = sin_beta1
+        * (cos_beta1 * (cos_delta_sq - sin_phi_sq * inv_t_b8a82)
+            - t_69026 * cos_delta * cos_phi);
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let M_film_2 = -(u_S_1 * cos_theta * inv_t_a11d5 * t_9c675 * sin_t_a11d5);
+    let M_film_3 = -(u_S_1 * inv_t_a11d5 * sin_theta * t_9c675 * sin_t_a11d5);
+    let t_63466_sq = t_63466.powi(2);
+    let t_67ef8 = t_69026
+            * (t_e6321
+                * (cos_beta1 * cos_delta
+                    + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82))
+        + cos_phi
+            * (cos_delta_sq * sin_beta1_sq * sin_phi_sq * inv_t_b8a82 * t_e6321
+                - sin_beta1
+                    * cos_delta
+                    * (sin_beta1
+                        * t_e6321
+                        * (cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 - cos_delta)));
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let t_96d1d = sin_beta1
             * (t_e6321
                         * (cos_beta1 * sin_delta
@@ -3822,688 +3506,548 @@ pub fn motion_global_reactions(
                 * (sin_delta + cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82))
             * cos_beta1
             * cos_delta;
-    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
-        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+        - sin_beta1 * cos_delta * t_93f5c;
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_b582f = t_69026 * t_cf7f9
-        + cos_phi
-            * (cos_delta_sq * sin_beta1_sq * sin_phi_sq * inv_t_b8a82 * t_e6321
-                - sin_beta1 * cos_delta * t_c6c2f);
-    let t_f9f94 = sin_phi
-            * -(t_e6321
-                * (cos_beta1 * cos_delta * cos_phi
-                    + cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82))
-        + t_e6321
-                * (cos_beta1 * sin_phi * cos_delta
-                    + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82)
-            * cos_phi;
-    let t_22e93 = sin_beta1
-            * (cos_delta * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                - sin_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + cos_beta1 * (t_5dec9 * sin_delta + 2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82);
-    let t_45379 = -(theta_d * sin_phi_b * sin_theta * cos_phi_b);
-    let t_62b51 = -(theta_d * cos_theta * sin_phi_b * cos_phi_b);
-    let t_6dcaa = phi_d
-            * sin_phi
-            * (2.0 * cos_beta1 * cos_delta * t_93f5c
-                - 2.0 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82)
-        + cos_phi
-            * (sin_beta1
-                    * (cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq)
-                        + sin_delta * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898))
-                + cos_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_5dec9 * cos_delta));
-    let t_72341 = cos_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
-                - cos_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - t_5dec9 * cos_delta);
-    let t_76dcc = sin_beta1
-            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
-                - cos_t_24c23 * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        + cos_beta1 * (t_5dec9 * cos_t_24c23 - 2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82);
-    let cos_phi_b_sq = cos_phi_b.powi(2);
-    let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_ab832 = cos_beta1
-            * (cos_delta * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
-        - sin_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + t_5dec9 * sin_delta);
-    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
-    let t_ad515 = cos_theta * sin_phi_b;
-    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
-    let t_bbab5 = cos_beta1
-            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
-                - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + sin_beta1 * (2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82 - t_5dec9 * cos_t_24c23);
-    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
+    let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
+        - sin_beta1 * sin_delta * t_93f5c;
+    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
+        + cos_beta1 * sin_delta * t_93f5c;
+    let t_cca09 = phi_d_sq * (sin_delta * cos_phi - cos_beta1 * sin_phi * cos_delta)
+        + phi_d
+            * (t_63466
+                    * (sin_phi * cos_delta * inv_t_b8a82
+                        - cos_beta1 * sin_delta * cos_phi * inv_t_b8a82)
+                - sin_beta1 * cos_delta * t_93f5c * cos_phi);
+    let t_d5cea = sin_delta * cos_phi * (phi_d - t_63466 * cos_beta1 * inv_t_b8a82)
+        + cos_delta
+            * (sin_phi * (t_63466 * inv_t_b8a82 - phi_d * cos_beta1)
+                - sin_beta1 * t_93f5c * cos_phi);
+    let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
+        - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_601cf = -(sin_beta1 * cos_t_24c23 * t_93f5c)
+        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
     let t_d864d = -(cos_theta * sin_phi_b * sin_t_24c23);
-    let t_d997e = phi_d
-            * cos_phi
-            * (2.0 * cos_beta1 * cos_delta * t_93f5c
-                - 2.0 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82)
-        + sin_phi
-            * (sin_beta1
-                    * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
-                        - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + phi_d_sq))
-                + cos_beta1 * (t_5dec9 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82));
-    let t_dbe6f = sin_beta1
-            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
+    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
+    let t_ce423 = cos_delta * (sin_beta1 * t_e1b99 + t_3fcda * cos_beta1)
+        - sin_delta * t_a4828;
+    let t_c569f = sin_beta1 * cos_delta * (sin_phi * t_a4828 - t_3fcda * cos_phi)
+        + t_69026 * t_e1b99;
+    let t_35aab = t_3fcda * sin_phi + t_a4828 * cos_phi;
+    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
+    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
+    let t_73b21 = sin_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)
                 - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
-        + cos_beta1 * (t_5dec9 * cos_delta - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
+        + cos_beta1 * (cos_delta * t_b2e07 - 2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82);
+    let t_4e7c7 = cos_beta1
+            * (sin_delta * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)
+                - cos_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82 - cos_delta * t_b2e07);
+    let t_17011 = cos_beta1
+            * (cos_delta * (t_166cf * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        - sin_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + sin_delta * t_b2e07);
+    let t_01e7c = sin_beta1
+            * (cos_delta * (t_166cf * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                - sin_delta * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq))
+        + cos_beta1 * (2.0 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82 + sin_delta * t_b2e07);
+    let t_03f29 = cos_beta1
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)
+                - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq))
+        + sin_beta1 * (2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82 - cos_t_24c23 * t_b2e07);
+    let t_ac9c4 = cos_beta1 * (cos_t_24c23 * t_b2e07 - 2.0 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82)
+        + sin_beta1
+            * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)
+                - cos_t_24c23 * (t_93f5c_sq + t_63466_sq * inv_t_b8a82_sq));
+    let t_ad515 = cos_theta * sin_phi_b;
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
-    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_16ab9 = if cv_exact > 0.0 {
-        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
-            - sin_t_24c23
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let t_573dd = if cv_exact > 0.0 {
+        let t_90bf2 = -(sin_t_24c23
                 * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
-        t_33558 * inv_t_a6fc5
+                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23))
+            - sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321;
+        t_90bf2 * inv_t_a6fc5
     } else {
         0.0
     };
-    let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
-    let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
-    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
-    let t_47912 = cos_delta * (t_434cb * cos_beta1 + t_21661 * sin_beta1)
-        + t_63466 * sin_delta_sq * inv_t_b8a82;
-    let t_56769 = cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
-    let t_80fe4 = cos_beta1 * t_96d1d
-        + sin_beta1 * sin_delta * (t_3c0af - cos_delta * t_e6321);
-    let t_821b2 = t_69026.powi(2) + t_3f00e * sin_beta1 * cos_delta;
-    let t_965d8 = cos_beta1 * sin_delta * (t_3c0af - cos_delta * t_e6321)
-        - sin_beta1 * t_96d1d;
-    let t_ae1e6 = cos_phi * t_bd5ba
-        + sin_beta1 * t_69026 * sin_phi * cos_delta
-        - t_3f00e * sin_delta;
-    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
-    let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
-    let t_d1c18 = sin_phi * t_bd5ba
-        + cos_delta * (t_3f00e * cos_beta1 - sin_beta1 * t_69026 * cos_phi);
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_e38a7 = t_69026 * t_b1141
+    let t_7530f = t_96d1d * p.Iim113 + p.Iim111 * cos_delta * t_e6321;
+    let t_910a4 = p.Iim133 * t_96d1d + cos_delta * p.Iim113 * t_e6321;
+    let t_8f655 = t_96d1d * p.Iim233 + p.Iim213 * cos_delta * t_e6321;
+    let t_19ced = p.Iim213 * t_96d1d + p.Iim211 * cos_delta * t_e6321;
+    let t_2b9d9 = t_69026 * t_b1141
         - sin_beta1
             * (t_2d953 * cos_delta * cos_phi
                 + t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82);
-    let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
+    let t_47912 = cos_delta * (t_434cb * cos_beta1 + t_21661 * sin_beta1)
+        + t_63466 * sin_delta_sq * inv_t_b8a82;
+    let t_f888b = t_69026 * t_cca09
+        + phi_d
+            * (2.0 * sin_beta1 * cos_beta1 * cos_delta_sq * t_93f5c
+                - 2.0 * t_63466 * sin_delta * sin_beta1_sq * cos_delta * inv_t_b8a82)
+        + t_726e8 * t_d5cea;
+    let t_2429b = sin_phi_b
+        * (sin_theta * inv_t_b8a82 * cos_beta1_sq
+            - sin_beta1 * cos_beta1 * cos_theta * inv_t_b8a82);
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_21288 = t_67ef8 * (cos_beta1 * sin_phi * cos_delta - sin_delta * cos_phi);
+    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
+    let t_79f00 = cos_t_24c23 * sin_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
+    let t_f2fcc = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
     let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
-    let t_12024 = -(t_3ef71 * inv_Mos * cos_theta * sin_phi_b * p.barrel_unbalance);
     let t_456da = -(inv_Mos * (sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30)) * p.barrel_unbalance);
-    let t_8471d = t_07d6f * t_b1141
-        + sin_beta1
+    let t_c4e39 = sin_beta1
             * (cos_phi
                     * (t_63466 * (t_2d953 * sin_delta * inv_t_b8a82 - phi_d * cos_delta_sq * inv_t_b8a82)
-                        - t_72341 * cos_delta)
+                        - t_4e7c7 * cos_delta)
                 + sin_phi
                     * (cos_delta * (t_2d953 * phi_d + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
-                        + cos_delta_sq * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)))
-        + t_69026 * t_dbe6f
+                        + cos_delta_sq * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)))
+        + t_b1141 * t_d5cea
+        + t_69026 * t_73b21
         - cos_beta1
             * t_93f5c
             * (t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82
                 + t_2d953 * cos_delta * cos_phi);
-    let t_932de = t_3ef71 * inv_Mos * sin_theta * cos_phi_b * p.barrel_unbalance;
-    let t_b0ec6 = -(t_3ef71 * inv_Mos * cos_theta * cos_phi_b * p.barrel_unbalance);
-    let t_c1365 = t_3ef71 * inv_Mos * sin_phi_b * sin_theta * p.barrel_unbalance;
-    let t_ccc4f = cos_delta
-            * (sin_beta1 * (t_22e93 - t_434cb * t_93f5c)
-                + cos_beta1 * (t_21661 * t_93f5c + t_ab832)
+    let t_22574 = t_166cf * sin_delta_sq * inv_t_b8a82
+        + cos_delta
+            * (sin_beta1 * (t_01e7c - t_434cb * t_93f5c)
+                + cos_beta1 * (t_21661 * t_93f5c + t_17011)
                 + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta)
-        + t_72833 * sin_delta_sq * inv_t_b8a82
         - t_63466
             * (sin_delta * (t_434cb * cos_beta1 * inv_t_b8a82 + t_21661 * sin_beta1 * inv_t_b8a82)
                 + inv_t_b8a82_sq * t_6f898 * sin_delta_sq);
-    let t_d505b = t_6dcaa * sin_phi
-        + cos_phi * t_d997e
-        + phi_d * (t_5e13f * cos_phi - t_5ab77 * sin_phi);
-    let t_e94bb = cos_beta1 * (t_dbe6f - t_2d953 * t_93f5c)
-        - sin_beta1 * (t_72341 + t_93f5c * t_b1141);
-    let t_03c80 = t_08f12 * (sin_beta1 * cos_t_24c23 * sin_phi_b - sin_t_24c23 * sin_theta * cos_phi_b)
-        + cos_beta1
-            * (sin_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-                - cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82);
-    let t_08519 = sin_beta1
-        * cos_delta
-        * (t_69026 * t_f9f94 + t_3b6cd * sin_phi - cos_phi * t_ea6df);
-    let t_09714 = cos_delta_sq * sin_beta1_sq * t_f9f94
-        + cos_beta1 * cos_delta * t_ea6df
-        - t_3b6cd * sin_delta;
-    let t_0a61a = sin_delta * (cos_beta1 * t_965d8 + sin_beta1 * t_80fe4)
-        + t_371af * cos_delta;
-    let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
-    let t_24e5c = cos_t_24c23
-            * (sin_beta1
-                    * sin_phi_b
-                    * (t_16ab9 + sin_phi * sin_theta * cos_phi * inv_t_b8a82 * t_e6321)
-                - cos_beta1 * cos_phi_b * t_e6321)
-        + t_d864d
-        - sin_t_24c23
-            * cos_phi_b
-            * (sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                + t_16ab9 * sin_theta);
-    let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
-    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_3fde0 = cos_delta * (cos_beta1 * t_d1c18 + sin_beta1 * t_821b2)
-        - sin_delta * t_ae1e6;
-    let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
-    let t_50c78 = sin_beta1 * (t_726e8 * cos_delta * cos_phi - t_47912)
-        + cos_beta1 * (sin_delta * (t_c0f6a - cos_delta * t_93f5c) - cos_delta * t_ceee7)
-        - sin_phi * t_e38a7;
-    let t_533ce = t_3b6cd * cos_phi + sin_phi * t_ea6df;
-    let t_5662f = -(cos_beta1
-            * (t_16a23 * sin_beta1 * sin_t_24c23 * inv_t_b8a82
-                + t_56769 * cos_t_24c23 * inv_t_b8a82))
-        - sin_t_24c23 * inv_t_b8a82 * t_bd797 * cos_beta1_sq;
-    let t_654d8 = cos_beta1 * t_80fe4 - sin_beta1 * t_965d8;
-    let t_66b63 = sin_beta1 * cos_delta * (sin_phi * t_ae1e6 - cos_phi * t_d1c18)
-        + t_69026 * t_821b2;
-    let t_71f44 = cos_delta * (sin_beta1 * t_80fe4 + cos_beta1 * t_965d8)
-        - t_371af * sin_delta;
-    let t_a0bbf = t_16ab9 * (cos_theta * sin_t_24c23 * cos_phi_b - cos_beta1 * cos_t_24c23 * sin_phi_b)
-        + sin_beta1
-            * t_e6321
-            * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82
-                - cos_t_24c23 * (cos_theta * sin_phi_b * sin_phi * cos_phi * inv_t_b8a82 + cos_phi_b))
-        + t_b4edf;
+    let t_f8375 = cos_phi_b * p.Ios11 + t_573dd * p.Ios13 - sin_phi_b * p.Ios12;
+    let t_f9476 = cos_phi_b * p.Ios12 + p.Ios23 * t_573dd - p.Ios22 * sin_phi_b;
+    let t_c1b3f = t_573dd * p.Ios33 + p.Ios13 * cos_phi_b - p.Ios23 * sin_phi_b;
+    let t_6896a = t_47912 * p.Iim113 + p.Iim111 * cos_delta * t_93f5c;
+    let t_bab9c = cos_delta * t_93f5c * p.Iim113 + t_47912 * p.Iim133;
+    let t_51368 = t_47912 * p.Iim213 + p.Iim211 * cos_delta * t_93f5c;
+    let t_32d83 = t_47912 * p.Iim233 + p.Iim213 * cos_delta * t_93f5c;
+    let t_049a1 = t_01351 * t_16a23
+        + t_601cf * t_f2fcc
+        - t_63466 * cos_t_24c23 * t_79f00 * inv_t_b8a82;
     let t_b15f3 = t_08f12
         * (sin_phi_b * sin_t_24c23
             + cos_t_24c23 * cos_phi_b * (cos_beta1 * cos_theta + sin_beta1 * sin_theta));
-    let t_b9ea9 = t_ae1e6 * cos_phi + sin_phi * t_d1c18;
-    let t_c00f7 = t_16a23
-            * (t_e6321
-                * (cos_beta1 * cos_t_24c23
-                    + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82))
-        + sin_beta1
-                * t_e6321
-                * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 - cos_t_24c23)
-            * t_bd797
-        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
-    let t_d28ae = t_ad515 + t_16ab9 * sin_theta * cos_phi_b;
-    let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
-    let t_d6ac3 = sin_phi_b
+    let t_fb82c = t_08f12 * (sin_beta1 * cos_t_24c23 * sin_phi_b - sin_t_24c23 * sin_theta * cos_phi_b)
+        + cos_beta1
+            * (sin_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+                - cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82);
+    let t_1d239 = t_08f12 * cos_t_24c23 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta)
+        + sin_phi_b
             * sin_t_24c23
             * (sin_theta * inv_t_b8a82 * cos_beta1_sq
-                - sin_beta1 * cos_beta1 * cos_theta * inv_t_b8a82)
-        + t_08f12 * cos_t_24c23 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta);
-    let t_ddce7 = t_03c3c + t_066cc + t_438eb;
-    let t_e0cea = t_03c3c + t_438eb + t_bdc7d;
-    let t_ecda2 = p.Iim113 * t_c0f6a + t_47912 * p.Iim133;
-    let t_ef642 = t_687c4 * t_bd797
-        + t_01351 * t_16a23
-        - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
-    let t_f8aff = t_47912 * p.Iim113 + p.Iim111 * t_c0f6a;
-    let t_ff47e = cos_t_24c23
-            * (t_16ab9 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta)
-                + sin_phi_b
-                    * (cos_beta1 * cos_theta * (t_e6321 - 1.0)
-                        + sin_beta1 * sin_theta * (t_e6321 - 1.0)))
-        + sin_phi_b
+                - sin_beta1 * cos_beta1 * cos_theta * inv_t_b8a82);
+    let t_9701e = sin_phi_b
             * sin_t_24c23
             * sin_phi
             * cos_phi
             * t_e6321
             * (cos_theta * sin_beta1_sq * inv_t_b8a82
-                - sin_beta1 * cos_beta1 * sin_theta * inv_t_b8a82);
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_3f9d2 = t_63466
-            * sin_delta
-            * (sin_beta1 * t_726e8 * cos_phi * inv_t_b8a82
-                - cos_beta1 * inv_t_b8a82 * t_ceee7)
-        + cos_delta
-            * (cos_beta1 * (t_d505b - t_726e8 * t_93f5c * cos_phi)
+                - sin_beta1 * cos_beta1 * sin_theta * inv_t_b8a82)
+        + cos_t_24c23
+            * (sin_phi_b
+                    * (cos_beta1 * cos_theta * (t_e6321 - 1.0)
+                        + sin_beta1 * sin_theta * (t_e6321 - 1.0))
+                + t_573dd * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta));
+    let t_3eccd = sin_beta1
+            * t_e6321
+            * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82
+                - cos_t_24c23 * (cos_theta * sin_phi_b * sin_phi * cos_phi * inv_t_b8a82 + cos_phi_b))
+        + t_573dd * (cos_theta * sin_t_24c23 * cos_phi_b - cos_beta1 * cos_t_24c23 * sin_phi_b)
+        + t_b4edf;
+    let t_b4b82 = cos_t_24c23
+            * (sin_beta1
+                    * sin_phi_b
+                    * (t_573dd + sin_phi * sin_theta * cos_phi * inv_t_b8a82 * t_e6321)
+                - cos_beta1 * cos_phi_b * t_e6321)
+        + t_d864d
+        - sin_t_24c23
+            * cos_phi_b
+            * (sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                + t_573dd * sin_theta);
+    let t_0ea5e = sin_beta1
+                * t_e6321
+                * (cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 - cos_t_24c23)
+            * t_f2fcc
+        + t_16a23
+            * (t_e6321
+                * (cos_beta1 * cos_t_24c23
+                    + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82))
+        + sin_beta1 * cos_t_24c23 * t_79f00 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
+    let w_barrel = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_3f064 = inv_Mos
+        * p.barrel_unbalance
+        * (t_573dd * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+            - sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30));
+    let w_barrel_sq = w_barrel.powi(2);
+    let t_a4ecc = sin_phi * t_c4e39
+        + cos_phi
+            * (sin_beta1 * (t_63466 * t_726e8 * sin_delta * inv_t_b8a82 - cos_delta * t_cca09)
+                - cos_beta1 * t_726e8 * cos_delta * t_93f5c)
+        + phi_d
+            * (cos_delta_sq * t_93f5c * (cos_beta1_sq - sin_beta1_sq)
                 + sin_beta1
-                    * (phi_d * t_726e8 * sin_phi
-                        - t_93f5c * t_ceee7
-                        - t_11809 * cos_phi))
-        + phi_d * cos_phi * t_e38a7
-        + t_8471d * sin_phi;
-    let t_410d4 = sin_beta1 * (cos_delta * t_d505b - t_63466 * sin_delta * inv_t_b8a82 * t_ceee7)
-        + t_11809 * t_69026
-        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
-        + t_07d6f * t_726e8;
-    let t_7470f = inv_Mos
-        * (t_16ab9 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
-            - sin_theta * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30))
-        * p.barrel_unbalance;
-    let t_74e44 = sin_beta1
-        * (t_47912 * cos_beta1
-            + sin_beta1 * (sin_delta * (t_c0f6a - cos_delta * t_93f5c) - cos_delta * t_ceee7)
-            - t_69026 * t_726e8)
-        * cos_delta;
+                    * cos_delta
+                    * (t_726e8 * sin_phi - 2.0 * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+                + t_2b9d9 * cos_phi);
+    let t_6668c = sin_beta1
+            * (phi_d
+                    * (t_726e8 * cos_delta * cos_phi
+                        + t_63466 * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
+                + sin_phi * (cos_delta * t_cca09 - t_63466 * t_726e8 * sin_delta * inv_t_b8a82))
+        + cos_phi * t_c4e39
+        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+        - phi_d * (t_2b9d9 * sin_phi + cos_beta1 * sin_delta * cos_delta * t_93f5c);
+    let t_8456c = t_22574 * cos_beta1 - t_47912 * sin_beta1 * t_93f5c;
+    let t_c7868 = -(t_22574 * sin_beta1) - t_47912 * cos_beta1 * t_93f5c;
     let t_83733 = (t_08f12 * (cos_theta * sin_t_24c23 * cos_phi_b - cos_beta1 * cos_t_24c23 * sin_phi_b)
             + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
             - sin_t_24c23 * cos_phi_b * inv_t_b8a82 * cos_beta1_sq)
         * sin_phi_b
         * sin_theta;
-    let t_99576 = cos_delta
-            * (sin_beta1 * phi_d * t_726e8 * cos_phi
-                - t_63466 * inv_t_b8a82 * t_ceee7)
-        + sin_phi
-            * (sin_beta1 * (t_11809 * cos_delta - t_63466 * t_726e8 * sin_delta * inv_t_b8a82)
-                + cos_beta1 * t_726e8 * cos_delta * t_93f5c
-                - phi_d * t_e38a7)
-        + t_8471d * cos_phi
-        - sin_delta * t_d505b;
-    let t_cd9d8 = cos_beta1 * (sin_delta * (t_93f5c * t_c0f6a - cos_delta * t_93f5c_sq) + t_ccc4f)
-        + sin_beta1
-            * (t_63466
-                    * (cos_delta * inv_t_b8a82 * t_c0f6a
-                        + t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82))
-                + sin_delta * (t_e94bb - t_5dec9 * cos_delta)
-                - t_47912 * t_93f5c);
-    let t_ebceb = cos_beta1
-            * (sin_delta * (t_e94bb - t_5dec9 * cos_delta)
-                + t_63466
-                    * (t_93f5c * (sin_delta_sq * inv_t_b8a82 - cos_delta_sq * inv_t_b8a82)
-                        + cos_delta * inv_t_b8a82 * t_c0f6a)
-                - t_47912 * t_93f5c)
-        + sin_beta1 * (sin_delta * (cos_delta * t_93f5c_sq - t_93f5c * t_c0f6a) - t_ccc4f);
-    let t_f3eda = t_63466 * sin_delta * (2.0 * cos_delta * t_93f5c * inv_t_b8a82 - inv_t_b8a82 * t_c0f6a)
-        + cos_delta * t_e94bb
-        + t_5dec9 * sin_delta_sq;
-    let t_005c6 = sin_t_24c23
-            * (cos_phi_b * (t_34a92 * cos_theta - t_63466 * cos_beta1 * inv_t_b8a82)
+    let t_bf1ad = if cv_exact > 0.0 {
+        let t_c5762 = cos_t_6bfe1
+                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_166cf * inv_t_b8a82)
+                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
+            + sin_t_6bfe1 * (cos_t_24c23 * t_b2e07 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
+        let t_5ae6f = cos_t_6bfe1
+                * (cos_t_24c23_sq * (t_166cf * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
+            - t_63466
+                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268)
+            - sin_t_24c23 * t_c5762;
+        let t_2a2f6 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        t_5ae6f * inv_t_a6fc5 + t_2a2f6
+    } else {
+        0.0
+    };
+    let t_62c91 = theta_d * (p.Ios13 * cos_phi_b - p.Ios23 * sin_phi_b) + w_barrel * p.Ios33;
+    let t_c5be9 = theta_d * (cos_phi_b * p.Ios12 - p.Ios22 * sin_phi_b) + p.Ios23 * w_barrel;
+    let t_b21c5 = theta_d * (cos_phi_b * p.Ios11 - sin_phi_b * p.Ios12) + w_barrel * p.Ios13;
+    let t_cbc1b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
+    let t_44319 = cos_t_24c23
+            * (sin_phi_b * (w_barrel * sin_beta1 - t_63466 * sin_theta * inv_t_b8a82)
+                - cos_beta1 * t_93f5c * cos_phi_b)
+        + sin_t_24c23
+            * (cos_phi_b * (sin_beta1 * t_63466 * inv_t_b8a82 - w_barrel * sin_theta)
+                - theta_d * cos_theta * sin_phi_b);
+    let t_3d0bb = sin_t_24c23
+            * (cos_phi_b * (w_barrel * cos_theta - t_63466 * cos_beta1 * inv_t_b8a82)
                 - theta_d * sin_phi_b * sin_theta)
         + cos_t_24c23
-            * (sin_phi_b * (t_63466 * cos_theta * inv_t_b8a82 - t_34a92 * cos_beta1)
+            * (sin_phi_b * (t_63466 * cos_theta * inv_t_b8a82 - w_barrel * cos_beta1)
                 - sin_beta1 * t_93f5c * cos_phi_b);
-    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
-        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
-    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
-    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
-        + cos_t_24c23 * (t_30bfb * cos_beta1 + sin_beta1 * t_d28ae);
-    let t_3358d = (sin_beta1 * t_726e8 * sin_phi * cos_delta
-                + cos_phi * t_e38a7
-                - sin_delta * t_ceee7)
-            * cos_phi
-        + (cos_delta * (cos_beta1 * t_ceee7 - sin_beta1 * t_726e8 * cos_phi)
-                + sin_phi * t_e38a7)
-            * sin_phi;
-    let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
-    let t_5d3d8 = t_0a61a * p.Iim113 + t_654d8 * p.Iim133;
-    let t_5e060 = t_0a61a * p.Iim213 + t_654d8 * p.Iim233;
-    let t_5e6cd = t_0a61a * p.Iim211 + t_654d8 * p.Iim213;
-    let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
-    let t_6addb = t_50c78 * cos_beta1 * cos_delta
-        + t_74e44
-        - sin_delta
-            * (t_93f5c * sin_delta_sq
-                + cos_delta * (t_c0f6a - sin_beta1 * t_726e8 * sin_phi)
-                + sin_delta * t_ceee7
-                - cos_phi * t_e38a7);
-    let t_76ad6 = sin_t_24c23
-            * (cos_phi_b * (sin_beta1 * t_63466 * inv_t_b8a82 - t_34a92 * sin_theta)
-                - theta_d * cos_theta * sin_phi_b)
-        + cos_t_24c23
-            * (sin_phi_b * (t_34a92 * sin_beta1 - t_63466 * sin_theta * inv_t_b8a82)
-                - cos_beta1 * t_93f5c * cos_phi_b);
-    let t_97769 = cos_t_24c23
-            * (sin_phi_b
+    let t_1fccc = cos_t_24c23
+            * (w_barrel * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta)
+                + sin_phi_b
                     * (t_93f5c * (cos_beta1 * cos_theta + sin_beta1 * sin_theta)
-                        - theta_d * (sin_beta1 * sin_theta + cos_beta1 * cos_theta))
-                + t_34a92 * cos_phi_b * (sin_beta1 * cos_theta - cos_beta1 * sin_theta))
+                        - theta_d * (cos_beta1 * cos_theta + sin_beta1 * sin_theta)))
         + t_63466
             * sin_phi_b
             * sin_t_24c23
             * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82);
-    let t_affdb = t_654d8 * p.Iim113 + t_0a61a * p.Iim111;
-    let t_b8966 = sin_phi_b * (t_24e5c * cos_theta + sin_theta * t_a0bbf)
-        + cos_phi_b * t_ff47e;
-    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_e3b03 = cos_phi_b * (sin_theta * t_d28ae + t_30bfb * cos_theta)
-        + t_16ab9 * sin_phi_b_sq;
-    let t_f42f9 = if cv_exact > 0.0 {
-        let t_51c89 = cos_t_6bfe1
-                * (sin_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
-                    - cos_t_24c23 * (t_63466_sq * inv_t_b8a82_sq + t_f8268.powi(2)))
-            + sin_t_6bfe1 * (t_5dec9 * cos_t_24c23 + 2.0 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268);
-        let t_0a063 = -((t_63466 * cos_t_24c23 * sin_t_24c23 * (2.0 * inv_t_b8a82 - 2.0 * cos_t_6bfe1_sq * inv_t_b8a82)
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_850d1 = cos_t_6bfe1
-                * (cos_t_24c23_sq * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                    - 2.0 * t_63466_sq * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23)
-            - t_51c89 * sin_t_24c23
-            - t_63466
-                * (cos_t_24c23 * t_97b2b * inv_t_b8a82
-                    + sin_t_6bfe1 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268);
-        t_0a063 + t_850d1 * inv_t_a6fc5
-    } else {
-        0.0
-    };
-    let t_1eca1 = sin_delta * (cos_beta1 * t_ebceb + sin_beta1 * t_cd9d8)
-        + cos_delta * t_f3eda;
-    let t_94c8e = cos_delta * (cos_beta1 * t_ebceb + sin_beta1 * t_cd9d8)
-        - sin_delta * t_f3eda;
-    let t_d3fee = cos_beta1 * t_cd9d8 - sin_beta1 * t_ebceb;
-    let t_0259b = cos_t_24c23
-            * (sin_phi_b
-                    * (sin_beta1 * t_f42f9
-                        + t_63466 * (inv_t_b8a82_sq * t_6f898 * sin_theta - 2.0 * theta_d * cos_theta * inv_t_b8a82)
-                        + 2.0 * t_34a92 * cos_beta1 * t_93f5c
-                        - t_72833 * sin_theta * inv_t_b8a82)
-                + cos_phi_b
-                    * (sin_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
-                        - t_5dec9 * cos_beta1
-                        - 2.0 * t_34a92 * t_63466 * sin_theta * inv_t_b8a82))
-        + sin_t_24c23
-            * (cos_phi_b
-                    * (sin_beta1 * (t_72833 * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
-                        + 2.0 * t_63466 * cos_beta1 * t_93f5c * inv_t_b8a82
-                        - 2.0 * theta_d * t_34a92 * cos_theta
-                        - sin_theta * t_f42f9)
-                + sin_phi_b
-                    * (sin_theta * (t_34a92_sq + t_63466_sq * inv_t_b8a82_sq + theta_d_sq)
-                        - 2.0 * t_34a92 * sin_beta1 * t_63466 * inv_t_b8a82));
-    let t_346c0 = cos_phi_b * (sin_theta * t_e0cea - t_4cf00 * cos_theta) * cos_phi_b
-        + sin_phi_b
-            * (sin_theta * (t_b0ec6 + sin_phi_b * t_e0cea)
-                + cos_theta * (t_932de - t_4cf00 * sin_phi_b));
-    let t_359e9 = t_16a23 * t_76dcc
-        + t_005c6 * t_01351
-        + t_56769
-            * (cos_t_24c23 * (t_63466 * inv_t_b8a82_sq * t_6f898 - t_72833 * inv_t_b8a82)
-                + t_63466_sq * inv_t_b8a82_sq * sin_t_24c23)
-        + t_687c4 * t_76ad6
-        + t_bbab5 * t_bd797
-        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
-    let t_381bd = sin_t_24c23
-            * (cos_phi_b
-                    * (t_63466 * (2.0 * sin_beta1 * t_93f5c * inv_t_b8a82 + inv_t_b8a82_sq * cos_beta1 * t_6f898)
-                        + cos_theta * t_f42f9
-                        - 2.0 * theta_d * t_34a92 * sin_theta
-                        - cos_beta1 * t_72833 * inv_t_b8a82)
-                + sin_phi_b
-                    * (2.0 * t_34a92 * t_63466 * cos_beta1 * inv_t_b8a82
-                        - cos_theta * (t_63466_sq * inv_t_b8a82_sq + theta_d_sq + t_34a92_sq)))
+    let t_b7e9a = w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_04e05 = w_barrel * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_d9c7c = cos_theta * sin_phi_b * t_fb82c + t_83733 + t_1d239 * cos_phi_b;
+    let t_540d5 = t_573dd * sin_phi_b * sin_t_24c23
         + cos_t_24c23
-            * (sin_phi_b
-                    * (2.0 * t_34a92 * sin_beta1 * t_93f5c
-                        + t_72833 * cos_theta * inv_t_b8a82
-                        - t_63466 * (2.0 * theta_d * sin_theta * inv_t_b8a82 + inv_t_b8a82_sq * t_6f898 * cos_theta)
-                        - cos_beta1 * t_f42f9)
-                + cos_phi_b
-                    * (2.0 * t_34a92 * t_63466 * cos_theta * inv_t_b8a82
-                        - cos_beta1 * (t_93f5c_sq + t_34a92_sq + t_63466_sq * inv_t_b8a82_sq)
-                        - sin_beta1 * t_5dec9));
-    let t_3c3a5 = t_5662f * cos_theta * sin_phi_b
-        + t_086b4 * cos_beta1 * cos_t_24c23
-        + t_b15f3 * t_bd797;
-    let t_3c7d1 = theta_d
-            * t_34a92
+            * ((t_573dd * sin_theta * cos_phi_b + t_ad515) * sin_beta1
+                + cos_beta1 * (t_573dd * cos_theta * cos_phi_b - sin_phi_b * sin_theta));
+    let t_d6916 = t_9701e * cos_phi_b
+        + sin_phi_b * (t_3eccd * sin_theta + cos_theta * t_b4b82);
+    let t_b6fb5 = (t_2b9d9 * sin_phi
+                + sin_beta1 * (phi_d * cos_beta1 * cos_delta_sq - t_726e8 * cos_delta * cos_phi))
+            * sin_phi
+        + (t_2b9d9 * cos_phi
+                + sin_beta1 * cos_delta * (t_726e8 * sin_phi - phi_d * sin_delta))
+            * cos_phi;
+    let t_e19f9 = cos_delta
+            * (sin_beta1
+                    * (t_47912 * cos_beta1
+                        - phi_d * cos_delta_sq * sin_beta1_sq
+                        - t_69026 * t_726e8)
+                + cos_beta1
+                    * (sin_beta1
+                            * (t_726e8 * cos_delta * cos_phi
+                                - t_47912
+                                - phi_d * cos_beta1 * cos_delta_sq)
+                        - t_2b9d9 * sin_phi))
+        - (t_93f5c
+                + sin_beta1 * cos_delta * (phi_d * sin_delta - t_726e8 * sin_phi)
+                - t_2b9d9 * cos_phi)
+            * sin_delta;
+    let t_b5f0a = cos_delta * t_b2e07
+        + sin_delta * (sin_beta1 * t_8456c + cos_beta1 * t_c7868);
+    let t_59d8f = cos_beta1 * t_8456c - sin_beta1 * t_c7868;
+    let t_88bcb = cos_delta * (sin_beta1 * t_8456c + cos_beta1 * t_c7868)
+        - sin_delta * t_b2e07;
+    let t_15bd6 = p.Ios13 * t_bf1ad
+        - theta_d
+            * (t_62c91 * sin_phi_b
+                + w_barrel * (sin_phi_b * p.Ios11 + cos_phi_b * p.Ios12))
+        - w_barrel * t_c5be9;
+    let t_65f02 = sin_theta
+            * (cos_phi_b * (t_bf1ad * t_c3f30 - t_e2edd * (theta_d_sq + w_barrel_sq))
+                - sin_phi_b * (t_c3f30 * (theta_d_sq + w_barrel_sq) + t_bf1ad * t_e2edd))
+        + theta_d
+            * w_barrel
+            * cos_theta
+            * (2.0 * cos_phi_b * t_c3f30 - 2.0 * sin_phi_b * t_e2edd);
+    let t_02720 = w_barrel * t_b21c5
+        + p.Ios23 * t_bf1ad
+        - theta_d
+            * (t_62c91 * cos_phi_b
+                + w_barrel * (p.Ios22 * cos_phi_b + sin_phi_b * p.Ios12));
+    let t_263a9 = theta_d
+            * w_barrel
             * sin_theta
             * (2.0 * sin_phi_b * t_e2edd - 2.0 * cos_phi_b * t_c3f30)
         + cos_theta
-            * (cos_phi_b * (t_c3f30 * t_f42f9 - t_e2edd * (t_34a92_sq + theta_d_sq))
-                - sin_phi_b * (t_e2edd * t_f42f9 + t_c3f30 * (theta_d_sq + t_34a92_sq)));
-    let t_435e2 = cos_theta * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq))
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b;
-    let t_475f5 = t_5662f * sin_phi_b * sin_theta
+            * (cos_phi_b * (t_bf1ad * t_c3f30 - t_e2edd * (theta_d_sq + w_barrel_sq))
+                - sin_phi_b * (t_c3f30 * (theta_d_sq + w_barrel_sq) + t_bf1ad * t_e2edd));
+    let t_5e498 = theta_d
+            * (sin_phi_b * t_b21c5
+                + cos_phi_b * t_c5be9
+                - w_barrel * (sin_phi_b * p.Ios13 + p.Ios23 * cos_phi_b))
+        + p.Ios33 * t_bf1ad;
+    let t_1c550 = sin_phi_b * (t_44319 * cos_theta + t_3d0bb * sin_theta)
+        + t_1fccc * cos_phi_b;
+    let t_c6858 = w_barrel * sin_phi_b * sin_t_24c23
+        + cos_t_24c23 * (cos_beta1 * t_b7e9a + t_04e05 * sin_beta1);
+    let t_43519 = t_79f00 * t_b15f3 + t_2429b * cos_phi_b - sin_t_24c23 * t_d9c7c;
+    let t_4174e = t_2429b * sin_phi_b * sin_theta
         + t_16a23 * t_b15f3
-        + t_086b4 * sin_beta1 * cos_t_24c23;
-    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
-    let t_61335 = cos_phi_b
-            * (sin_theta * (t_12024 - cos_phi_b * t_ddce7)
-                + (t_29ea4 * cos_phi_b + t_c1365) * cos_theta)
-        - sin_phi_b * (sin_phi_b * (sin_theta * t_ddce7 - t_29ea4 * cos_theta));
-    let t_639d0 = t_97769 * cos_phi_b
-        + sin_phi_b * (cos_theta * t_76ad6 + t_005c6 * sin_theta);
-    let t_642c9 = t_274bc * t_56769 + cos_phi_b * t_c00f7 - sin_t_24c23 * t_b8966;
-    let t_6614c = sin_phi_b_sq + t_08643 * cos_phi_b;
-    let t_7dcce = t_34a92 * sin_phi_b_sq
-        + cos_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
-    let t_80a65 = sin_theta
-            * (cos_phi_b * (t_c3f30 * t_f42f9 - t_e2edd * (theta_d_sq + t_34a92_sq))
-                - sin_phi_b * (t_c3f30 * (theta_d_sq + t_34a92_sq) + t_e2edd * t_f42f9))
-        + theta_d
-            * t_34a92
-            * cos_theta
-            * (2.0 * cos_phi_b * t_c3f30 - 2.0 * sin_phi_b * t_e2edd);
-    let t_86a5d = sin_beta1 * cos_t_24c23 * t_b8966
-        + t_16a23 * t_274bc
-        + sin_phi_b * sin_theta * t_c00f7;
-    let t_88450 = cos_theta * t_e3b03 + sin_phi_b * sin_theta * (t_08643 - cos_phi_b);
-    let t_8a238 = t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23;
-    let t_9afb9 = cos_phi_b
-            * ((t_c1365 + t_4cf00 * cos_phi_b) * cos_theta
-                + sin_theta * (t_12024 - cos_phi_b * t_e0cea))
-        - sin_phi_b * (sin_phi_b * (sin_theta * t_e0cea - t_4cf00 * cos_theta));
-    let t_9e9d7 = sin_phi_b
+        + sin_beta1 * cos_t_24c23 * t_d9c7c;
+    let t_626de = cos_beta1 * cos_t_24c23 * t_d9c7c
+        + t_2429b * cos_theta * sin_phi_b
+        + t_b15f3 * t_f2fcc;
+    let t_d8c26 = t_540d5 * t_79f00 + t_0ea5e * cos_phi_b - sin_t_24c23 * t_d6916;
+    let t_7b1ac = t_0ea5e * cos_theta * sin_phi_b
+        + cos_beta1 * cos_t_24c23 * t_d6916
+        + t_540d5 * t_f2fcc;
+    let t_13bb0 = sin_beta1 * cos_t_24c23 * t_d6916
+        + t_0ea5e * sin_phi_b * sin_theta
+        + t_16a23 * t_540d5;
+    let t_6a1c8 = cos_t_24c23
+            * (sin_phi_b
+                    * (2.0 * w_barrel * cos_beta1 * t_93f5c
+                        + t_63466 * (inv_t_b8a82_sq * t_6f898 * sin_theta - 2.0 * theta_d * cos_theta * inv_t_b8a82)
+                        + sin_beta1 * t_bf1ad
+                        - t_166cf * sin_theta * inv_t_b8a82)
+                + cos_phi_b
+                    * (sin_beta1 * (t_93f5c_sq + w_barrel_sq + t_63466_sq * inv_t_b8a82_sq)
+                        - cos_beta1 * t_b2e07
+                        - 2.0 * w_barrel * t_63466 * sin_theta * inv_t_b8a82))
+        + sin_t_24c23
+            * (cos_phi_b
+                    * (sin_beta1 * (t_166cf * inv_t_b8a82 - t_63466 * inv_t_b8a82_sq * t_6f898)
+                        + 2.0 * t_63466 * cos_beta1 * t_93f5c * inv_t_b8a82
+                        - sin_theta * t_bf1ad
+                        - 2.0 * theta_d * w_barrel * cos_theta)
+                + sin_phi_b
+                    * (sin_theta * (w_barrel_sq + t_63466_sq * inv_t_b8a82_sq + theta_d_sq)
+                        - 2.0 * w_barrel * sin_beta1 * t_63466 * inv_t_b8a82));
+    let t_27fc1 = sin_phi_b
             * (cos_t_24c23
                     * (sin_beta1
                             * (cos_theta
                                     * (2.0 * theta_d * t_93f5c
                                         - t_93f5c_sq
+                                        - t_63466_sq * inv_t_b8a82_sq
                                         - theta_d_sq
-                                        - t_34a92_sq
-                                        - t_63466_sq * inv_t_b8a82_sq)
-                                + t_5dec9 * sin_theta)
+                                        - w_barrel_sq)
+                                + sin_theta * t_b2e07)
                         + cos_beta1
                             * (sin_theta
                                     * (t_63466_sq * inv_t_b8a82_sq
                                         + theta_d_sq
-                                        + t_34a92_sq
+                                        + w_barrel_sq
                                         + t_93f5c_sq
                                         - 2.0 * theta_d * t_93f5c)
-                                + t_5dec9 * cos_theta))
+                                + cos_theta * t_b2e07))
                 + sin_t_24c23
-                    * (t_63466
-                            * (cos_beta1
+                    * (t_166cf * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82)
+                        + t_63466
+                            * (sin_beta1
+                                    * (sin_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)
+                                        + inv_t_b8a82_sq * t_6f898 * cos_theta)
+                                + cos_beta1
                                     * (cos_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)
-                                        - inv_t_b8a82_sq * t_6f898 * sin_theta)
-                                + sin_beta1
-                                    * (inv_t_b8a82_sq * t_6f898 * cos_theta
-                                        + sin_theta * (2.0 * theta_d * inv_t_b8a82 - 2.0 * t_93f5c * inv_t_b8a82)))
-                        + t_72833 * (cos_beta1 * sin_theta * inv_t_b8a82 - sin_beta1 * cos_theta * inv_t_b8a82)))
+                                        - inv_t_b8a82_sq * t_6f898 * sin_theta))))
         + cos_phi_b
-            * (t_34a92
+            * (w_barrel
                     * (t_63466
                             * sin_t_24c23
                             * (2.0 * cos_beta1 * sin_theta * inv_t_b8a82
                                 - 2.0 * sin_beta1 * cos_theta * inv_t_b8a82)
                         + cos_t_24c23
                             * (t_93f5c * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)
-                                - theta_d * (2.0 * sin_beta1 * sin_theta + 2.0 * cos_beta1 * cos_theta)))
-                + cos_t_24c23 * t_f42f9 * (sin_beta1 * cos_theta - cos_beta1 * sin_theta));
-    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
-        + cos_t_24c23 * (cos_beta1 * t_dce6b + t_04e05 * sin_beta1);
-    let t_b681d = cos_theta * sin_phi_b * (t_08643 - cos_phi_b) - sin_theta * t_e3b03;
-    let t_d2301 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
-        + sin_theta * (cos_phi_b * t_f42f9 - sin_phi_b * (theta_d_sq + t_34a92_sq));
-    let t_f646f = cos_phi_b * (sin_theta * t_ddce7 - t_29ea4 * cos_theta) * cos_phi_b
-        + sin_phi_b
-            * (sin_theta * (t_b0ec6 + sin_phi_b * t_ddce7)
-                + cos_theta * (t_932de - t_29ea4 * sin_phi_b));
-    let t_feaf0 = t_274bc * t_bd797
-        + cos_theta * sin_phi_b * t_c00f7
-        + cos_beta1 * cos_t_24c23 * t_b8966;
-    let t_10160 = p.Ic13
-            * (sin_beta1 * cos_delta * (sin_phi * t_99576 - t_3f9d2 * cos_phi)
-                + t_410d4 * t_69026)
-        + t_ceee7 * t_e38a7 * (p.Ic12 - p.Ic11);
-    let t_27bfa = sin_delta * t_93f5c * (t_19d76 - p.Iim222 * t_c0f6a)
-        + t_1eca1 * p.Iim213
-        + p.Iim233 * t_d3fee;
-    let t_2c7c6 = t_726e8 * t_ceee7 * (p.Ic13 - p.Ic12)
-        + p.Ic11 * (t_3f9d2 * sin_phi + t_99576 * cos_phi);
-    let t_31e5c = t_726e8 * t_e38a7 * (p.Ic11 - p.Ic13)
-        + p.Ic12
-            * (cos_delta * (t_3f9d2 * cos_beta1 + t_410d4 * sin_beta1)
-                - sin_delta * t_99576);
-    let t_3dbe0 = p.Iim222 * t_94c8e + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
-    let t_64aae = sin_delta * t_93f5c * (t_f8aff - p.Iim122 * t_c0f6a)
-        + t_1eca1 * p.Iim113
-        + p.Iim133 * t_d3fee;
-    let t_7a7c8 = t_5d015 * cos_theta * sin_phi_b;
-    let t_7ff63 = -(t_7dcce * sin_theta);
-    let t_ae47c = sin_delta * t_93f5c * (p.Iim122 * t_47912 - t_ecda2)
-        + t_1eca1 * p.Iim111
-        + p.Iim113 * t_d3fee;
-    let t_c339e = p.Iim211 * t_1eca1
-        + sin_delta * t_93f5c * (t_47912 * p.Iim222 - t_d57fe)
-        + p.Iim213 * t_d3fee;
-    let t_c9f54 = cos_theta * t_7dcce;
-    let t_d2443 = -((2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
-            - cos_theta * (sin_phi_b * t_f42f9 + cos_phi_b * (t_34a92_sq + theta_d_sq)))
-        * sin_theta);
-    let t_d320d = t_5d015 * sin_phi_b * sin_theta;
-    let t_d415f = p.Iim122 * t_94c8e + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
-    let t_11531 = cos_theta * t_88450 - sin_theta * t_b681d;
-    let t_2a5d3 = t_bd797 * t_feaf0 + t_16a23 * t_86a5d + t_56769 * t_642c9;
-    let t_31e21 = cos_phi_b * (t_34a92 * (t_005c6 * sin_theta + cos_theta * t_76ad6) + t_9e9d7)
-        + sin_phi_b
-            * (t_381bd * sin_theta
-                + theta_d * (t_005c6 * cos_theta - t_76ad6 * sin_theta)
-                + t_0259b * cos_theta
-                - t_34a92 * t_97769);
-    let t_32e43 = t_d2443
-        + cos_theta
-            * (-(sin_theta * (sin_phi_b * t_f42f9 + cos_phi_b * (t_34a92_sq + theta_d_sq)))
-                - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b)
-        - theta_d * (t_40159 * sin_theta + t_61e55 * cos_theta);
-    let t_55db1 = cos_t_24c23 * (sin_beta1 * t_86a5d + cos_beta1 * t_feaf0)
-        - t_642c9 * sin_t_24c23;
-    let t_612e7 = sin_phi_b * (t_475f5 * sin_theta + t_3c3a5 * cos_theta)
-        + t_8a238 * cos_phi_b;
-    let t_61e8b = cos_phi_b
-            * (2.0 * t_34a92_sq * sin_phi_b
-                + theta_d * (t_04e05 * cos_theta - sin_theta * t_dce6b)
-                + t_435e2 * cos_theta
-                + sin_theta * t_d2301)
-        + sin_phi_b_sq * t_f42f9
-        - t_34a92 * sin_phi_b * (t_04e05 * sin_theta + cos_theta * t_dce6b);
-    let t_64a38 = sin_t_24c23
-            * (sin_phi_b * t_f42f9
-                + t_34a92_sq * cos_phi_b
-                - t_63466 * (cos_beta1 * inv_t_b8a82 * t_dce6b + t_04e05 * sin_beta1 * inv_t_b8a82))
-        + cos_t_24c23
-            * (sin_beta1 * (t_d2301 - t_93f5c * t_dce6b)
-                + cos_beta1 * (t_04e05 * t_93f5c + t_435e2)
-                + t_34a92 * t_63466 * sin_phi_b * inv_t_b8a82);
-    let t_7c043 = cos_phi_b * (t_88450 * sin_theta + cos_theta * t_b681d)
-        - t_6614c * sin_phi_b;
-    let t_8542c = t_16a23 * t_475f5 + t_56769 * t_8a238 + t_3c3a5 * t_bd797;
-    let t_8842d = t_47912 * sin_beta1
-        + t_af908 * t_bd797
-        + cos_beta1 * (sin_delta * (cos_delta * t_93f5c - t_c0f6a) + t_639d0 * cos_t_24c23)
-        + cos_theta * sin_phi_b * t_ef642;
-    let t_9bffc = t_642c9 * cos_phi_b
-        + sin_phi_b * (t_86a5d * sin_theta + cos_theta * t_feaf0);
-    let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
-    let t_b0090 = sin_beta1 * (t_639d0 * cos_t_24c23 + sin_delta * (cos_delta * t_93f5c - t_c0f6a))
-        + t_16a23 * t_af908
-        + sin_phi_b * sin_theta * t_ef642
-        - t_47912 * cos_beta1;
-    let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
-    let t_b5f8a = sin_phi_b * (cos_theta * t_b681d + t_88450 * sin_theta)
-        + t_6614c * cos_phi_b;
-    let t_c0ef9 = cos_t_24c23 * (t_3c3a5 * cos_beta1 + t_475f5 * sin_beta1)
-        - t_8a238 * sin_t_24c23;
-    let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
-    let t_24438 = sin_beta1 * (t_31e21 * cos_t_24c23 - t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82)
-        + t_34a92 * sin_theta * cos_phi_b * t_ef642
-        + sin_phi_b * (theta_d * cos_theta * t_ef642 + t_359e9 * sin_theta)
-        + t_16a23 * t_64a38
-        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_005c6 * t_af908;
-    let t_2ce81 = t_359e9 * cos_phi_b
-        + t_97769 * t_af908
-        + t_56769 * t_64a38
-        - t_31e21 * sin_t_24c23
-        - t_34a92 * sin_phi_b * t_ef642
-        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
-    let t_613f3 = cos_t_24c23 * (cos_beta1 * t_8842d + sin_beta1 * t_b0090)
-        - (t_56769 * t_af908
-                + cos_phi_b * t_ef642
-                - t_639d0 * sin_t_24c23
-                - cos_delta * t_c0f6a
-                - t_93f5c * sin_delta_sq)
-            * sin_t_24c23;
-    let t_616ea = t_34a92 * sin_phi_b * (2.0 * theta_d * cos_phi_b - t_5d015)
-        + t_32e43 * cos_phi_b;
-    let t_6774f = p.Ios23 * t_11531 + t_b5f8a * p.Ios12 + p.Ios22 * t_7c043;
-    let t_722b0 = p.Ios23 * t_7c043 + p.Ios13 * t_b5f8a + t_11531 * p.Ios33;
-    let t_8f15c = cos_theta * (t_61e8b + sin_phi_b * (theta_d * t_5d015 - theta_d_sq * cos_phi_b))
-        + sin_theta
-            * (theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
-                + t_32e43 * sin_phi_b
-                + t_34a92 * t_5d015 * cos_phi_b);
-    let w_barrel = cos_theta * (t_45379 + t_c9f54 + t_d320d)
-        - (t_62b51 + t_7a7c8 + t_7ff63) * sin_theta;
-    let t_9998e = cos_phi_b
-            * (cos_phi_b * (t_5d015 - t_ef642)
-                + t_639d0 * sin_t_24c23
-                + theta_d * sin_phi_b_sq
-                - t_56769 * t_af908)
-        + sin_phi_b
-            * ((t_62b51
-                        + t_7a7c8
-                        + t_7ff63
-                        - cos_theta * sin_phi_b * t_ef642
-                        - t_639d0 * cos_beta1 * cos_t_24c23
-                        - t_af908 * t_bd797)
-                    * cos_theta
-                + sin_theta
-                    * (t_45379
-                        + t_c9f54
-                        + t_d320d
-                        - sin_phi_b * sin_theta * t_ef642
-                        - t_16a23 * t_af908
-                        - sin_beta1 * t_639d0 * cos_t_24c23));
-    let t_9a8a0 = cos_theta * (t_359e9 * sin_phi_b + t_34a92 * cos_phi_b * t_ef642)
-        + t_64a38 * t_bd797
-        + t_76ad6 * t_af908
-        + t_31e21 * cos_beta1 * cos_t_24c23
-        - t_639d0
-            * (t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
-                + sin_beta1 * cos_t_24c23 * t_93f5c)
-        - theta_d * sin_phi_b * sin_theta * t_ef642;
-    let t_bf472 = sin_theta * (sin_phi_b * (theta_d_sq * cos_phi_b - theta_d * t_5d015) - t_61e8b)
-        + cos_theta
-            * (theta_d * (t_34a92 * (sin_phi_b_sq - cos_phi_b_sq) - t_7dcce)
-                + t_32e43 * sin_phi_b
-                + t_34a92 * t_5d015 * cos_phi_b);
-    let t_eccae = t_b5f8a * p.Ios11 + t_7c043 * p.Ios12 + t_11531 * p.Ios13;
-    let t_0c98b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
-    let t_1726f = cos_phi_b * (t_8f15c * sin_theta + cos_theta * t_bf472)
-        - t_616ea * sin_phi_b;
-    let t_23e71 = sin_phi_b * (cos_theta * t_bf472 + t_8f15c * sin_theta)
-        + t_616ea * cos_phi_b;
-    let t_591cb = cos_theta * t_8f15c - sin_theta * t_bf472;
-    let t_09809 = p.Ic13 * (t_16a23 * t_24438 + t_2ce81 * t_56769 + t_9a8a0 * t_bd797)
-        + t_639d0 * t_ef642 * (p.Ic12 - p.Ic11);
-    let t_16cc1 = p.Ios23 * t_591cb
-        + t_23e71 * p.Ios12
-        + t_7dcce * t_b137b
-        + t_1726f * p.Ios22
-        - t_5d015 * t_a14b9;
-    let t_28370 = t_23e71 * p.Ios11
-        + t_1726f * p.Ios12
-        + t_591cb * p.Ios13
-        - theta_d * sin_phi_b * t_a14b9
-        - t_7dcce * t_c285e;
-    let t_538a6 = t_639d0 * t_af908 * (p.Ic13 - p.Ic12)
-        + p.Ic11
-            * (sin_phi_b * (t_24438 * sin_theta + cos_theta * t_9a8a0)
-                + t_2ce81 * cos_phi_b);
-    let t_bc9c3 = t_591cb * p.Ios33
-        + theta_d * sin_phi_b * t_b137b
-        + p.Ios23 * t_1726f
-        + t_23e71 * p.Ios13
-        + t_5d015 * t_c285e;
-    let t_e7a07 = t_af908 * t_ef642 * (p.Ic11 - p.Ic13)
-        + p.Ic12
-            * (cos_t_24c23 * (cos_beta1 * t_9a8a0 + t_24438 * sin_beta1)
-                - t_2ce81 * sin_t_24c23);
-    let t_4ac11 = if t_0c98b >= 2000.0 {
-        1e-7 * t_0c98b.powf(0.6666666666666666)
+                                - theta_d * (2.0 * cos_beta1 * cos_theta + 2.0 * sin_beta1 * sin_theta)))
+                + cos_t_24c23 * t_bf1ad * (sin_beta1 * cos_theta - cos_beta1 * sin_theta));
+    let t_25114 = cos_t_24c23
+            * (cos_phi_b
+                    * (2.0 * w_barrel * t_63466 * cos_theta * inv_t_b8a82
+                        - cos_beta1 * (t_63466_sq * inv_t_b8a82_sq + t_93f5c_sq + w_barrel_sq)
+                        - sin_beta1 * t_b2e07)
+                + sin_phi_b
+                    * (t_166cf * cos_theta * inv_t_b8a82
+                        + 2.0 * w_barrel * sin_beta1 * t_93f5c
+                        - cos_beta1 * t_bf1ad
+                        - t_63466 * (2.0 * theta_d * sin_theta * inv_t_b8a82 + inv_t_b8a82_sq * t_6f898 * cos_theta)))
+        + sin_t_24c23
+            * (cos_phi_b
+                    * (t_63466 * (2.0 * sin_beta1 * t_93f5c * inv_t_b8a82 + inv_t_b8a82_sq * cos_beta1 * t_6f898)
+                        + cos_theta * t_bf1ad
+                        - t_166cf * cos_beta1 * inv_t_b8a82
+                        - 2.0 * theta_d * w_barrel * sin_theta)
+                + sin_phi_b
+                    * (2.0 * w_barrel * t_63466 * cos_beta1 * inv_t_b8a82
+                        - cos_theta * (theta_d_sq + t_63466_sq * inv_t_b8a82_sq + w_barrel_sq)));
+    let t_7178c = cos_t_24c23
+            * (t_63466 * (inv_t_b8a82_sq * t_6f898 * t_79f00 - t_1fccc * inv_t_b8a82)
+                - t_166cf * t_79f00 * inv_t_b8a82)
+        + t_01351 * t_3d0bb
+        + t_03f29 * t_f2fcc
+        + t_16a23 * t_ac9c4
+        + t_44319 * t_601cf
+        + t_63466_sq * inv_t_b8a82_sq * t_79f00 * sin_t_24c23;
+    let t_91896 = t_2b9d9 * sin_beta1 * phi_d * cos_delta * (p.Ic12 - p.Ic11)
+        + p.Ic13
+            * (t_69026 * t_f888b
+                + sin_beta1 * cos_delta * (t_6668c * sin_phi - t_a4ecc * cos_phi));
+    let t_283ac = sin_delta * (t_6896a * t_93f5c - p.Iim122 * cos_delta * t_93f5c_sq)
+        + t_b5f0a * p.Iim113
+        + t_59d8f * p.Iim133;
+    let t_cbc9a = t_59d8f * p.Iim113
+        + sin_delta * t_93f5c * (p.Iim122 * t_47912 - t_bab9c)
+        + p.Iim111 * t_b5f0a;
+    let t_2828a = sin_delta * (t_51368 * t_93f5c - p.Iim222 * cos_delta * t_93f5c_sq)
+        + p.Iim213 * t_b5f0a
+        + t_59d8f * p.Iim233;
+    let t_80804 = t_88bcb * p.Iim222
+        + t_47912 * t_51368
+        - t_32d83 * cos_delta * t_93f5c;
+    let t_421a3 = sin_beta1 * phi_d * t_726e8 * cos_delta * (p.Ic13 - p.Ic12)
+        + p.Ic11 * (sin_phi * t_a4ecc + t_6668c * cos_phi);
+    let t_78ae8 = sin_delta * t_93f5c * (t_47912 * p.Iim222 - t_32d83)
+        + t_59d8f * p.Iim213
+        + p.Iim211 * t_b5f0a;
+    let t_108f7 = t_2b9d9 * t_726e8 * (p.Ic11 - p.Ic13)
+        + (cos_delta * (cos_beta1 * t_a4ecc + sin_beta1 * t_f888b)
+                - t_6668c * sin_delta)
+            * p.Ic12;
+    let t_6f495 = t_47912 * t_6896a
+        + p.Iim122 * t_88bcb
+        - cos_delta * t_93f5c * t_bab9c;
+    let t_3aefb = if t_cbc1b >= 2000.0 {
+        1e-7 * t_cbc1b.powf(0.6666666666666666)
     } else {
         1.6e-5
     };
+    let t_aa9ea = cos_t_24c23 * (t_4174e * sin_beta1 + t_626de * cos_beta1)
+        - t_43519 * sin_t_24c23;
+    let t_f1d85 = t_626de * t_f2fcc + t_43519 * t_79f00 + t_16a23 * t_4174e;
+    let t_642f5 = sin_phi_b * (t_4174e * sin_theta + t_626de * cos_theta)
+        + t_43519 * cos_phi_b;
+    let t_3c8ae = cos_phi_b * t_d8c26
+        + sin_phi_b * (cos_theta * t_7b1ac + t_13bb0 * sin_theta);
+    let t_f85e3 = cos_t_24c23 * (cos_beta1 * t_7b1ac + t_13bb0 * sin_beta1)
+        - sin_t_24c23 * t_d8c26;
+    let t_18961 = t_7b1ac * t_f2fcc + t_79f00 * t_d8c26 + t_13bb0 * t_16a23;
+    let t_4578c = sin_phi_b
+            * (theta_d * (t_3d0bb * cos_theta - t_44319 * sin_theta)
+                + t_6a1c8 * cos_theta
+                + t_25114 * sin_theta
+                - t_1fccc * w_barrel)
+        + cos_phi_b * (t_27fc1 + w_barrel * (t_44319 * cos_theta + t_3d0bb * sin_theta));
+    let t_7bb8c = cos_t_24c23
+            * (cos_beta1
+                    * (t_04e05 * t_93f5c
+                        + (cos_theta * (cos_phi_b * t_bf1ad - sin_phi_b * (w_barrel_sq + theta_d_sq))
+                            - 2.0 * theta_d * w_barrel * sin_theta * cos_phi_b))
+                + sin_beta1
+                    * (sin_theta * (cos_phi_b * t_bf1ad - sin_phi_b * (w_barrel_sq + theta_d_sq))
+                            + 2.0 * theta_d * w_barrel * cos_theta * cos_phi_b
+                        - t_93f5c * t_b7e9a)
+                + w_barrel * t_63466 * sin_phi_b * inv_t_b8a82)
+        + sin_t_24c23
+            * (w_barrel_sq * cos_phi_b
+                + sin_phi_b * t_bf1ad
+                - t_63466 * (cos_beta1 * inv_t_b8a82 * t_b7e9a + t_04e05 * sin_beta1 * inv_t_b8a82));
+    let t_f46ab = t_4578c * sin_beta1 * cos_t_24c23
+        + t_1c550
+            * (cos_beta1 * cos_t_24c23 * t_93f5c
+                - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82)
+        + t_049a1 * (theta_d * cos_theta * sin_phi_b + w_barrel * sin_theta * cos_phi_b)
+        + t_16a23 * t_7bb8c
+        + t_7178c * sin_phi_b * sin_theta
+        + t_3d0bb * t_c6858;
+    let t_de138 = t_7178c * cos_theta * sin_phi_b
+        + t_4578c * cos_beta1 * cos_t_24c23
+        + t_049a1 * (w_barrel * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta)
+        + t_44319 * t_c6858
+        + t_7bb8c * t_f2fcc
+        - t_1c550
+            * (t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
+                + sin_beta1 * cos_t_24c23 * t_93f5c);
+    let t_26850 = t_1fccc * t_c6858
+        + t_79f00 * t_7bb8c
+        + t_7178c * cos_phi_b
+        - t_1c550 * t_63466 * cos_t_24c23 * inv_t_b8a82
+        - t_4578c * sin_t_24c23
+        - t_049a1 * w_barrel * sin_phi_b;
+    let t_16547 = sin_phi_b
+            * ((w_barrel * cos_theta
+                        - t_1c550 * sin_beta1 * cos_t_24c23
+                        - t_16a23 * t_c6858
+                        - t_049a1 * sin_phi_b * sin_theta)
+                    * sin_theta
+                + cos_theta
+                    * (-(t_1c550 * cos_beta1 * cos_t_24c23)
+                        - t_c6858 * t_f2fcc
+                        - t_049a1 * cos_theta * sin_phi_b
+                        - w_barrel * sin_theta))
+        + cos_phi_b
+            * (theta_d
+                + t_1c550 * sin_t_24c23
+                - t_049a1 * cos_phi_b
+                - t_79f00 * t_c6858);
+    let t_a1678 = cos_t_24c23
+            * (cos_beta1
+                    * (t_1c550 * cos_beta1 * cos_t_24c23
+                        + t_47912 * sin_beta1
+                        + t_c6858 * t_f2fcc
+                        + t_049a1 * cos_theta * sin_phi_b)
+                + sin_beta1
+                    * (t_1c550 * sin_beta1 * cos_t_24c23
+                        + t_16a23 * t_c6858
+                        + t_049a1 * sin_phi_b * sin_theta
+                        - t_47912 * cos_beta1))
+        - sin_t_24c23
+            * (t_049a1 * cos_phi_b
+                + t_79f00 * t_c6858
+                + minus_t_93f5c
+                - t_1c550 * sin_t_24c23);
+    let t_7b79d = t_049a1 * t_c6858 * (p.Ic11 - p.Ic13)
+        + p.Ic12
+            * (cos_t_24c23 * (sin_beta1 * t_f46ab + cos_beta1 * t_de138)
+                - t_26850 * sin_t_24c23);
+    let t_a04e8 = t_1c550 * t_c6858 * (p.Ic13 - p.Ic12)
+        + p.Ic11
+            * (sin_phi_b * (sin_theta * t_f46ab + cos_theta * t_de138)
+                + t_26850 * cos_phi_b);
+    let t_19ffb = p.Ic13 * (t_de138 * t_f2fcc + t_16a23 * t_f46ab + t_26850 * t_79f00)
+        + t_049a1 * t_1c550 * (p.Ic12 - p.Ic11);
     *out = crate::MotionGlobalReactions {
         inv_C0_ball: 1.0 / p.C0_ball,
         inv_Mos,
@@ -4520,7 +4064,6 @@ pub fn motion_global_reactions(
         sin_eps,
         cos_eps,
         t_02ea5: -(phi_d_sq * t_78ff9 * sin_phi),
-        t_07740: p.r5z + minus_rwmsz + p.Lis,
         t_192a5: theta_d_sq * cos_theta * p.Ivp13,
         t_20308: theta_d_sq * sin_theta * p.L3 * cos_gamma5,
         t_23d80: minus_rvpx + p.rCtoY68x,
@@ -4528,22 +4071,27 @@ pub fn motion_global_reactions(
         t_3007b: p.rvpx - p.rCtoY68x,
         t_30c74: theta_d_sq * cos_theta * p.L3 * sin_gamma5,
         t_322c0: -(phi_d_sq * t_78ff9 * cos_phi),
+        t_3999d: minus_rvpx + p.r_hose,
         t_3a00f: p.r2z + minus_rwmsz,
         t_4387b: minus_rvpx - p.r_hose,
         t_5068a: -(phi_d_sq * t_97fa5 * cos_phi),
         minus_cos_phi: -cos_phi,
+        t_54da3: p.rOSz - p.rB3FtoBz,
+        t_56aff: p.rOSz - p.rB3StoBz,
         minus_sin_phi: -sin_phi,
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
+        t_6d77d: p.rB3StoBz + minus_rOSz,
         t_783bf: p.rvpx - p.rCtoY67x,
+        t_7ae6a: p.r5z + p.Lis + minus_rwmsz,
         t_80e05,
         t_846e5: p.r1z + minus_rwmsz,
         t_86bf0: -(theta_d_sq * p.rOSz * cos_theta),
-        t_8b9b4: p.r_hose + minus_rvpx,
         t_96388: -(theta_d_sq * cos_theta * p.L3 * cos_gamma5),
         t_96d0b: theta_d_sq * L_KI * sin_theta,
         t_9749f: phi_d_sq * p.Ims23 * sin_phi,
         t_a8508: p.rwmsz - p.r2z,
         t_a93cd: theta_d_sq * p.Ivp12 * sin_theta,
+        t_ab3e3: minus_rOSz + p.rB3FtoBz,
         t_ad507: cos_alpha_y,
         t_ae20e: p.Ims13 * phi_d_sq * sin_phi,
         t_afb5e: cos_theta * p.rvpz,
@@ -4560,306 +4108,298 @@ pub fn motion_global_reactions(
         t_fe40a: phi_d_sq * sin_phi * t_97fa5,
         t_ff658: theta_d_sq * sin_theta * p.L3 * sin_gamma5,
         t_024df: t_425c4 + t_d8c76,
+        t_09f1c: p.Ivp13 * sin_theta - p.Ivp12 * cos_theta,
         t_2dd54: -(p.Ims13 * sin_phi) - p.Ims23 * cos_phi,
         t_32dc0: -(cos_theta * p.Ivp13) - p.Ivp12 * sin_theta,
-        t_4bce6: p.Ivp13 * sin_theta - p.Ivp12 * cos_theta,
         t_5b1b9: 1.0 / (theta_d_sq + w_slip_sq).sqrt(),
+        t_7a2d7: t_bdc7d + t_80e05,
         t_7ab9b: t_425c4 + t_b3e99,
+        t_888e7: sin_theta * (p.L3 * cos_gamma5 - p.rvpz) + cos_theta * p.L3 * sin_gamma5,
         t_896cc: t_425c4 + p.L3 * (cos_theta * cos_gamma5 - sin_theta * sin_gamma5),
-        t_97edb: t_80e05 + t_bdc7d,
-        t_a1d95: sin_theta * (p.L3 * cos_gamma5 - p.rvpz) + cos_theta * p.L3 * sin_gamma5,
+        t_907af: t_993cb + t_425c4,
         t_a8c0b: t_78ff9 * sin_phi + t_97fa5 * cos_phi,
         t_b5017: t_78ff9 * cos_phi - sin_phi * t_97fa5,
         t_b82b0: t_80e05 + t_93a58,
-        t_c3c8c: -(t_97fa5 * cos_phi) - t_78ff9 * sin_phi,
         t_e010c: 1.0 / (phi_d_sq + w_slip_sq).sqrt(),
         t_e4f32: p.Ims23 * sin_phi - p.Ims13 * cos_phi,
         t_e8f94: t_066cc + t_80e05,
-        t_edc98: t_425c4 + t_993cb,
+        t_f2ee0: -(t_78ff9 * sin_phi) - t_97fa5 * cos_phi,
         t_00550: -(4500000.0 * p.dm_taper.powi(3) * t_483f0),
         t_488ea: sin_beta1,
         t_67896: cos_beta1,
-        PDg,
         t_a530c: -(2000000.0 * p.dm_ball.powi(3) * t_483f0),
         PSg,
+        PDg,
         minus_t_488ea: -sin_beta1,
         t_84273: p.rim1z * cos_beta1,
         minus_t_67896: -cos_beta1,
         t_a7eff,
         t_c9df7,
         t_ef45b: -(sin_beta1 * p.rim1z),
-        t_1e2d9: t_59555 + rI_2,
-        t_37594: t_937ca - t_17c41 * sin_beta1,
+        t_09681: t_39de1 * cos_beta1 - p.Ry - cos_theta * L_KI,
+        t_24162: t_937ca - t_39de1 * sin_beta1,
+        t_40907: p.A_hose * PDg * p.rvpz * (sin_theta * cos_theta_L - cos_theta * sin_theta_L),
         t_48cda: inv_sqrt_t_7bcf5,
-        t_7ba66: p.A_hose * PSg * p.rvpz * (sin_theta * cos_theta_L - cos_theta * sin_theta_L),
-        t_9a137: PDg * p.A_hose * p.rvpz * (sin_theta * cos_theta_L - cos_theta * sin_theta_L),
-        t_ccf08: t_17c41 * cos_beta1 - cos_theta * L_KI - p.Ry,
-        t_de4c4: p.Ry + t_60f7c + t_63e01,
+        t_4de4a: p.Ry + t_60f7c - t_39de1 * cos_beta1,
+        t_5f634: p.A_hose * PSg * p.rvpz * (sin_theta * cos_theta_L - cos_theta * sin_theta_L),
+        t_9311f: rI_2 + t_39de1 * sin_beta1,
         t_e6321,
         t_2390d: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3),
-        t_2fee4: -(2.0 * sin_beta1 * t_6c905 * t_93f5c),
-        t_72922: -(sin_beta1 * t_d66cf),
+        t_3ad50: -(2.0 * cos_beta1 * t_744ad * t_93f5c),
+        t_62f26: -(sin_beta1 * t_5fb90),
         t_748d1: sin_delta,
+        t_84ebc: t_5fb90 * cos_beta1,
         t_9387e: cos_delta,
-        t_c3abb: cos_beta1 * t_d66cf,
-        t_fafa6: -(2.0 * cos_beta1 * t_6c905 * t_93f5c),
-        t_03492: t_1de52 * sin_delta,
-        t_04dab,
-        t_086dc: theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq,
-        t_08e3a: -(t_17c41 * t_5dec9 * cos_beta1),
-        t_08e8a: -(p.rim1z * t_5dec9 * cos_beta1),
-        t_0b951: -(theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79),
+        t_b9563: -(2.0 * sin_beta1 * t_744ad * t_93f5c),
+        t_04dab: sin_beta1 * sin_phi * cos_delta,
+        t_09a4f: -(theta_d_sq * L3_sq * sin_t_4548e * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac_sq),
+        t_0daf1: theta_d_sq * cos_t_4548e * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac,
         t_0eed2: -(cos_beta1 * sin_delta),
-        t_1a054: -(theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79),
+        t_14096: t_39de1 * sin_beta1 * t_93f5c_sq,
+        t_1b5e3: -(theta_d_sq
+            * L3_sq
+            * sin_t_4548e
+            * t_75ba8
+            * cos_alpha_y_sq
+            * t_a4d04
+            * t_b41f1
+            * t_f360f),
         t_1dcc0: cos_beta1 * sin_delta,
+        t_1e707: p.IP * cos_beta1 * cos_delta,
+        t_21ad0: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_t_4548e * sin_alpha_y * p.L3),
         t_23edf: -(sin_beta1 * sin_phi * cos_delta),
         t_2bc8e: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f),
-        t_304fa: t_57055 * cos_delta,
-        t_31449: -(theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3),
-        t_317b6: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79),
-        t_48069: -(theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * cos_t_9ec79
-            * t_f360f),
-        t_4d67e: -(t_17c41 * cos_beta1 * t_93f5c_sq),
-        t_4da41,
+        t_417b0: -(theta_d_sq * cos_t_4548e * L3_sq * cos_alpha_y_sq * t_a4d04 * t_f360f * inv_Lac_sq),
+        t_429e7: theta_d_sq * cos_t_4548e * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac_sq,
+        t_47c00: -(p.IP * cos_beta1 * sin_delta),
         minus_t_748d1: -sin_delta,
-        t_527a3: sin_delta * t_f45f2,
-        t_59495,
+        t_4ffcb: -(t_24879 * cos_delta),
         minus_t_9387e: -cos_delta,
         t_63402: -(sin_beta1 * cos_delta),
+        t_64eba: t_22923 * cos_beta1 - t_39de1 * sin_beta1 * t_e6321,
         t_66501: -(p.rim1z * cos_beta1 * t_93f5c_sq),
         t_6798b: sin_beta1 * cos_delta,
-        t_684f8: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq),
-        t_6aad2: -(theta_d_sq
+        t_69845: -(theta_d_sq * cos_t_4548e * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3),
+        t_6c290: cos_t_24c23,
+        t_6cf3a: -(t_39de1 * sin_beta1 * t_b2e07),
+        t_76eb2: -(cos_beta1 * cos_delta),
+        t_78e5c: -(t_36215 * sin_delta),
+        t_7c4e7: cos_t_4548e * p.DG,
+        t_87440: -(sin_beta1 * p.rim1z * t_b2e07),
+        t_8b23c: sin_t_24c23,
+        t_91dac: -(t_39de1 * cos_beta1 * t_93f5c_sq),
+        t_97cba: p.IP * sin_beta1 * cos_delta,
+        t_98a92: -(t_22923 * sin_beta1) - t_39de1 * cos_beta1 * t_e6321,
+        t_a3931: -(p.rim1z * cos_beta1 * t_b2e07),
+        t_a3e02: -(sin_t_4548e * t_75ba8),
+        t_adef4: sin_t_4548e * p.DG,
+        t_b4182: sin_beta1 * p.rim1z * t_93f5c_sq,
+        t_b94b0: -(sin_beta1 * sin_delta),
+        t_be916: t_36215 * cos_delta,
+        t_beedc: cos_beta1 * cos_delta,
+        t_c6cbb: -(cos_t_4548e * t_75ba8),
+        t_cc19e: -(theta_d_sq
+            * cos_t_4548e
             * L3_sq
             * t_75ba8
             * cos_alpha_y_sq
             * t_a4d04
             * t_b41f1
-            * sin_t_9ec79
             * t_f360f),
-        t_6c290: cos_t_24c23,
-        t_72955: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3),
-        t_757fc: cos_beta1 * t_8ed64 - t_17c41 * sin_beta1 * t_e6321,
-        t_76eb2: -(cos_beta1 * cos_delta),
-        t_7a4e4: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq),
-        t_8b23c: sin_t_24c23,
-        t_a185f: t_2295f * cos_delta,
-        t_a4bdb: -(t_2295f * sin_delta),
-        t_b4182: sin_beta1 * p.rim1z * t_93f5c_sq,
-        t_b94b0: -(sin_beta1 * sin_delta),
-        t_beedc: cos_beta1 * cos_delta,
-        t_bf661: t_17c41 * sin_beta1 * t_93f5c_sq,
-        t_c2a1c: -(cos_delta * t_f45f2),
-        t_c926b: theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79,
+        t_ceaa1: -(theta_d_sq * cos_t_4548e * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3),
         t_d01d6: sin_beta1 * sin_delta,
+        t_d2d9d: t_24879 * sin_delta,
         t_d74a8: -(sin_beta1 * cos_delta * cos_phi),
-        t_e8352: -(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64,
-        t_f4903: -(sin_beta1 * p.rim1z * t_5dec9),
-        t_f5852: -(theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq),
-        t_f66ea: -(t_17c41 * sin_beta1 * t_5dec9),
-        t_f6a6f,
-        t_f7ee6: -(t_57055 * sin_delta),
-        t_fde78: -(t_1de52 * cos_delta),
-        t_08e42: t_59495 + sin_t_9ec79 * p.Lac,
-        t_222bf: cos_delta * (t_1de52 * sin_beta1 - t_2295f * cos_beta1),
+        t_dd986: -(t_39de1 * cos_beta1 * t_b2e07),
+        t_e22ad: -(p.IP * sin_beta1 * sin_delta),
+        t_e637c: -(p.IP * cos_delta),
+        t_e911d: -(p.IP * sin_delta),
+        t_ef24f: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_t_4548e * t_75ba8 * sin_alpha_y * inv_Lac * p.L3),
+        t_f5908: -(theta_d_sq * L3_sq * sin_t_4548e * cos_alpha_y_sq * t_a4d04 * t_f360f * inv_Lac_sq),
+        t_f6a6f: sin_beta1 * cos_delta * cos_phi,
+        t_f991b: -(theta_d_sq * L3_sq * sin_t_4548e * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac),
+        t_4600c: cos_t_4548e * inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 + t_e1760 + t_8c8ed,
         t_4738f: -(sin_beta1 * cos_t_24c23),
-        t_4f855: t_8c8ed
-            + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-            + t_e1760,
         F_film,
         t_69026,
-        t_8333a,
-        t_87b52: cos_delta * (cos_beta1 * t_f45f2 - sin_beta1 * t_57055),
-        t_92e9d: -(sin_delta * sin_phi) - cos_beta1 * cos_delta * cos_phi,
-        t_950c9: inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b,
-        t_9d64f: t_a6e0f
-            + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+        t_6a67b: t_a6e0f
+            + inv_sqrt_t_7bcf5 * sin_t_4548e * t_75ba8 * cos_alpha_y * inv_Lac * p.L3
             + t_db46b,
-        t_9f21d: sin_delta * (cos_beta1 * t_f45f2 - sin_beta1 * t_57055),
+        t_89fa1: sin_delta * (Lim - p.rim1z),
+        t_935a6: t_e1760
+            + t_8c8ed
+            + cos_t_4548e * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3,
+        t_97e08,
         t_a6797: -(cos_beta1 * cos_t_24c23),
-        t_a6e8d: p.Lac * cos_t_9ec79 + t_4da41,
-        t_be849: sin_delta * (t_1de52 * sin_beta1 - t_2295f * cos_beta1),
-        t_db6a5: inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760,
+        t_bcb2c: -(cos_beta1 * cos_delta * cos_phi) - sin_delta * sin_phi,
+        t_d6619: inv_sqrt_t_7bcf5 * sin_t_4548e * cos_alpha_y * p.L3 + t_a6e0f + t_db46b,
+        t_e06a1: cos_delta * (Lim - p.rim1z),
         t_a691b: cos_t_24c23 * (sin_beta1 * cos_theta - cos_beta1 * sin_theta),
         t_b09c8,
+        t_00b74: -(t_b09c8 * (sin_beta1 * sin_delta * p.Iim113 + cos_beta1 * p.Iim133)),
         t_3cfb7: t_b09c8 * (sin_beta1 * p.Iim133 - cos_beta1 * sin_delta * p.Iim113),
         t_55695: -(t_b09c8 * (sin_beta1 * sin_delta * p.Iim213 + cos_beta1 * p.Iim233)),
         t_82e3f: sin_phi_b,
-        t_8de79: t_b09c8 * (sin_beta1 * p.Iim233 - cos_beta1 * sin_delta * p.Iim213),
         t_a1dec: cos_phi_b,
-        t_a9cc2: F_film * (sin_theta * (t_425c4 + t_92304) + cos_theta * (t_80e05 + plate_2))
+        t_aafb4: F_film * ((plate_2 + t_80e05) * cos_theta + (t_92304 + t_425c4) * sin_theta)
             + M_film_1,
-        t_e28f2: -(t_b09c8 * (cos_beta1 * p.Iim133 + sin_beta1 * sin_delta * p.Iim113)),
+        t_c89c4: t_b09c8 * (sin_beta1 * p.Iim233 - cos_beta1 * sin_delta * p.Iim213),
         t_ad515,
         t_ee579: sin_phi_b * sin_theta,
         t_16a23,
+        t_21288,
         t_3ef71,
         t_41554: cos_t_24c23 * sin_phi_b * (cos_beta1 * sin_theta - sin_beta1 * cos_theta),
-        t_56769,
-        t_bd797,
-        t_f3289: t_d864d - cos_beta1 * cos_t_24c23 * cos_phi_b,
+        t_79f00,
+        t_d22bc: t_d864d - cos_beta1 * cos_t_24c23 * cos_phi_b,
+        t_f2fcc,
         t_fe831: sin_phi_b * sin_t_24c23 * sin_theta + sin_beta1 * cos_t_24c23 * cos_phi_b,
-        t_15efb: t_03c3c + t_438eb + rI_2,
-        t_29ea4,
-        t_37bf3: t_1a4ff + t_456da + t_993cb,
-        t_3cdb7: t_16a23 * cos_theta - sin_theta * t_bd797,
+        t_2df0d: -(sin_beta1 * p.Ic12 * cos_delta * t_ce423)
+            - p.Ic13 * t_69026 * t_c569f,
+        t_34caf: cos_delta
+                * (p.Ic13 * sin_beta1 * cos_phi * t_c569f - cos_beta1 * p.Ic12 * t_ce423)
+            - p.Ic11 * t_35aab * sin_phi,
+        t_b978a: p.Ic12 * sin_delta * t_ce423
+            - p.Ic11 * t_35aab * cos_phi
+            - p.Ic13 * sin_beta1 * sin_phi * cos_delta * t_c569f,
+        t_11153: t_08f12 * (p.Ios23 * sin_phi_b - p.Ios13 * cos_phi_b),
+        t_24f36: t_bdc7d + t_438eb + t_03c3c,
+        t_29ea4: t_1a4ff + t_456da + t_d8c76,
+        w_barrel,
+        t_38272: -(t_573dd * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)),
         t_4407a: t_08f12 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd),
-        t_48fd9: -(t_16ab9 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)),
-        t_49a87: -(t_08f12 * (sin_phi_b * t_c3f30 + cos_phi_b * t_e2edd)),
-        t_4cf00,
-        t_7e429: t_1a4ff + t_456da + t_60f7c,
-        t_833e6: t_03c3c + t_438eb + t_93a58,
+        t_5d395: -(t_08f12
+            * (cos_theta * p.Ios33 + sin_theta * (sin_phi_b * p.Ios13 + p.Ios23 * cos_phi_b))),
+        t_7f904: t_993cb + t_1a4ff + t_456da,
+        t_828ce: sin_beta1 * sin_delta * (p.Iim122 * cos_delta * t_e6321 - t_7530f)
+            - cos_beta1 * t_910a4,
+        t_86605: t_60f7c + t_1a4ff + t_456da,
+        t_8a069: sin_beta1 * sin_delta * (p.Iim222 * cos_delta * t_e6321 - t_19ced)
+            - cos_beta1 * t_8f655,
+        t_8b7d9: -(t_7530f * cos_delta) - p.Iim122 * sin_delta_sq * t_e6321,
+        t_8d100: cos_beta1 * sin_delta * (p.Iim222 * cos_delta * t_e6321 - t_19ced)
+            + sin_beta1 * t_8f655,
+        t_964b0: t_21288 * p.Ic12 * sin_delta - p.Ic11 * t_67ef8 * cos_phi,
+        t_9836d: t_438eb + rI_2 + t_03c3c,
         t_9fa20: t_08f12 * cos_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd),
-        t_a18b2: -(t_08f12
-            * (sin_theta * (sin_phi_b * p.Ios13 + p.Ios23 * cos_phi_b) + cos_theta * p.Ios33)),
         t_a7e0e: t_08f12
             * (sin_theta * p.Ios33 - cos_theta * (p.Ios23 * cos_phi_b + sin_phi_b * p.Ios13)),
-        t_d9f4d: t_08f12 * (p.Ios23 * sin_phi_b - p.Ios13 * cos_phi_b),
-        t_ddce7,
-        t_e0cea,
-        t_13065: t_3fde0 * p.Ic12 * sin_delta
-            - p.Ic13 * sin_beta1 * t_66b63 * sin_phi * cos_delta
-            - p.Ic11 * cos_phi * t_b9ea9,
-        t_3358d,
-        t_348e5: cos_delta
-                * (p.Ic13 * sin_beta1 * t_66b63 * cos_phi - t_3fde0 * cos_beta1 * p.Ic12)
-            - p.Ic11 * sin_phi * t_b9ea9,
-        t_3d87d: t_34a92_sq * sin_phi_b * t_e2edd,
-        t_54f07: t_09714 * p.Ic12 * sin_delta
-            - t_08519 * p.Ic13 * sin_beta1 * sin_phi * cos_delta
-            - p.Ic11 * t_533ce * cos_phi,
-        t_6addb,
-        t_9996f: -(t_34a92_sq * cos_phi_b * t_c3f30),
-        t_a1553: t_8333a
-                * (cos_theta * (t_03c3c + t_438eb + plate_2)
-                    + (t_1a4ff + t_456da + t_92304) * sin_theta)
-            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
-        t_aa088: -(t_08519 * p.Ic13 * t_69026)
-            - t_09714 * sin_beta1 * p.Ic12 * cos_delta,
-        t_b94d3: t_1a4ff + t_7470f,
-        t_c468b: -(t_3fde0 * sin_beta1 * p.Ic12 * cos_delta)
-            - p.Ic13 * t_66b63 * t_69026,
-        t_c551c: (t_16ab9 * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
+        t_ac96b: t_438eb + t_03c3c + t_93a58,
+        t_b6d18: t_1a4ff + t_b3e99 + t_456da,
+        t_c798d: -(t_08f12 * (cos_phi_b * t_e2edd + sin_phi_b * t_c3f30)),
+        t_db39b: t_066cc + t_438eb + t_03c3c,
+        t_ebddd: -(t_21288 * cos_beta1 * p.Ic12 * cos_delta)
+            - p.Ic11 * t_67ef8 * sin_phi,
+        t_ed47e: cos_beta1 * sin_delta * (p.Iim122 * cos_delta * t_e6321 - t_7530f)
+            + sin_beta1 * t_910a4,
+        t_f19b2: -(p.Iim222 * sin_delta_sq * t_e6321) - t_19ced * cos_delta,
+        t_fd6d6: t_16a23 * cos_theta - sin_theta * t_f2fcc,
+        t_17c75: (t_573dd * sin_theta * (cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd)
                     + t_abe37
                     + t_d2f74)
                 * inv_Mos
                 * p.barrel_unbalance
             - p.rOSz * sin_theta,
-        t_ca15d: cos_delta
-                * (t_08519 * p.Ic13 * sin_beta1 * cos_phi - t_09714 * cos_beta1 * p.Ic12)
-            - p.Ic11 * t_533ce * sin_phi,
-        t_c69d5: -(cos_phi_b * t_e2edd * t_f42f9),
-        t_f5536: -(sin_phi_b * t_c3f30 * t_f42f9),
-        t_19d07: t_71f44 * sin_delta * p.Iim222 - t_5e6cd * cos_delta,
-        t_346c0,
-        t_3ddcd: sin_beta1 * t_5e060
-            - cos_beta1 * (t_5e6cd * sin_delta + t_71f44 * p.Iim222 * cos_delta),
-        t_5b58a: -(t_5e060 * cos_beta1)
-            - sin_beta1 * (t_5e6cd * sin_delta + t_71f44 * p.Iim222 * cos_delta),
-        t_61335,
-        t_9afb9,
-        t_a7c6d: sin_beta1 * t_5d3d8
-            - cos_beta1 * (p.Iim122 * t_71f44 * cos_delta + sin_delta * t_affdb),
-        t_dbca2: p.Iim122 * t_71f44 * sin_delta - cos_delta * t_affdb,
-        t_f4474: -(t_5d3d8 * cos_beta1)
-            - sin_beta1 * (sin_delta * t_affdb + p.Iim122 * t_71f44 * cos_delta),
-        t_f646f,
-        t_17161: 1.0 / (t_6addb.powi(2) + w_slip_sq).sqrt(),
-        t_20dea: 1.0 / (t_3358d.powi(2) + w_slip_sq).sqrt(),
-        t_5d408: inv_Mos * t_80a65 * p.barrel_unbalance,
-        t_f286e: t_3c7d1 * inv_Mos * p.barrel_unbalance,
-        t_0987b: sin_beta1 * t_64aae,
-        t_1734b: -(t_31e5c * sin_beta1 * cos_delta),
-        t_1b1e4: -(t_27bfa * cos_beta1),
-        t_241a4: -(cos_delta * t_ae47c),
-        t_2a4db: -(sin_beta1 * sin_delta * t_ae47c),
-        t_2c505: -(cos_delta * t_c339e),
-        t_2e183: -(sin_beta1 * sin_delta * t_c339e),
-        t_477d0: -(t_3dbe0 * cos_beta1 * cos_delta),
-        t_4b8d8: -(cos_beta1 * sin_delta * t_ae47c),
-        t_5007b: -(t_10160 * t_69026),
-        t_61bb2: -(t_3dbe0 * sin_beta1 * cos_delta),
-        t_659bb: t_31e5c * sin_delta,
-        t_6e770: -(t_64aae * cos_beta1),
-        t_77a9b: -(cos_beta1 * sin_delta * t_c339e),
-        t_7b99e: sin_delta * t_d415f,
-        t_9085e: t_3dbe0 * sin_delta,
-        t_952c8: -(t_2c7c6 * sin_phi),
-        t_98fbd: t_27bfa * sin_beta1,
-        t_9cb6b: -(t_31e5c * cos_beta1 * cos_delta),
-        t_a40b4: -(cos_beta1 * cos_delta * t_d415f),
-        t_abf71: -(t_2c7c6 * cos_phi),
-        t_b33d1: -(t_10160 * sin_beta1 * sin_phi * cos_delta),
-        t_bb0cb: -(sin_beta1 * cos_delta * t_d415f),
-        t_deeea: t_10160 * sin_beta1 * cos_delta * cos_phi,
-        t_18599: -(sin_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9)
-            - p.Ic11 * t_612e7 * sin_phi_b * sin_theta
-            - p.Ic13 * t_16a23 * t_8542c,
-        t_2da35: -(p.Ic11 * t_612e7 * cos_theta * sin_phi_b)
-            - cos_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9
-            - p.Ic13 * t_8542c * t_bd797,
-        t_3274b: p.Ic12 * sin_t_24c23 * t_c0ef9
-            - p.Ic13 * t_56769 * t_8542c
-            - p.Ic11 * t_612e7 * cos_phi_b,
-        t_3f092: t_55db1 * p.Ic12 * sin_t_24c23
-            - p.Ic11 * t_9bffc * cos_phi_b
-            - p.Ic13 * t_2a5d3 * t_56769,
-        t_613f3,
-        w_barrel,
-        t_9998e,
-        t_af45b: -(p.Ic11 * sin_phi_b * sin_theta * t_9bffc)
-            - sin_beta1 * t_55db1 * p.Ic12 * cos_t_24c23
-            - p.Ic13 * t_16a23 * t_2a5d3,
-        t_ed6ce: -(t_55db1 * cos_beta1 * p.Ic12 * cos_t_24c23)
-            - p.Ic13 * t_2a5d3 * t_bd797
-            - p.Ic11 * cos_theta * sin_phi_b * t_9bffc,
-        t_0a6e2: sin_theta
-                * (t_3ef71 * inv_Mos * t_8333a * p.barrel_unbalance
-                    + inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
-            - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
-        t_37ee7: t_722b0 * sin_theta
-            - cos_theta * (sin_phi_b * t_eccae + t_6774f * cos_phi_b),
-        t_75c28: cos_theta
-                * (t_3ef71 * inv_Mos * t_8333a * p.barrel_unbalance
-                    + inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
-            + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
-        t_abf16: t_6774f * sin_phi_b - cos_phi_b * t_eccae,
-        t_b47f3: M_film_3
-            + F_film * p.rvpx * sin_theta
-            + 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
-        t_bc4fd: -(sin_theta * (t_6774f * cos_phi_b + sin_phi_b * t_eccae))
-            - t_722b0 * cos_theta,
-        t_be6dc: M_film_2
+        t_30cd4: t_3f064 + t_1a4ff,
+        t_3b80f: t_97e08
+                * ((t_92304 + t_1a4ff + t_456da) * sin_theta
+                    + (t_438eb + plate_2 + t_03c3c) * cos_theta)
+            + cos_a_S * inv_t_a11d5 * t_9c675 * sin_t_a11d5,
+        t_3d87d: w_barrel_sq * sin_phi_b * t_e2edd,
+        t_59193: cos_theta
+                * (u_S_1 * inv_t_a11d5 * t_9c675 * sin_t_a11d5
+                    + t_3ef71 * inv_Mos * t_97e08 * p.barrel_unbalance)
+            + 0.5 * p.nu_oil * w_barrel * inv_h_leak * sin_theta * p.rho * zeta_k * t_db793,
+        t_6c3e7: M_film_2
             + F_film * cos_theta * p.rvpx
-            - 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
-        t_0c119: 1.0 / (w_slip_sq + t_9998e.powi(2)).sqrt(),
-        t_6aad0: 1.0 / (t_613f3.powi(2) + w_slip_sq).sqrt(),
-        t_c137f: 1.0 / (w_barrel.powi(2) + w_slip_sq).sqrt(),
-        t_045f7: -(t_09809 * t_bd797),
-        t_07dde: -(t_538a6 * cos_theta * sin_phi_b),
-        t_27c61: -(sin_beta1 * cos_t_24c23 * t_e7a07),
-        t_2a717: sin_theta * t_bc9c3,
-        t_310be: t_16cc1 * sin_phi_b,
-        t_66486: -(t_28370 * sin_phi_b * sin_theta),
-        t_7777d: -(t_09809 * t_16a23),
-        t_a1bcd: -(t_09809 * t_56769),
-        t_a798a: -(t_538a6 * cos_phi_b),
-        t_be326: -(cos_theta * t_bc9c3),
-        t_c7278: -(t_16cc1 * cos_theta * cos_phi_b),
-        t_c8808: -(t_28370 * cos_phi_b),
-        t_c9c30: -(t_16cc1 * sin_theta * cos_phi_b),
-        t_cdda9: -(t_538a6 * sin_phi_b * sin_theta),
-        t_e14b6: -(cos_beta1 * cos_t_24c23 * t_e7a07),
-        t_ed0fb: -(t_28370 * cos_theta * sin_phi_b),
-        t_efec9: sin_t_24c23 * t_e7a07,
-        t_55465: -(1500000.0 * t_4ac11 * p.dm_bthrust.powi(3)),
-        t_ae170: -(5250000.0 * t_4ac11 * p.dm_needle.powi(3)),
+            - 0.5 * p.nu_oil * w_barrel * inv_h_leak * sin_theta * p.rho * zeta_k * t_db793,
+        t_9996f: -(w_barrel_sq * cos_phi_b * t_c3f30),
+        t_b3639: sin_phi_b * t_f9476 - cos_phi_b * t_f8375,
+        t_b6fb5,
+        t_b770b: sin_theta * t_c1b3f
+            - cos_theta * (sin_phi_b * t_f8375 + cos_phi_b * t_f9476),
+        t_c3188: M_film_3
+            + 0.5 * p.nu_oil * w_barrel * cos_theta * inv_h_leak * p.rho * zeta_k * t_db793
+            + F_film * p.rvpx * sin_theta,
+        t_e19f9,
+        t_f2832: sin_theta
+                * (u_S_1 * inv_t_a11d5 * t_9c675 * sin_t_a11d5
+                    + t_3ef71 * inv_Mos * t_97e08 * p.barrel_unbalance)
+            - 0.5 * p.nu_oil * w_barrel * cos_theta * inv_h_leak * p.rho * zeta_k * t_db793,
+        t_fcd19: -(cos_theta * t_c1b3f)
+            - sin_theta * (sin_phi_b * t_f8375 + cos_phi_b * t_f9476),
+        t_343fe: 1.0 / (w_barrel_sq + w_slip_sq).sqrt(),
+        t_3e7bf: -(cos_phi_b * t_bf1ad * t_e2edd),
+        t_a71c4: -(sin_phi_b * t_bf1ad * t_c3f30),
+        t_22947: -(t_15bd6 * sin_phi_b * sin_theta),
+        t_243f8: inv_Mos * t_65f02 * p.barrel_unbalance,
+        t_2ab08: -(t_15bd6 * cos_theta * sin_phi_b),
+        t_424df: -(t_02720 * cos_theta * cos_phi_b),
+        t_48623: 1.0 / (w_slip_sq + t_e19f9.powi(2)).sqrt(),
+        t_55d31: t_263a9 * inv_Mos * p.barrel_unbalance,
+        t_875b1: -(t_15bd6 * cos_phi_b),
+        t_cfadd: -(t_5e498 * cos_theta),
+        t_d58d2: t_02720 * sin_phi_b,
+        t_d8220: t_5e498 * sin_theta,
+        t_e21b9: -(t_02720 * sin_theta * cos_phi_b),
+        t_e4aa6: 1.0 / (t_b6fb5.powi(2) + w_slip_sq).sqrt(),
+        t_1b987: -(t_69026 * t_91896),
+        t_1dc42: -(t_283ac * cos_beta1),
+        t_20306: -(cos_delta * t_cbc9a),
+        t_216cb: -(t_2828a * cos_beta1),
+        t_3205f: -(sin_beta1 * t_80804 * cos_delta),
+        t_38575: -(t_421a3 * cos_phi),
+        t_392b7: -(t_78ae8 * cos_delta),
+        t_3c2af: t_2828a * sin_beta1,
+        t_41c3f: -(sin_beta1 * sin_phi * t_91896 * cos_delta),
+        t_44540: t_283ac * sin_beta1,
+        t_4c709: sin_beta1 * t_91896 * cos_delta * cos_phi,
+        t_5a3b1: -(t_108f7 * sin_beta1 * cos_delta),
+        t_63ade: sin_delta * t_80804,
+        t_71216: -(sin_beta1 * t_6f495 * cos_delta),
+        t_8486f: -(cos_beta1 * t_6f495 * cos_delta),
+        t_8807c: -(5250000.0 * t_3aefb * p.dm_needle.powi(3)),
+        t_8b24e: -(cos_beta1 * t_80804 * cos_delta),
+        t_97949: -(cos_beta1 * sin_delta * t_78ae8),
+        t_9eb90: t_6f495 * sin_delta,
+        t_a996c: -(1500000.0 * t_3aefb * p.dm_bthrust.powi(3)),
+        t_c5e89: t_108f7 * sin_delta,
+        t_ceb0d: -(sin_beta1 * sin_delta * t_cbc9a),
+        t_e08b1: -(t_108f7 * cos_beta1 * cos_delta),
+        t_e1969: -(cos_beta1 * sin_delta * t_cbc9a),
+        t_ea853: -(t_421a3 * sin_phi),
+        t_efd7a: -(sin_beta1 * sin_delta * t_78ae8),
+        t_16547,
+        t_1740b: p.Ic12 * sin_t_24c23 * t_aa9ea
+            - p.Ic13 * t_79f00 * t_f1d85
+            - p.Ic11 * t_642f5 * cos_phi_b,
+        t_23127: -(p.Ic11 * t_3c8ae * cos_theta * sin_phi_b)
+            - cos_beta1 * p.Ic12 * cos_t_24c23 * t_f85e3
+            - p.Ic13 * t_18961 * t_f2fcc,
+        t_667d6: -(p.Ic13 * t_16a23 * t_f1d85)
+            - sin_beta1 * p.Ic12 * cos_t_24c23 * t_aa9ea
+            - p.Ic11 * t_642f5 * sin_phi_b * sin_theta,
+        t_91d79: -(sin_beta1 * p.Ic12 * cos_t_24c23 * t_f85e3)
+            - p.Ic11 * t_3c8ae * sin_phi_b * sin_theta
+            - p.Ic13 * t_16a23 * t_18961,
+        t_a1678,
+        t_ac9eb: -(p.Ic13 * t_f1d85 * t_f2fcc)
+            - cos_beta1 * p.Ic12 * cos_t_24c23 * t_aa9ea
+            - p.Ic11 * t_642f5 * cos_theta * sin_phi_b,
+        t_cdfa3: p.Ic12 * sin_t_24c23 * t_f85e3
+            - p.Ic11 * t_3c8ae * cos_phi_b
+            - p.Ic13 * t_18961 * t_79f00,
+        t_4c2bc: 1.0 / (w_slip_sq + t_16547.powi(2)).sqrt(),
+        t_b94ca: 1.0 / (t_a1678.powi(2) + w_slip_sq).sqrt(),
+        t_02a80: -(cos_beta1 * cos_t_24c23 * t_7b79d),
+        t_132f5: -(sin_phi_b * sin_theta * t_a04e8),
+        t_87e9f: -(cos_theta * sin_phi_b * t_a04e8),
+        t_9f3f1: t_7b79d * sin_t_24c23,
+        t_b7446: -(t_19ffb * t_79f00),
+        t_ca669: -(t_16a23 * t_19ffb),
+        t_d1464: -(sin_beta1 * cos_t_24c23 * t_7b79d),
+        t_ed4a0: -(t_a04e8 * cos_phi_b),
+        t_f6566: -(t_19ffb * t_f2fcc),
     };
 }
 /// Stage `stage_global_reactions`.
@@ -4867,7 +4407,7 @@ pub fn motion_global_reactions(
 /// What the global reaction blocks share: computed once per instant, read by every block of every
 /// solve.
 ///
-/// From `stage stage_global_reactions`. Operations: 199.
+/// From `stage stage_global_reactions`. Operations: 203.
 pub fn stage_global_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -4880,79 +4420,82 @@ pub fn stage_global_reactions(
     let phi_dd = q.phi[2];
     let theta_dd = q.theta[2];
     *out = crate::StageGlobalReactions {
-        t_58762: gmo.t_b15bf - gmo.sin_theta * theta_dd * p.rvpz,
-        t_a2171: gmo.t_02ea5 + phi_dd * gmo.t_b5017 + gmo.t_5068a,
-        t_d0f95: gmo.t_96d0b - gmo.cos_theta * gmo.L_KI * theta_dd,
-        t_d5304: gmo.t_322c0 + phi_dd * gmo.t_c3c8c + gmo.t_fe40a,
-        t_d6323: gmo.t_cf6ae - gmo.cos_theta * theta_dd * p.rvpz,
+        t_5e548: gmo.t_02ea5 + phi_dd * gmo.t_b5017 + gmo.t_5068a,
+        t_7526d: gmo.t_96d0b - gmo.cos_theta * gmo.L_KI * theta_dd,
+        t_805b1: gmo.t_cf6ae - gmo.cos_theta * theta_dd * p.rvpz,
+        t_b7fcf: phi_dd * gmo.t_f2ee0 + gmo.t_322c0 + gmo.t_fe40a,
+        t_c30c7: gmo.t_b15bf - gmo.sin_theta * theta_dd * p.rvpz,
         t_f7ffc: gmo.t_6c72d - gmo.L_KI * gmo.sin_theta * theta_dd,
-        t_29e1f: gmo.t_2dd54 * phi_dd + gmo.t_9749f + gmo.t_bf314,
-        t_4362b: gmo.t_ae20e + phi_dd * gmo.t_e4f32 + gmo.t_b6bed,
-        t_4f4ef: gmo.t_32dc0 * theta_dd + gmo.t_d796a + gmo.t_fd1b3,
-        t_8119b: gmo.t_4bce6 * theta_dd + gmo.t_192a5 + gmo.t_a93cd,
-        t_27f26: gmo.t_757fc * theta_dd + gmo.t_2fee4 + gmo.t_4d67e + gmo.t_c3abb + gmo.t_f66ea,
-        t_2ba35: gmo.t_0b951
-            + gmo.t_20308
-            + gmo.t_db6a5 * theta_dd
-            + gmo.t_30c74
-            + gmo.t_317b6
-            + gmo.t_684f8,
-        t_46017: gmo.t_1a054
-            + gmo.t_20308
-            + gmo.t_30c74
-            + gmo.t_48069
-            + gmo.t_4f855 * theta_dd
-            + gmo.t_f5852,
-        t_6c7f4: gmo.t_08e8a + gmo.t_b4182 - p.rim1z * gmo.t_67896 * gmo.t_e6321 * theta_dd,
-        t_824ef: gmo.t_950c9 * theta_dd
-            + gmo.t_72955
-            + gmo.t_7a4e4
+        t_0e940: gmo.t_192a5 + gmo.t_09f1c * theta_dd + gmo.t_a93cd,
+        t_38523: gmo.t_d796a + gmo.t_32dc0 * theta_dd + gmo.t_fd1b3,
+        t_971c3: gmo.t_2dd54 * phi_dd + gmo.t_9749f + gmo.t_bf314,
+        t_c7a1a: gmo.t_ae20e + phi_dd * gmo.t_e4f32 + gmo.t_b6bed,
+        t_1fd1d: gmo.t_b4182 + gmo.t_a3931 - p.rim1z * gmo.t_67896 * gmo.t_e6321 * theta_dd,
+        t_281f3: gmo.t_6a67b * theta_dd
+            + gmo.t_429e7
             + gmo.t_96388
-            + gmo.t_c926b
+            + gmo.t_ef24f
+            + gmo.t_1b5e3
             + gmo.t_ff658,
-        t_aff57: gmo.t_66501 + gmo.t_f4903 - gmo.t_488ea * p.rim1z * gmo.t_e6321 * theta_dd,
-        t_ce2c3: gmo.t_2390d + gmo.t_2bc8e + gmo.t_48cda * gmo.t_ad507 * gmo.inv_Lac * p.L3 * theta_dd,
-        t_df672: gmo.t_08e3a + gmo.t_e8352 * theta_dd + gmo.t_72922 + gmo.t_bf661 + gmo.t_fafa6,
-        t_f7b79: gmo.t_086dc
-            + gmo.t_31449
-            + gmo.t_6aad2
+        t_44b88: gmo.t_64eba * theta_dd + gmo.t_84ebc + gmo.t_91dac + gmo.t_b9563 + gmo.t_6cf3a,
+        t_5959f: gmo.t_0daf1
+            + gmo.t_f5908
             + gmo.t_96388
-            + gmo.t_9d64f * theta_dd
+            + gmo.t_21ad0
+            + gmo.t_d6619 * theta_dd
             + gmo.t_ff658,
-        t_96263: gmo.t_49a87 * phi_dd
-            + gmo.t_48fd9 * theta_dd
-            + gmo.t_3d87d
+        t_5efa2: gmo.t_20308
+            + gmo.t_30c74
+            + gmo.t_09a4f
+            + gmo.t_69845
+            + gmo.t_935a6 * theta_dd
+            + gmo.t_cc19e,
+        t_64e2c: gmo.t_20308
+            + gmo.t_30c74
+            + gmo.t_ceaa1
+            + gmo.t_f991b
+            + gmo.t_417b0
+            + gmo.t_4600c * theta_dd,
+        t_726ce: gmo.t_14096 + gmo.t_98a92 * theta_dd + gmo.t_dd986 + gmo.t_3ad50 + gmo.t_62f26,
+        t_c179a: gmo.t_48cda * gmo.t_ad507 * gmo.inv_Lac * p.L3 * theta_dd + gmo.t_2bc8e + gmo.t_2390d,
+        t_cad5f: gmo.t_66501 + gmo.t_87440 - gmo.t_488ea * p.rim1z * gmo.t_e6321 * theta_dd,
+        t_1ad6c: gmo.t_3d87d
+            + gmo.t_38272 * theta_dd
+            + gmo.t_3e7bf
             + gmo.t_9996f
-            + gmo.t_c69d5
-            + gmo.t_f5536,
-        t_f2d74: gmo.t_c551c * theta_dd
+            + phi_dd * gmo.t_c798d
+            + gmo.t_a71c4,
+        t_039ce: gmo.t_243f8
             + gmo.t_4407a * gmo.inv_Mos * phi_dd * p.barrel_unbalance
-            + gmo.t_5d408
+            + gmo.t_17c75 * theta_dd
             + gmo.t_86bf0,
-        t_f877a: gmo.t_b94d3 * theta_dd
+        t_0e6c7: gmo.t_b3639 * theta_dd + gmo.t_11153 * phi_dd + gmo.t_875b1 + gmo.t_d58d2,
+        t_4c0e9: gmo.t_22947 + gmo.t_cfadd + phi_dd * gmo.t_5d395 + theta_dd * gmo.t_fcd19 + gmo.t_e21b9,
+        t_5fcb9: gmo.t_30cd4 * theta_dd
             + gmo.inv_Mos * phi_dd * gmo.t_9fa20 * p.barrel_unbalance
-            + gmo.t_f286e
+            + gmo.t_55d31
             + gmo.t_f636d,
-        t_61973: gmo.t_3ddcd * theta_dd + gmo.t_477d0 + gmo.t_77a9b + gmo.t_98fbd + phi_dd * gmo.t_8de79,
-        t_6ca48: gmo.t_1734b + gmo.t_5007b + phi_dd * gmo.t_c468b + gmo.t_aa088 * theta_dd,
-        t_af461: gmo.t_2c505
-            + gmo.t_9085e
-            + gmo.t_19d07 * theta_dd
+        t_c4817: gmo.t_2ab08 + phi_dd * gmo.t_a7e0e + gmo.t_424df + gmo.t_b770b * theta_dd + gmo.t_d8220,
+        t_3ef95: gmo.t_ceb0d + gmo.t_828ce * theta_dd + gmo.t_00b74 * phi_dd + gmo.t_71216 + gmo.t_1dc42,
+        t_462ce: gmo.t_1b987
+            + gmo.t_5a3b1
+            + gmo.t_2df0d * phi_dd
+            - gmo.t_21288 * gmo.t_488ea * p.Ic12 * gmo.t_9387e * theta_dd,
+        t_5f50f: gmo.t_63ade
+            + gmo.t_f19b2 * theta_dd
+            + gmo.t_392b7
             - phi_dd * p.Iim213 * gmo.t_9387e * gmo.t_b09c8,
-        t_c417d: gmo.t_1b1e4 + gmo.t_55695 * phi_dd + gmo.t_2e183 + gmo.t_61bb2 + gmo.t_5b58a * theta_dd,
-        t_c82c5: gmo.t_ca15d * theta_dd + gmo.t_348e5 * phi_dd + gmo.t_952c8 + gmo.t_9cb6b + gmo.t_deeea,
-        t_d1ce6: gmo.t_241a4
-            + gmo.t_7b99e
-            + gmo.t_dbca2 * theta_dd
+        t_7ba51: gmo.t_20306
+            + gmo.t_9eb90
+            + gmo.t_8b7d9 * theta_dd
             - phi_dd * gmo.t_9387e * gmo.t_b09c8 * p.Iim113,
-        t_f25bd: gmo.t_0987b + gmo.t_a7c6d * theta_dd + gmo.t_4b8d8 + gmo.t_a40b4 + gmo.t_3cfb7 * phi_dd,
-        t_fb846: gmo.t_2a4db + gmo.t_f4474 * theta_dd + phi_dd * gmo.t_e28f2 + gmo.t_6e770 + gmo.t_bb0cb,
-        t_fce44: gmo.t_54f07 * theta_dd + gmo.t_659bb + gmo.t_abf71 + gmo.t_b33d1 + gmo.t_13065 * phi_dd,
-        t_23876: gmo.t_18599 * phi_dd + gmo.t_27c61 + gmo.t_7777d + gmo.t_af45b * theta_dd + gmo.t_cdda9,
-        t_636d9: gmo.t_310be + gmo.t_abf16 * theta_dd + gmo.t_c8808 + phi_dd * gmo.t_d9f4d,
-        t_856dc: gmo.t_37ee7 * theta_dd + phi_dd * gmo.t_a7e0e + gmo.t_2a717 + gmo.t_c7278 + gmo.t_ed0fb,
-        t_92b31: gmo.t_66486 + phi_dd * gmo.t_a18b2 + gmo.t_be326 + gmo.t_c9c30 + gmo.t_bc4fd * theta_dd,
-        t_9681a: gmo.t_045f7 + gmo.t_07dde + gmo.t_ed6ce * theta_dd + gmo.t_2da35 * phi_dd + gmo.t_e14b6,
-        t_e81df: gmo.t_3f092 * theta_dd + gmo.t_3274b * phi_dd + gmo.t_a1bcd + gmo.t_a798a + gmo.t_efec9,
+        t_990b0: gmo.t_e1969 + gmo.t_ed47e * theta_dd + gmo.t_44540 + gmo.t_8486f + gmo.t_3cfb7 * phi_dd,
+        t_aa659: gmo.t_e08b1 + gmo.t_ebddd * theta_dd + gmo.t_4c709 + gmo.t_ea853 + gmo.t_34caf * phi_dd,
+        t_ad83a: gmo.t_3c2af + gmo.t_97949 + gmo.t_8d100 * theta_dd + phi_dd * gmo.t_c89c4 + gmo.t_8b24e,
+        t_f4f2f: gmo.t_38575 + phi_dd * gmo.t_b978a + gmo.t_41c3f + gmo.t_964b0 * theta_dd + gmo.t_c5e89,
+        t_ffa01: gmo.t_55695 * phi_dd + gmo.t_efd7a + gmo.t_216cb + gmo.t_3205f + gmo.t_8a069 * theta_dd,
+        t_3f3d7: gmo.t_ed4a0 + gmo.t_b7446 + gmo.t_1740b * phi_dd + gmo.t_cdfa3 * theta_dd + gmo.t_9f3f1,
+        t_bf224: gmo.t_132f5 + phi_dd * gmo.t_667d6 + gmo.t_ca669 + gmo.t_d1464 + gmo.t_91d79 * theta_dd,
+        t_d0819: gmo.t_f6566 + gmo.t_23127 * theta_dd + gmo.t_87e9f + phi_dd * gmo.t_ac9eb + gmo.t_02a80,
     };
 }

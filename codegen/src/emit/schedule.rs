@@ -3,8 +3,9 @@
 //! Both the Rust emitter and the equation listing render the same schedule.
 //!
 //! Order and names depend on what a statement computes, not on where it was met:
-//! statements are sorted by their height in the DAG, then in canonical order, and a
-//! temporary is named for its content ([`crate::naming`]). An edit of the model
+//! statements are sorted by their height in the DAG, then the function's outputs in
+//! their order after the other statements, then in canonical order, and a temporary
+//! is named for its content ([`crate::naming`]). An edit of the model
 //! then changes the statements that depend on it and no others: nothing is
 //! renumbered after it.
 //!
@@ -13,6 +14,7 @@
 //! costs nothing to the pump whose imperfections are zero, which takes the other
 //! branch.
 
+use super::expr::fraction_of;
 use super::factor;
 use crate::naming::{Namer, heights};
 use crate::sym::{Graph, Node, NodeId, Sym};
@@ -117,8 +119,27 @@ impl Schedule {
             }
         }
         let height = heights(g, &order);
-        let mut bound: Vec<NodeId> = bind.into_iter().collect();
-        bound.sort_by(|a, b| height[a].cmp(&height[b]).then_with(|| g.cmp(*a, *b)));
+        // A function's outputs keep their own order among the statements of their
+        // height: a changed output's name moves no other output's lines.
+        let output = |n: &NodeId| roots.iter().position(|r| r == n);
+        let mut bound: Vec<NodeId> = bind.iter().copied().collect();
+        // A power written from its named fraction (`x^-1.5` from `x^-0.5`) has that
+        // fraction's height: it comes after it.
+        let from_fraction = |n: &NodeId| match g.node(*n) {
+            Node::Pow(b, e) => g
+                .as_const(*e)
+                .and_then(|e| fraction_of(g, *b, e))
+                .is_some_and(|f| bind.contains(&f)),
+            _ => false,
+        };
+        let reached = first_reached(g, roots, given);
+        bound.sort_by(|a, b| {
+            height[a]
+                .cmp(&height[b])
+                .then_with(|| from_fraction(a).cmp(&from_fraction(b)))
+                .then_with(|| output(a).cmp(&output(b)))
+                .then_with(|| reached[a].cmp(&reached[b]))
+        });
         let mut namer = Namer::new(g, model_names, reserved);
         for (n, text) in given {
             namer.given(*n, text.clone());
@@ -169,6 +190,34 @@ impl Schedule {
     pub fn uses_params(&self) -> bool {
         self.syms.iter().any(|s| matches!(s, Sym::Param(_)))
     }
+}
+
+/// The order in which a walk from `roots` (in order, each node before its operands,
+/// in their order) first reaches each node: a statement keeps its place among the
+/// statements of its height while its readers do.
+fn first_reached(
+    g: &Graph,
+    roots: &[NodeId],
+    given: &HashMap<NodeId, String>,
+) -> HashMap<NodeId, usize> {
+    let mut rank = HashMap::new();
+    let mut stack: Vec<NodeId> = roots.iter().rev().copied().collect();
+    while let Some(n) = stack.pop() {
+        if rank.contains_key(&n) {
+            continue;
+        }
+        rank.insert(n, rank.len());
+        if given.contains_key(&n) {
+            continue;
+        }
+        stack.extend(
+            g.children(n)
+                .into_iter()
+                .rev()
+                .filter(|c| !rank.contains_key(c)),
+        );
+    }
+    rank
 }
 
 /// Where each node of a function is read: in its body (region 0), or within a branch
@@ -263,4 +312,39 @@ fn regions(
         }
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sym::Identity;
+
+    /// A power written from its named fraction (`x^-1.5` as `x^-0.5 / x`) comes
+    /// after it, though the walk from the outputs reaches it first.
+    #[test]
+    fn a_power_comes_after_the_fraction_it_is_written_from() {
+        let mut g = Graph::new();
+        let x = g.sym(Sym::Var(0), "x", Identity::of(&["x"]));
+        let y = g.sym(Sym::Var(1), "y", Identity::of(&["y"]));
+        let s = g.add(&[x, y]);
+        let a = {
+            let e = g.constant(-1.5);
+            g.pow(s, e)
+        };
+        let b = {
+            let e = g.constant(-0.5);
+            g.pow(s, e)
+        };
+        // Each read twice, so that both are bound; the outputs reach `a` first.
+        let roots = [
+            g.mul(&[a, y]),
+            g.mul(&[a, x]),
+            g.mul(&[b, x]),
+            g.mul(&[b, y]),
+        ];
+        let no = HashMap::new();
+        let sched = Schedule::new(&g, &roots, &no, &BTreeSet::new(), false, &no);
+        let at = |n: NodeId| sched.stmts.iter().position(|(m, _)| *m == n);
+        assert!(at(b).unwrap() < at(a).unwrap(), "{:?}", sched.stmts);
+    }
 }

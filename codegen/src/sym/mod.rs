@@ -226,7 +226,14 @@ pub struct Graph {
     sym_names: HashMap<Sym, String>,
     sym_ids: HashMap<Sym, Identity>,
     memo: HashMap<(NodeId, Wrt), NodeId>,
+    /// Each sum with its products multiplied out where that is cheaper
+    /// ([`Graph::multiplied_out`]).
+    multiplied: HashMap<NodeId, NodeId>,
 }
+
+/// The most terms a sum is multiplied out to ([`Graph::multiplied_out`]): a vector
+/// rotated into a frame and back is a few dozen.
+const MULTIPLIED_TERMS: usize = 64;
 
 // FNV-1a over 64-bit words: a content hash that is the same on every machine and
 // every toolchain, unlike std's hasher.
@@ -416,8 +423,141 @@ impl Graph {
     // ------------------------------------------------------------ sums
 
     /// The sum of `terms`, flattened, with like terms collected, constants folded and in canonical
-    /// order.
+    /// order; multiplied out where that is cheaper ([`Graph::multiplied_out`]).
     pub fn add(&mut self, terms: &[NodeId]) -> NodeId {
+        let sum = self.collected(terms);
+        self.multiplied_out(sum)
+    }
+
+    /// `sum` with the sums among its terms' factors multiplied out, when the terms
+    /// then cancel or merge into fewer operations. A vector turned into a frame and
+    /// back (`Rᵀ·R·v`) or a rotation's rates (`Ṙ·Rᵀ`) is written as products of the
+    /// rotations' sums, and only multiplied out do its terms cancel and meet
+    /// `sin² + cos²`. Nothing is multiplied out past [`MULTIPLIED_TERMS`] terms. The
+    /// choice reads the sum alone, so an edit elsewhere does not change it.
+    fn multiplied_out(&mut self, sum: NodeId) -> NodeId {
+        let Node::Add(terms) = self.node(sum) else {
+            return sum;
+        };
+        if let Some(&done) = self.multiplied.get(&sum) {
+            return done;
+        }
+        let terms = terms.clone();
+        let mut flat = Vec::new();
+        let mut grew = false;
+        for &t in &terms {
+            match self.expanded(t, MULTIPLIED_TERMS) {
+                Some(list) if flat.len() + list.len() <= MULTIPLIED_TERMS => {
+                    grew |= list != [t];
+                    flat.extend(list);
+                }
+                _ => {
+                    grew = false;
+                    break;
+                }
+            }
+        }
+        let mut out = sum;
+        if grew {
+            let candidate = self.collected(&flat);
+            if self.local_ops(candidate) <= self.own_ops(sum) {
+                out = candidate;
+            }
+        }
+        self.multiplied.insert(sum, out);
+        self.multiplied.insert(out, out);
+        out
+    }
+
+    /// The terms of `t` multiplied out: each product's sum factors (and squares of
+    /// sums) distributed, recursively; `None` past `limit` terms.
+    fn expanded(&mut self, t: NodeId, limit: usize) -> Option<Vec<NodeId>> {
+        let square_of_sum = |g: &Graph, f: NodeId| match g.node(f) {
+            Node::Pow(b, e)
+                if g.as_const(*e) == Some(2.0) && matches!(g.node(*b), Node::Add(_)) =>
+            {
+                Some(*b)
+            }
+            _ => None,
+        };
+        match self.node(t).clone() {
+            Node::Add(ts) => {
+                let mut out = Vec::new();
+                for x in ts {
+                    out.extend(self.expanded(x, limit)?);
+                    if out.len() > limit {
+                        return None;
+                    }
+                }
+                Some(out)
+            }
+            Node::Mul(fs) => {
+                if !fs.iter().any(|&f| {
+                    matches!(self.node(f), Node::Add(_)) || square_of_sum(self, f).is_some()
+                }) {
+                    return Some(vec![t]);
+                }
+                let mut partial: Vec<Vec<NodeId>> = vec![Vec::new()];
+                for f in fs {
+                    let (options, times) = match (self.node(f), square_of_sum(self, f)) {
+                        (Node::Add(_), _) => (self.expanded(f, limit)?, 1),
+                        (_, Some(b)) => (self.expanded(b, limit)?, 2),
+                        _ => (vec![f], 1),
+                    };
+                    for _ in 0..times {
+                        if partial.len() * options.len() > limit {
+                            return None;
+                        }
+                        partial = partial
+                            .iter()
+                            .flat_map(|p| {
+                                options.iter().map(move |&o| {
+                                    let mut q = p.clone();
+                                    q.push(o);
+                                    q
+                                })
+                            })
+                            .collect();
+                    }
+                }
+                Some(partial.iter().map(|p| self.mul(p)).collect())
+            }
+            _ => match square_of_sum(self, t) {
+                Some(b) => {
+                    let m = self.intern(Node::Mul(vec![b, b]));
+                    self.expanded(m, limit)
+                }
+                None => Some(vec![t]),
+            },
+        }
+    }
+
+    /// The operations of `n`'s sums, products and powers, each node once, down to
+    /// the functions and symbols: what multiplying out can change.
+    fn local_ops(&self, n: NodeId) -> usize {
+        let stop = |k: NodeId| !matches!(self.node(k), Node::Add(_) | Node::Mul(_) | Node::Pow(..));
+        self.topo_until(&[n], &stop)
+            .iter()
+            .filter(|&&k| !stop(k))
+            .map(|&k| self.ops_of(k))
+            .sum()
+    }
+
+    /// The operations of `sum` itself and of its terms' products and powers, its
+    /// sum factors counted as given: the inner sums may be shared elsewhere and be
+    /// computed anyway, so only a form cheaper than this one is sure to save.
+    fn own_ops(&self, sum: NodeId) -> usize {
+        let stop = |k: NodeId| k != sum && !matches!(self.node(k), Node::Mul(_) | Node::Pow(..));
+        self.topo_until(&[sum], &stop)
+            .iter()
+            .filter(|&&k| !stop(k))
+            .map(|&k| self.ops_of(k))
+            .sum()
+    }
+
+    /// The sum of `terms`, flattened, with like terms collected, constants folded
+    /// and in canonical order.
+    fn collected(&mut self, terms: &[NodeId]) -> NodeId {
         let mut flat = Vec::new();
         for &t in terms {
             match self.node(t) {
@@ -462,24 +602,13 @@ impl Graph {
             let k = self.constant(c);
             out.push(self.mul(&[k, base]));
         }
-        self.finish_sum(out)
-    }
-
-    fn finish_sum(&mut self, mut out: Vec<NodeId>) -> NodeId {
+        // The terms stay in the order of their bases: a changed coefficient leaves
+        // its term where it stood.
         match out.len() {
             0 => self.zero(),
             1 => out[0],
-            _ => {
-                out.sort_by(|a, b| self.const_first(*a, *b));
-                self.intern(Node::Add(out))
-            }
+            _ => self.intern(Node::Add(out)),
         }
-    }
-
-    fn const_first(&self, a: NodeId, b: NodeId) -> std::cmp::Ordering {
-        let ca = self.as_const(a).is_some();
-        let cb = self.as_const(b).is_some();
-        cb.cmp(&ca).then_with(|| self.cmp(a, b))
     }
 
     /// `c * rest` for a product with a constant coefficient, else `1 * t`.

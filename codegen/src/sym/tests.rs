@@ -131,6 +131,99 @@ fn folding_does_not_depend_on_the_order_of_terms() {
     assert_eq!(a, b);
 }
 
+/// `R·v` for the rotation by `u` in a plane.
+fn rotated(g: &mut Graph, u: NodeId, v: [NodeId; 2], back: bool) -> [NodeId; 2] {
+    let (s, c) = (g.f1(F1::Sin, u), g.f1(F1::Cos, u));
+    let s = if back { g.neg(s) } else { s };
+    let (cx, sy) = (g.mul(&[c, v[0]]), g.mul(&[s, v[1]]));
+    let (sx, cy) = (g.mul(&[s, v[0]]), g.mul(&[c, v[1]]));
+    let nsy = g.neg(sy);
+    [g.add(&[cx, nsy]), g.add(&[sx, cy])]
+}
+
+#[test]
+fn a_vector_turned_and_turned_back_is_itself() {
+    // Rᵀ·(R·v), each component a sum of products of the other's sums: multiplied
+    // out, its terms cancel and meet sin² + cos², to the vector's own nodes.
+    let mut g = Graph::new();
+    let (x, y, u) = vars(&mut g);
+    let w = rotated(&mut g, u, [x, y], false);
+    let back = rotated(&mut g, u, w, true);
+    assert_eq!(back, [x, y]);
+    // Its length squared likewise, from the squares of the turned components.
+    let (w0, w1) = (g.powi(w[0], 2), g.powi(w[1], 2));
+    let len = g.add(&[w0, w1]);
+    let (x2, y2) = (g.powi(x, 2), g.powi(y, 2));
+    assert_eq!(len, g.add(&[x2, y2]));
+}
+
+#[test]
+fn a_sum_that_multiplied_out_would_not_shrink_stays_as_written() {
+    // (x + y)·(x + z) + y: multiplied out it is four products and no fewer
+    // operations, so it keeps its factor.
+    let mut g = Graph::new();
+    let (x, y, z) = vars(&mut g);
+    let a = g.add(&[x, y]);
+    let b = g.add(&[x, z]);
+    let p = g.mul(&[a, b]);
+    let s = g.add(&[p, y]);
+    assert!(g.children(s).contains(&p), "kept (x + y)·(x + z)");
+    // A partial cancellation that leaves more operations than the product keeps
+    // it too: (x + y)·(x + z) − x² is x·z + x·y + y·z multiplied out.
+    let x2 = g.powi(x, 2);
+    let nx2 = g.neg(x2);
+    let t = g.add(&[p, nx2]);
+    assert!(g.children(t).contains(&p), "kept (x + y)·(x + z) − x²");
+}
+
+#[test]
+fn a_product_of_many_terms_is_not_multiplied_out() {
+    // Nine terms times nine would be 81 products, past the bound: the sum stays
+    // written with its product even though one of its terms would cancel.
+    let mut g = Graph::new();
+    let xs: Vec<NodeId> = (0..9)
+        .map(|k| {
+            g.sym(
+                Sym::Var(k),
+                &format!("x{k}"),
+                Identity::of(&["x", &k.to_string()]),
+            )
+        })
+        .collect();
+    let ys: Vec<NodeId> = (9..18)
+        .map(|k| {
+            g.sym(
+                Sym::Var(k),
+                &format!("y{k}"),
+                Identity::of(&["y", &k.to_string()]),
+            )
+        })
+        .collect();
+    let (a, b) = (g.add(&xs), g.add(&ys));
+    let p = g.mul(&[a, b]);
+    let first = g.mul(&[xs[0], ys[0]]);
+    let nfirst = g.neg(first);
+    let s = g.add(&[p, nfirst]);
+    assert!(g.children(s).contains(&p));
+}
+
+#[test]
+fn multiplying_out_does_not_depend_on_the_order_of_construction() {
+    let build = |flip: bool| {
+        let mut g = Graph::new();
+        let (x, y, u) = vars(&mut g);
+        let v = if flip { [y, x] } else { [x, y] };
+        let w = rotated(&mut g, u, v, false);
+        let back = rotated(&mut g, u, w, true);
+        let (b0, b1) = (g.mul(&[back[0], u]), g.mul(&[back[1], u]));
+        let s = g.add(&[b0, b1]);
+        let s2 = g.add(&[b1, b0]);
+        assert_eq!(s, s2);
+        g.key(s)
+    };
+    assert_eq!(build(false), build(true));
+}
+
 #[test]
 fn pythagorean_identity() {
     let mut g = Graph::new();
