@@ -2,12 +2,14 @@
 //! bindings (shared ones, named ones, large ones), in what order, under what names.
 //! Both the Rust emitter and the equation listing render the same schedule.
 //!
-//! Order and names depend on what a statement computes, not on where it was met:
-//! statements are sorted by their height in the DAG, then the function's outputs in
-//! their order after the other statements, then in canonical order, and a temporary
-//! is named for its content ([`crate::naming`]). An edit of the model
-//! then changes the statements that depend on it and no others: nothing is
-//! renumbered after it.
+//! Names depend on what a statement computes, and order on that and on what reads
+//! it: statements are sorted by their height in the DAG; among those of one height
+//! the function's outputs come after the others, in their order, and the others in
+//! the order a walk from the outputs first reaches them ([`first_reached`]). A
+//! temporary is named for its content ([`crate::naming`]). An edit of the model then
+//! changes the statements that depend on it, and a changed statement keeps its place
+//! while its readers keep theirs: nothing is renumbered after it, and a new hash does
+//! not move it past its neighbours.
 //!
 //! A statement that only one branch of a conditional reads is computed in that
 //! branch ([`Schedule::branch`]): the general form of an imperfect pump's geometry

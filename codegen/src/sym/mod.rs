@@ -176,7 +176,8 @@ pub enum Node {
     Const(u64),
     /// A symbol.
     Sym(Sym),
-    /// At least two terms, in canonical order; a constant term comes first.
+    /// At least two terms, in the canonical order of their bases (coefficients
+    /// aside); a constant term comes first.
     Add(Vec<NodeId>),
     /// At least two factors, in canonical order; a constant coefficient comes first.
     Mul(Vec<NodeId>),
