@@ -424,7 +424,8 @@ impl Graph {
     // ------------------------------------------------------------ sums
 
     /// The sum of `terms`, flattened, with like terms collected, constants folded and in canonical
-    /// order; multiplied out where that is cheaper ([`Graph::multiplied_out`]).
+    /// order; its products of sums multiplied out where the terms then cancel into
+    /// fewer operations (a vector turned into a frame and back).
     pub fn add(&mut self, terms: &[NodeId]) -> NodeId {
         let sum = self.collected(terms);
         self.multiplied_out(sum)
