@@ -181,24 +181,17 @@ fn a_product_of_many_terms_is_not_multiplied_out() {
     // Nine terms times nine would be 81 products, past the bound: the sum stays
     // written with its product even though one of its terms would cancel.
     let mut g = Graph::new();
-    let xs: Vec<NodeId> = (0..9)
-        .map(|k| {
+    let mut named = |tag: &str, ks: std::ops::Range<u32>| -> Vec<NodeId> {
+        ks.map(|k| {
             g.sym(
                 Sym::Var(k),
-                &format!("x{k}"),
-                Identity::of(&["x", &k.to_string()]),
+                &format!("{tag}{k}"),
+                Identity::of(&[tag, &k.to_string()]),
             )
         })
-        .collect();
-    let ys: Vec<NodeId> = (9..18)
-        .map(|k| {
-            g.sym(
-                Sym::Var(k),
-                &format!("y{k}"),
-                Identity::of(&["y", &k.to_string()]),
-            )
-        })
-        .collect();
+        .collect()
+    };
+    let (xs, ys) = (named("x", 0..9), named("y", 9..18));
     let (a, b) = (g.add(&xs), g.add(&ys));
     let p = g.mul(&[a, b]);
     let first = g.mul(&[xs[0], ys[0]]);
