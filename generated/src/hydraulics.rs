@@ -427,9 +427,9 @@ pub fn family_i_jacobian(
     let t_4b4c3 = (p.air_content - p.air_solubility * t_dc1cb * pre.inv_p_atm) * pre.inv_dX_air;
     let t_a37af = (inv_t_dc1cb * p.p_atm).powf(pre.inv_n_air);
     let t_da474 = (-(t_3c44c * pre.inv_dX_air)).exp();
-    let sign_t_2b4e3 = crate::sign(t_2b4e3);
     let t_30275 = t_d2740 / t_57dd1;
     let t_dcc82 = t_53474 / t_b8e2f;
+    let sign_t_2b4e3 = crate::sign(t_2b4e3);
     let V = p.Ac * z + p.Vfixed + own.V_dead + pre.t_d2ee5;
     let t_9da8d = if p.p_lam > 0.0 { t_53474 * t_cea4d } else { sign_t_cea4d * abs_t_cea4d.sqrt() };
     let t_63937 = if p.p_lam > 0.0 { t_5b7b5 * t_d2740 } else { sign_t_5b7b5 * abs_t_5b7b5.sqrt() };
@@ -1296,8 +1296,8 @@ pub fn global_jacobian(
     let t_6d12c = 1.0 / (inv_B * (P_L + minus_p_atm)).exp();
     let t_0012c = 1.0 / t_18776.sqrt().sqrt();
     let t_0b01c = (-t_56c45.abs()).exp();
-    let t_c3e86 = (-t_cb904.abs()).exp();
     let t_11168 = t_0012c / t_18776;
+    let t_c3e86 = (-t_cb904.abs()).exp();
     let t_ac5af = 1.0 + t_0b01c;
     let t_84873 = (-t_2d588.abs()).exp();
     let t_26531 = 1.0 + t_c3e86;

@@ -675,7 +675,7 @@ pub fn body_intermediate_shaft_1(
 }
 /// Body `intermediate_shaft_2`.
 ///
-/// From `body intermediate_shaft_2`. Operations: 356.
+/// From `body intermediate_shaft_2`. Operations: 360.
 #[must_use]
 pub fn body_intermediate_shaft_2(
     p: &crate::Params,
@@ -717,12 +717,12 @@ pub fn body_intermediate_shaft_2(
     let sin_beta1 = beta1.sin();
     let inv_t_a5265 = 1.0 / t_a5265;
     let t_39de1 = Lim + minus_IP;
-    let cos_beta1 = beta1.cos();
     let t_744ad = if abs_cv_offset > 0.0 {
         -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_32a50)
     } else {
         -(theta_d * p.Ry * sin_half_theta)
     };
+    let cos_beta1 = beta1.cos();
     let cos_beta1_sq = cos_beta1.powi(2);
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_e02ae = if abs_cv_offset > 0.0 {
@@ -817,7 +817,7 @@ pub fn body_intermediate_shaft_2(
         v_cg_body: [
             sin_delta * (t_0f831 * cos_beta1 + sin_beta1 * t_e27af),
             cos_delta * (t_0f831 * cos_beta1 + sin_beta1 * t_e27af),
-            t_744ad,
+            cos_beta1 * t_e27af - t_0f831 * sin_beta1,
         ],
         a_cg_body: [
             sin_delta * (cos_beta1 * t_726ce + t_44b88 * sin_beta1),
@@ -1185,9 +1185,11 @@ pub fn body_conrod(
             * (mot.t_233cc * mem.t_ff0db
                 + mot.t_233cc * phi_d * mot.t_adcc8
                 - 0.5 * t_4e53d * t_6fb71 * mot.w_E_1);
+    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
     let t_d36a4 = mot.t_233cc * t_89980 - 0.5 * t_4e53d * t_6fb71 * mot.t_adcc8;
     let t_bcd40 = mot.t_233cc * t_6fb24 - 0.5 * t_4e53d * t_6fb71 * mot.rE_3;
     let t_8c1f3 = mot.t_233cc * mem.t_ff0db - 0.5 * t_4e53d * t_6fb71 * mot.w_E_1;
+    let t_b5a1d = inv_sqrt_t_4f304 / t_4f304.powi(2);
     let n_rod_1 = -(mot.t_233cc * mem.t_3678c * mot.rE_3 * inv_sqrt_t_4f304);
     let n_rod_2 = mem.t_177df * mot.t_233cc * mot.rE_3 * inv_sqrt_t_4f304;
     let n_rod_3 = t_297d7 * inv_sqrt_t_4f304;
@@ -1198,8 +1200,6 @@ pub fn body_conrod(
         + mem.t_3678c * phi_d * p.R
         + pre.t_f97c4;
     let t_fff58 = own.rCR * (mot.t_233cc * t_6fb24 - 0.5 * t_4e53d * t_6fb71 * mot.rE_3);
-    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
-    let t_b5a1d = inv_sqrt_t_4f304 / t_4f304.powi(2);
     let t_4eb91 = mem.t_177df
             * (phi_d * (2.0 * mot.t_233cc * mem.t_ff0db - t_4e53d * t_6fb71 * mot.w_E_1)
                 + mot.t_adcc8
@@ -1641,10 +1641,10 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
     let t_4548e = gamma8 - p.eps;
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let cos_t_4548e = t_4548e.cos();
     let sin_t_4548e = t_4548e.sin();
     let t_6d653 = theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3;
-    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let t_c179a = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
         - theta_d_sq
             * (L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f

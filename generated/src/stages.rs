@@ -1179,7 +1179,9 @@ pub fn motion_i_reactions(
     let t_1bfb8 = 1.0 / t_06d1c.powi(3);
     let inv_sqrt_t_06d1c = 1.0 / t_06d1c.sqrt();
     let Q_port = Q_S + Q_D;
+    let t_4e53d = inv_sqrt_t_06d1c / t_06d1c;
     let t_6fb71_sq = t_6fb71.powi(2);
+    let t_7ecf2 = inv_sqrt_t_06d1c / t_06d1c.powi(2);
     let t_97366 = 2.0 * t_6fb24_sq
         + 2.0 * t_ff0db_sq
         + 2.0 * rE_3 * t_f8475
@@ -1195,8 +1197,6 @@ pub fn motion_i_reactions(
     let t_b02ab = inv_sqrt_t_06d1c * own.rCR * w_E_1;
     let t_e9902 = -(inv_sqrt_t_06d1c * own.rCR * w_E_1);
     let t_fa740 = inv_sqrt_t_06d1c * own.rCR * rE_3;
-    let t_4e53d = inv_sqrt_t_06d1c / t_06d1c;
-    let t_7ecf2 = inv_sqrt_t_06d1c / t_06d1c.powi(2);
     let t_297d7 = inv_sqrt_t_06d1c * sin_phi_i * w_E_1 - cos_phi_i * inv_sqrt_t_06d1c * t_adcc8;
     let t_c68e9 = cos_phi_i
             * (inv_sqrt_t_06d1c * phi_d * w_E_1
@@ -1246,6 +1246,7 @@ pub fn motion_i_reactions(
     let t_1c850 = 2.0 * t_297d7 * t_f3e9b
         + 2.0 * t_565c5 * inv_t_06d1c * rE_3
         - inv_t_06d1c_sq * rE_3_sq * t_d4021;
+    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
     let t_eb5be = rE_3_sq * cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304;
     let n_rod_1 = -(inv_sqrt_t_06d1c * sin_phi_i * rE_3 * inv_sqrt_t_4f304);
     let t_8ad8e = 2.0 * t_c68e9.powi(2)
@@ -1253,9 +1254,8 @@ pub fn motion_i_reactions(
         + rE_3_sq * (2.0 * t_6fb71_sq * t_1bfb8 - inv_t_06d1c_sq * t_97366)
         + rE_3 * (2.0 * inv_t_06d1c * t_f8475 - 4.0 * inv_t_06d1c_sq * t_6fb24 * t_6fb71)
         + 2.0 * t_6fb24_sq * inv_t_06d1c;
-    let t_c3ee6_sq = t_c3ee6.powi(2);
-    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
     let t_b5a1d = inv_sqrt_t_4f304 / t_4f304.powi(2);
+    let t_c3ee6_sq = t_c3ee6.powi(2);
     let t_9bb75 = -(rE_3
         * (sin_phi_i * inv_t_06d1c * t_adcc8 * inv_sqrt_t_4f304
             + cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * w_E_1));
@@ -2337,13 +2337,13 @@ pub fn member_i_dynamics(
     let t_4f304 = rE_3_sq * inv_t_06d1c + t_297d7.powi(2);
     let inv_sqrt_t_4f304 = 1.0 / t_4f304.sqrt();
     let n_rod_1 = -(mot.t_233cc * sin_phi_i * mot.rE_3 * inv_sqrt_t_4f304);
+    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
     let t_eb5be = rE_3_sq * cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304;
     let s_E = if pre.t_906eb > 0.0 {
         t_7ffd1.sqrt() + w_E_2 * pre.sin_theta - pre.cos_theta * w_E_3
     } else {
         cos_phi_i * p.R * pre.sin_theta + t_ea15e.sqrt() + pre.minus_Ry + pre.t_1a298
     };
-    let t_4528c = inv_sqrt_t_4f304 / t_4f304;
     let t_9bb75 = -(mot.rE_3
         * (sin_phi_i * inv_t_06d1c * mot.t_adcc8 * inv_sqrt_t_4f304
             + cos_phi_i * inv_t_06d1c * inv_sqrt_t_4f304 * mot.w_E_1));
@@ -3398,6 +3398,7 @@ pub fn motion_global_reactions(
     let sin_t_4548e = t_4548e.sin();
     let cos_t_4548e = t_4548e.cos();
     let t_93f5c_sq = t_93f5c.powi(2);
+    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let t_24c23 = delta + p.cv_phase_error;
     let t_b2e07 = if abs_cv_offset > 0.0 {
         -(theta_d_sq * sin_theta * (Ry_sq + p.Ry * p.cv_offset)) * inv_t_a5265
@@ -3416,7 +3417,6 @@ pub fn motion_global_reactions(
     let minus_t_93f5c = -t_93f5c;
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
-    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let cos_delta_sq = cos_delta.powi(2);
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let sin_delta_sq = sin_delta.powi(2);

@@ -25,19 +25,6 @@ pub enum Prec {
 /// The binding a family function reads its member's own parameters by.
 pub const OWN: &str = "own";
 
-/// For `b^e`, the node `b^f` with `f` the fraction of `e`, if the graph holds it and
-/// `e` has a whole part too: where `b^f` is named, `b^e` is written from it
-/// ([`RustRenderer::power_from_fraction`]), so it must come after it.
-pub fn fraction_of(g: &Graph, b: NodeId, e: f64) -> Option<NodeId> {
-    let whole = e.trunc();
-    let frac = e - whole;
-    if frac == 0.0 || whole == 0.0 || whole.abs() > 64.0 {
-        return None;
-    }
-    let f = g.find_constant(frac)?;
-    g.find(&Node::Pow(b, f))
-}
-
 pub struct RustRenderer<'a> {
     pub g: &'a Graph,
     pub names: &'a HashMap<NodeId, String>,
@@ -455,7 +442,12 @@ impl RustRenderer<'_> {
     /// named value: `x^-1.25` beside `x^-0.25` costs a division, not a `powf`.
     fn power_from_fraction(&self, b: NodeId, ev: f64) -> Option<(Doc, Prec)> {
         let whole = ev.trunc();
-        let known = fraction_of(self.g, b, ev)?;
+        let frac = ev - whole;
+        if frac == 0.0 || whole == 0.0 || whole.abs() > 64.0 {
+            return None;
+        }
+        let f = self.g.find_constant(frac)?;
+        let known = self.g.find(&Node::Pow(b, f))?;
         let name = self.names.get(&known)?;
         let named = Doc::name(name.clone(), super::layout::NOMINAL_TEMPORARY);
         let recv = self.receiver(b);

@@ -16,7 +16,6 @@
 //! costs nothing to the pump whose imperfections are zero, which takes the other
 //! branch.
 
-use super::expr::fraction_of;
 use super::factor;
 use crate::naming::{Namer, heights};
 use crate::sym::{Graph, Node, NodeId, Sym};
@@ -123,25 +122,9 @@ impl Schedule {
         let height = heights(g, &order);
         // A function's outputs keep their own order among the statements of their
         // height: a changed output's name moves no other output's lines.
-        let output = |n: &NodeId| roots.iter().position(|r| r == n);
-        let mut bound: Vec<NodeId> = bind.iter().copied().collect();
-        // A power written from its named fraction (`x^-1.5` from `x^-0.5`) has that
-        // fraction's height: it comes after it.
-        let from_fraction = |n: &NodeId| match g.node(*n) {
-            Node::Pow(b, e) => g
-                .as_const(*e)
-                .and_then(|e| fraction_of(g, *b, e))
-                .is_some_and(|f| bind.contains(&f)),
-            _ => false,
-        };
         let reached = first_reached(g, roots, given);
-        bound.sort_by(|a, b| {
-            height[a]
-                .cmp(&height[b])
-                .then_with(|| from_fraction(a).cmp(&from_fraction(b)))
-                .then_with(|| output(a).cmp(&output(b)))
-                .then_with(|| reached[a].cmp(&reached[b]))
-        });
+        let mut bound: Vec<NodeId> = bind.iter().copied().collect();
+        bound.sort_by_cached_key(|n| (height[n], roots.iter().position(|r| r == n), reached[n]));
         let mut namer = Namer::new(g, model_names, reserved);
         for (n, text) in given {
             namer.given(*n, text.clone());
@@ -322,7 +305,8 @@ mod tests {
     use crate::sym::Identity;
 
     /// A power written from its named fraction (`x^-1.5` as `x^-0.5 / x`) comes
-    /// after it, though the walk from the outputs reaches it first.
+    /// after it, though the walk from the outputs reaches it first: the heights put
+    /// it a level above ([`heights`]).
     #[test]
     fn a_power_comes_after_the_fraction_it_is_written_from() {
         let mut g = Graph::new();

@@ -423,20 +423,27 @@ impl Graph {
 
     // ------------------------------------------------------------ sums
 
-    /// The sum of `terms`, flattened, with like terms collected, constants folded and in canonical
-    /// order; its products of sums multiplied out where the terms then cancel into
-    /// fewer operations (a vector turned into a frame and back).
+    /// The sum of `terms`, flattened, with like terms collected, constants folded and
+    /// the terms in the canonical order of their bases; its products of sums
+    /// multiplied out where the terms then cancel into no more operations
+    /// ([`Graph::multiplied_out`]: a vector turned into a frame and back).
     pub fn add(&mut self, terms: &[NodeId]) -> NodeId {
         let sum = self.collected(terms);
         self.multiplied_out(sum)
     }
 
-    /// `sum` with the sums among its terms' factors multiplied out, when the terms
-    /// then cancel or merge into fewer operations. A vector turned into a frame and
-    /// back (`Rᵀ·R·v`) or a rotation's rates (`Ṙ·Rᵀ`) is written as products of the
-    /// rotations' sums, and only multiplied out do its terms cancel and meet
-    /// `sin² + cos²`. Nothing is multiplied out past [`MULTIPLIED_TERMS`] terms. The
-    /// choice reads the sum alone, so an edit elsewhere does not change it.
+    /// `sum` with the sums among its terms' factors multiplied out, where the terms
+    /// then cancel or merge into no more operations ([`Graph::own_ops`]). A vector
+    /// turned into a frame and back (`Rᵀ·R·v`) or a rotation's rates (`Ṙ·Rᵀ`) is
+    /// written as products of the rotations' sums, and only multiplied out do its
+    /// terms cancel and meet `sin² + cos²`. The terms are multiplied out together or
+    /// not at all, and nothing past [`MULTIPLIED_TERMS`] terms, so a sum built from
+    /// groups that cancel on their own can end in another form than the same terms
+    /// built flat (as the collection of like terms already could); built from the
+    /// same terms in another order it ends in the same. The result is multiplied out
+    /// again until nothing changes (a product can merge back into a sum, `√s·√s`
+    /// into `s`). The choice reads the sum alone, so an edit elsewhere does not
+    /// change it.
     fn multiplied_out(&mut self, sum: NodeId) -> NodeId {
         let Node::Add(terms) = self.node(sum) else {
             return sum;
@@ -445,6 +452,8 @@ impl Graph {
             return done;
         }
         let terms = terms.clone();
+        // Provisional: a form that multiplies out back into this sum stops here.
+        self.multiplied.insert(sum, sum);
         let mut flat = Vec::new();
         let mut grew = false;
         for &t in &terms {
@@ -459,29 +468,25 @@ impl Graph {
                 }
             }
         }
-        let mut out = sum;
+        let mut best = sum;
         if grew {
             let candidate = self.collected(&flat);
-            if self.local_ops(candidate) <= self.own_ops(sum) {
-                out = candidate;
+            if self.own_ops(candidate) <= self.own_ops(sum) {
+                best = candidate;
             }
         }
+        let out = if best == sum {
+            sum
+        } else {
+            self.multiplied_out(best)
+        };
         self.multiplied.insert(sum, out);
-        self.multiplied.insert(out, out);
         out
     }
 
     /// The terms of `t` multiplied out: each product's sum factors (and squares of
     /// sums) distributed, recursively; `None` past `limit` terms.
     fn expanded(&mut self, t: NodeId, limit: usize) -> Option<Vec<NodeId>> {
-        let square_of_sum = |g: &Graph, f: NodeId| match g.node(f) {
-            Node::Pow(b, e)
-                if g.as_const(*e) == Some(2.0) && matches!(g.node(*b), Node::Add(_)) =>
-            {
-                Some(*b)
-            }
-            _ => None,
-        };
         match self.node(t).clone() {
             Node::Add(ts) => {
                 let mut out = Vec::new();
@@ -493,61 +498,65 @@ impl Graph {
                 }
                 Some(out)
             }
-            Node::Mul(fs) => {
-                if !fs.iter().any(|&f| {
-                    matches!(self.node(f), Node::Add(_)) || square_of_sum(self, f).is_some()
-                }) {
-                    return Some(vec![t]);
-                }
-                let mut partial: Vec<Vec<NodeId>> = vec![Vec::new()];
-                for f in fs {
-                    let (options, times) = match (self.node(f), square_of_sum(self, f)) {
-                        (Node::Add(_), _) => (self.expanded(f, limit)?, 1),
-                        (_, Some(b)) => (self.expanded(b, limit)?, 2),
-                        _ => (vec![f], 1),
-                    };
-                    for _ in 0..times {
-                        if partial.len() * options.len() > limit {
-                            return None;
-                        }
-                        partial = partial
-                            .iter()
-                            .flat_map(|p| {
-                                options.iter().map(move |&o| {
-                                    let mut q = p.clone();
-                                    q.push(o);
-                                    q
-                                })
-                            })
-                            .collect();
-                    }
-                }
-                Some(partial.iter().map(|p| self.mul(p)).collect())
-            }
-            _ => match square_of_sum(self, t) {
-                Some(b) => {
-                    let m = self.intern(Node::Mul(vec![b, b]));
-                    self.expanded(m, limit)
-                }
-                None => Some(vec![t]),
-            },
+            Node::Mul(fs) => self.expanded_product(t, &fs, limit),
+            _ => self.expanded_product(t, &[t], limit),
         }
     }
 
-    /// The operations of `n`'s sums, products and powers, each node once, down to
-    /// the functions and symbols: what multiplying out can change.
-    fn local_ops(&self, n: NodeId) -> usize {
-        let stop = |k: NodeId| !matches!(self.node(k), Node::Add(_) | Node::Mul(_) | Node::Pow(..));
-        self.topo_until(&[n], &stop)
+    /// The product `t` of `factors` multiplied out; `[t]` when no factor is a sum or
+    /// a sum's square.
+    fn expanded_product(
+        &mut self,
+        t: NodeId,
+        factors: &[NodeId],
+        limit: usize,
+    ) -> Option<Vec<NodeId>> {
+        let square_of_sum = |g: &Graph, f: NodeId| match g.node(f) {
+            Node::Pow(b, e)
+                if g.as_const(*e) == Some(2.0) && matches!(g.node(*b), Node::Add(_)) =>
+            {
+                Some(*b)
+            }
+            _ => None,
+        };
+        if !factors
             .iter()
-            .filter(|&&k| !stop(k))
-            .map(|&k| self.ops_of(k))
-            .sum()
+            .any(|&f| matches!(self.node(f), Node::Add(_)) || square_of_sum(self, f).is_some())
+        {
+            return Some(vec![t]);
+        }
+        let mut partial: Vec<Vec<NodeId>> = vec![Vec::new()];
+        for &f in factors {
+            let (options, times) = match (self.node(f), square_of_sum(self, f)) {
+                (Node::Add(_), _) => (self.expanded(f, limit)?, 1),
+                (_, Some(b)) => (self.expanded(b, limit)?, 2),
+                _ => (vec![f], 1),
+            };
+            for _ in 0..times {
+                if partial.len() * options.len() > limit {
+                    return None;
+                }
+                partial = partial
+                    .iter()
+                    .flat_map(|p| {
+                        options.iter().map(move |&o| {
+                            let mut q = p.clone();
+                            q.push(o);
+                            q
+                        })
+                    })
+                    .collect();
+            }
+        }
+        Some(partial.iter().map(|p| self.mul(p)).collect())
     }
 
-    /// The operations of `sum` itself and of its terms' products and powers, its
-    /// sum factors counted as given: the inner sums may be shared elsewhere and be
-    /// computed anyway, so only a form cheaper than this one is sure to save.
+    /// The operations of `sum` itself and of its terms' products and powers, the
+    /// sums among their factors (and a power's base) counted as given: those may
+    /// be shared elsewhere and computed anyway, so a form that takes no more of
+    /// these saves or breaks even whatever the rest of the function reads. The
+    /// listing's factoring rewrites the sum afterwards, so its written count can
+    /// still move by a few.
     fn own_ops(&self, sum: NodeId) -> usize {
         let stop = |k: NodeId| k != sum && !matches!(self.node(k), Node::Mul(_) | Node::Pow(..));
         self.topo_until(&[sum], &stop)
@@ -558,7 +567,7 @@ impl Graph {
     }
 
     /// The sum of `terms`, flattened, with like terms collected, constants folded
-    /// and in canonical order.
+    /// and the terms in the canonical order of their bases.
     fn collected(&mut self, terms: &[NodeId]) -> NodeId {
         let mut flat = Vec::new();
         for &t in terms {

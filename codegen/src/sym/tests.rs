@@ -178,8 +178,8 @@ fn a_sum_that_multiplied_out_would_not_shrink_stays_as_written() {
 
 #[test]
 fn a_product_of_many_terms_is_not_multiplied_out() {
-    // Nine terms times nine would be 81 products, past the bound: the sum stays
-    // written with its product even though one of its terms would cancel.
+    // (x0 + … + x8)·(y0 + … + y7) − Σ (x0 + … + x8)·y_k is zero multiplied out, but
+    // its first product alone is 72 terms, past the bound: the sum stays as built.
     let mut g = Graph::new();
     let mut named = |tag: &str, ks: std::ops::Range<u32>| -> Vec<NodeId> {
         ks.map(|k| {
@@ -191,30 +191,69 @@ fn a_product_of_many_terms_is_not_multiplied_out() {
         })
         .collect()
     };
-    let (xs, ys) = (named("x", 0..9), named("y", 9..18));
+    let (xs, ys) = (named("x", 0..9), named("y", 9..17));
     let (a, b) = (g.add(&xs), g.add(&ys));
-    let p = g.mul(&[a, b]);
-    let first = g.mul(&[xs[0], ys[0]]);
-    let nfirst = g.neg(first);
-    let s = g.add(&[p, nfirst]);
-    assert!(g.children(s).contains(&p));
+    let mut terms = vec![g.mul(&[a, b])];
+    for &y in &ys {
+        let m = g.mul(&[a, y]);
+        terms.push(g.neg(m));
+    }
+    let s = g.add(&terms);
+    assert_ne!(g.as_const(s), Some(0.0));
+    // Its value is still zero: the bound leaves it unsimplified, not wrong.
+    let v = g.eval(&[s], &mut |sym| match sym {
+        Sym::Var(k) => 1.0 + *k as f64 / 7.0,
+        _ => f64::NAN,
+    })[0];
+    assert!(v.abs() < 1e-12, "{v}");
+    // Eight terms by two is within the bound and cancels to zero.
+    let (a2, b2) = (g.add(&xs[..8]), g.add(&ys[..2]));
+    let p = g.mul(&[a2, b2]);
+    let (m0, m1) = (g.mul(&[a2, ys[0]]), g.mul(&[a2, ys[1]]));
+    let (n0, n1) = (g.neg(m0), g.neg(m1));
+    let zero = g.add(&[p, n0, n1]);
+    assert_eq!(g.as_const(zero), Some(0.0));
 }
 
 #[test]
-fn multiplying_out_does_not_depend_on_the_order_of_construction() {
-    let build = |flip: bool| {
-        let mut g = Graph::new();
-        let (x, y, u) = vars(&mut g);
-        let v = if flip { [y, x] } else { [x, y] };
-        let w = rotated(&mut g, u, v, false);
-        let back = rotated(&mut g, u, w, true);
-        let (b0, b1) = (g.mul(&[back[0], u]), g.mul(&[back[1], u]));
-        let s = g.add(&[b0, b1]);
-        let s2 = g.add(&[b1, b0]);
-        assert_eq!(s, s2);
-        g.key(s)
-    };
-    assert_eq!(build(false), build(true));
+fn multiplying_out_does_not_depend_on_the_order_of_the_terms() {
+    // The turned-back vector's first component from its two products, in either
+    // order, with a third term before, between or after them: one node, x + y·u.
+    let mut g = Graph::new();
+    let (x, y, u) = vars(&mut g);
+    let w = rotated(&mut g, u, [x, y], false);
+    let (s, c) = (g.f1(F1::Sin, u), g.f1(F1::Cos, u));
+    let (t1, t2) = (g.mul(&[c, w[0]]), g.mul(&[s, w[1]]));
+    let t3 = g.mul(&[y, u]);
+    let want = g.add(&[x, t3]);
+    for order in [[t1, t2, t3], [t2, t3, t1], [t3, t1, t2], [t2, t1, t3]] {
+        assert_eq!(g.add(&order), want);
+    }
+}
+
+#[test]
+fn a_form_that_merges_back_into_a_sum_is_multiplied_out_again() {
+    // (√s + z)·(√s·w + z) − z·√s·w − z² − √s·z − x·w with s = x + y: multiplied out,
+    // √s·√s·w merges back into s·w, and s·w − x·w is y·w once s is multiplied out
+    // in turn.
+    let mut g = Graph::new();
+    let (x, y, z) = vars(&mut g);
+    let w = g.sym(Sym::Var(3), "w", Identity::of(&["w"]));
+    let s = g.add(&[x, y]);
+    let r = g.sqrt(s);
+    let a = g.add(&[r, z]);
+    let rw = g.mul(&[r, w]);
+    let b = g.add(&[rw, z]);
+    let p = g.mul(&[a, b]);
+    let (zrw, z2, rz, xw) = (
+        g.mul(&[z, rw]),
+        g.powi(z, 2),
+        g.mul(&[r, z]),
+        g.mul(&[x, w]),
+    );
+    let neg: Vec<NodeId> = [zrw, z2, rz, xw].iter().map(|&t| g.neg(t)).collect();
+    let all = g.add(&[&[p][..], &neg].concat());
+    assert_eq!(all, g.mul(&[y, w]));
 }
 
 #[test]
