@@ -227,8 +227,8 @@ pub struct Graph {
     sym_names: HashMap<Sym, String>,
     sym_ids: HashMap<Sym, Identity>,
     memo: HashMap<(NodeId, Wrt), NodeId>,
-    /// Each sum with its products multiplied out where that is cheaper
-    /// ([`Graph::multiplied_out`]).
+    /// Each sum with its products multiplied out where that takes no more
+    /// operations ([`Graph::multiplied_out`]).
     multiplied: HashMap<NodeId, NodeId>,
 }
 
