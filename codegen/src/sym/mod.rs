@@ -426,7 +426,7 @@ impl Graph {
     /// The sum of `terms`, flattened, with like terms collected, constants folded and
     /// the terms in the canonical order of their bases; its products of sums
     /// multiplied out where the terms then cancel into no more operations
-    /// ([`Graph::multiplied_out`]: a vector turned into a frame and back).
+    /// (a vector turned into a frame and back, for one).
     pub fn add(&mut self, terms: &[NodeId]) -> NodeId {
         let sum = self.collected(terms);
         self.multiplied_out(sum)
