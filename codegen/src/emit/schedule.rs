@@ -123,7 +123,7 @@ impl Schedule {
         // A function's outputs keep their own order among the statements of their
         // height: a changed output's name moves no other output's lines.
         let reached = first_reached(g, roots, given);
-        let mut bound: Vec<NodeId> = bind.iter().copied().collect();
+        let mut bound: Vec<NodeId> = bind.into_iter().collect();
         bound.sort_by_cached_key(|n| (height[n], roots.iter().position(|r| r == n), reached[n]));
         let mut namer = Namer::new(g, model_names, reserved);
         for (n, text) in given {
