@@ -18,7 +18,7 @@ use crate::model::params::members;
 use crate::physics::dynamics::{
     Controller, Coordinate, Forcing, MemberStages, Reuse, Until, accelerations,
 };
-use crate::physics::reactions::{self, Snapshot, Solved};
+use crate::physics::reactions::{self, Recent, Snapshot, Solved};
 use crate::physics::valve_plate::{Geometry, Ports};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilySystem, GLOBAL_SYSTEM, GlobalSystem,
@@ -187,8 +187,12 @@ pub struct System<'a> {
     /// The tolerance the free coordinates' accelerations are solved to
     /// ([`crate::physics::dynamics::tolerance_for`]); the strictest unless set.
     pub tolerance: f64,
-    /// The last reaction solution: the friction's fixed point starts from it.
-    last_reactions: RefCell<Option<Solved>>,
+    /// The last reaction solutions, one per time: the friction's fixed point starts
+    /// from the newest, or (the accelerations' at a new time) from the polynomial
+    /// through them ([`Recent::start_into`]).
+    recent_reactions: RefCell<Recent>,
+    /// The accelerations' start drawn through the recent solutions, refilled in place.
+    drawn_start: RefCell<Solved>,
     /// Why the last evaluation of the rates failed.
     failure: RefCell<Option<Error>>,
     /// A member's rates while the sums are added up: refilled at every
@@ -302,7 +306,8 @@ impl<'a> System<'a> {
             at_time: RefCell::new(None),
             friction: true,
             tolerance: crate::physics::dynamics::ACCELERATION_TOLERANCE,
-            last_reactions: RefCell::new(None),
+            recent_reactions: RefCell::new(Recent::default()),
+            drawn_start: RefCell::new(Solved::default()),
             failure: RefCell::new(None),
             member_rates: RefCell::new(Vec::new()),
             scratch: RefCell::new(MemberStages::default()),
@@ -375,7 +380,7 @@ impl<'a> System<'a> {
     /// Forgets the last reaction solution, so that the next solve's friction starts
     /// afresh: a sampler does at each batch, whichever batch it took before.
     pub fn forget_reactions(&self) {
-        self.last_reactions.borrow_mut().take();
+        self.recent_reactions.borrow_mut().clear();
     }
 
     /// For each hydraulic state, in state-vector order, whether the mechanics read it
@@ -762,12 +767,17 @@ impl<'a> System<'a> {
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
         // Borrowed for the solve, not copied: it is some ten vectors.
-        let last = self.last_reactions.borrow();
+        let recent = self.recent_reactions.borrow();
+        let mut drawn = self.drawn_start.borrow_mut();
         let differenced = from.is_some();
         let (start, until, reuse) = match from {
             Some(d) => (Some(d.from), Until::Solves(2), d.reuse),
             None => (
-                last.as_ref(),
+                if recent.start_into(at.t, &mut drawn) {
+                    Some(&*drawn)
+                } else {
+                    recent.last()
+                },
                 Until::Converged(self.tolerance),
                 Reuse::Compute,
             ),
@@ -782,10 +792,10 @@ impl<'a> System<'a> {
             &mut self.scratch.borrow_mut(),
         )
         .map_err(|e| reactions_failed(at, e))?;
-        drop(last);
+        drop((recent, drawn));
         self.counters.borrow_mut().acceleration_iterates += solves;
         if !differenced {
-            *self.last_reactions.borrow_mut() = Some(lam);
+            self.recent_reactions.borrow_mut().keep(at.t, lam);
         }
         Ok(q)
     }
@@ -863,11 +873,11 @@ impl<'a> System<'a> {
         snapshot: &Snapshot,
         stages: &reactions::Stages,
     ) -> Result<Solved, Error> {
-        let last = self.last_reactions.borrow();
-        let solved = snapshot.solve_staged(last.as_ref(), stages);
-        drop(last);
+        let recent = self.recent_reactions.borrow();
+        let solved = snapshot.solve_staged(recent.last(), stages);
+        drop(recent);
         if let Ok(s) = &solved {
-            *self.last_reactions.borrow_mut() = Some(s.clone());
+            self.recent_reactions.borrow_mut().keep(at.t, s.clone());
         }
         solved.map_err(|e| reactions_failed(at, e))
     }

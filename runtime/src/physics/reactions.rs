@@ -13,8 +13,10 @@ use generated::{
     REACTIONS, ReactionsMotion, Singular, Vars,
 };
 
+mod recent;
 mod stages;
 
+pub use recent::Recent;
 pub use stages::{Changed, Motions, Stages};
 
 /// One family member's hydraulic variables.

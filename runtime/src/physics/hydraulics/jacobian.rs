@@ -193,7 +193,7 @@ impl System<'_> {
         self.rhs(t, x, &mut base);
         // Without a solution at `x` the differences converge each of theirs.
         let from = if base[f0..].iter().all(|v| v.is_finite()) {
-            self.last_reactions.borrow().clone()
+            self.recent_reactions.borrow().last().cloned()
         } else {
             None
         };
