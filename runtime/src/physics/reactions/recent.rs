@@ -70,21 +70,27 @@ impl Recent {
                 .map(|(_, (tj, _))| (t - tj) / (tk - tj))
                 .product();
         }
-        let weights = &weights[..n];
-        // NaN, from times that coincide, is beyond the bound too.
+        // NaN, from times that coincide, is beyond the bound too (a weight not
+        // drawn stays zero).
         let bounded = weights.iter().map(|w| w.abs()).sum::<f64>() <= MOST_WEIGHT;
         let newest = &self.points[0].1;
         if !bounded || !self.points.iter().all(|(_, s)| same_shape(s, newest)) {
             return false;
         }
+        // With two solutions, the third term is the newest's at a weight of zero: one
+        // pass over the components either way.
+        let third = self.points.get(2).unwrap_or(&self.points[0]);
+        let solutions = [&self.points[0].1, &self.points[1].1, &third.1];
+        let [w0, w1, w2] = weights;
         let combine = |out: &mut Vec<f64>, slice: &dyn Fn(&Solved) -> &[f64]| {
+            let [a, b, c] = solutions.map(slice);
             out.clear();
-            out.resize(slice(newest).len(), 0.0);
-            for ((_, s), w) in self.points.iter().zip(weights) {
-                for (o, v) in out.iter_mut().zip(slice(s)) {
-                    *o += w * v;
-                }
-            }
+            out.extend(
+                a.iter()
+                    .zip(b)
+                    .zip(c)
+                    .map(|((a, b), c)| w0 * a + w1 * b + w2 * c),
+            );
         };
         out.family
             .resize_with(newest.family.len(), Default::default);
