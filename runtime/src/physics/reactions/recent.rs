@@ -18,7 +18,7 @@ const POINTS: usize = 3;
 /// them 3, −3 and 1 (7); two ahead, 6, −8 and 3 (17).
 const MOST_WEIGHT: f64 = 17.0;
 
-/// The converged reactions of the last evaluations at [`POINTS`] distinct times,
+/// The converged reactions of the last evaluations at `POINTS` (three) distinct times,
 /// newest first.
 #[derive(Default)]
 pub struct Recent {
@@ -52,7 +52,7 @@ impl Recent {
     /// the kept solutions, component by component, written into `out`; `false`
     /// (with `out` as it was) where there is no such start: at the newest time itself,
     /// with fewer than two solutions, solutions of different shapes, or weights
-    /// beyond [`MOST_WEIGHT`]. The reactions vary smoothly with the state along a
+    /// beyond `MOST_WEIGHT` (17). The reactions vary smoothly with the state along a
     /// step, so that the start is nearer their fixed point than the newest solution;
     /// it is only a start, and the iterates converge from it as from any other.
     pub fn start_into(&self, t: f64, out: &mut Solved) -> bool {
