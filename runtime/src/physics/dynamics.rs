@@ -209,8 +209,9 @@ pub fn accelerations(
 ) -> Result<(Coords, Solved, usize), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
-    // A nearby instant's reactions (the last evaluation's) are a close first guess
-    // of the friction and the moving constraints; without one, solve at the guess.
+    // Nearby instants' reactions (the caller's start: the recent evaluations') are a
+    // close first guess of the friction and the moving constraints; without one,
+    // solve at the guess.
     // The members' motions read no acceleration: one evaluation serves the
     // generalized forces and the reaction solve of every iterate.
     let MemberStages { motions, members } = scratch;

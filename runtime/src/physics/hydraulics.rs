@@ -189,10 +189,8 @@ pub struct System<'a> {
     pub tolerance: f64,
     /// The last reaction solutions, one per time: the friction's fixed point starts
     /// from the newest, or (the accelerations' at a new time) from the polynomial
-    /// through them ([`Recent::start_into`]).
+    /// through them ([`Recent::start`]).
     recent_reactions: RefCell<Recent>,
-    /// The accelerations' start drawn through the recent solutions, refilled in place.
-    drawn_start: RefCell<Solved>,
     /// Why the last evaluation of the rates failed.
     failure: RefCell<Option<Error>>,
     /// A member's rates while the sums are added up: refilled at every
@@ -307,7 +305,6 @@ impl<'a> System<'a> {
             friction: true,
             tolerance: crate::physics::dynamics::ACCELERATION_TOLERANCE,
             recent_reactions: RefCell::new(Recent::default()),
-            drawn_start: RefCell::new(Solved::default()),
             failure: RefCell::new(None),
             member_rates: RefCell::new(Vec::new()),
             scratch: RefCell::new(MemberStages::default()),
@@ -377,7 +374,7 @@ impl<'a> System<'a> {
         out
     }
 
-    /// Forgets the last reaction solution, so that the next solve's friction starts
+    /// Forgets the recent reaction solutions, so that the next solve's friction starts
     /// afresh: a sampler does at each batch, whichever batch it took before.
     pub fn forget_reactions(&self) {
         self.recent_reactions.borrow_mut().clear();
@@ -748,8 +745,9 @@ impl<'a> System<'a> {
         self.accelerated_from(at, x, sums, None)
     }
 
-    /// As [`System::accelerated`], started from the last evaluation's reactions and
-    /// converged to [`System::tolerance`]; or, with `from` (a converged solution's
+    /// As [`System::accelerated`], started from the recent evaluations' reactions
+    /// (drawn through them at a new time, [`Recent::start`]) and converged to
+    /// [`System::tolerance`]; or, with `from` (a converged solution's
     /// reactions near `x`, and what of the base evaluation's members' motions and
     /// stages to keep or take), two solves of the equations of motion with a
     /// reaction solve between them ([`Until::Solves`]), for the Jacobian's
@@ -766,18 +764,13 @@ impl<'a> System<'a> {
         }
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
-        // Borrowed for the solve, not copied: it is some ten vectors.
-        let recent = self.recent_reactions.borrow();
-        let mut drawn = self.drawn_start.borrow_mut();
+        // Borrowed, not copied here: the solve copies its start once.
+        let mut recent = self.recent_reactions.borrow_mut();
         let differenced = from.is_some();
         let (start, until, reuse) = match from {
             Some(d) => (Some(d.from), Until::Solves(2), d.reuse),
             None => (
-                if recent.start_into(at.t, &mut drawn) {
-                    Some(&*drawn)
-                } else {
-                    recent.last()
-                },
+                recent.start(at.t),
                 Until::Converged(self.tolerance),
                 Reuse::Compute,
             ),
@@ -792,7 +785,7 @@ impl<'a> System<'a> {
             &mut self.scratch.borrow_mut(),
         )
         .map_err(|e| reactions_failed(at, e))?;
-        drop((recent, drawn));
+        drop(recent);
         self.counters.borrow_mut().acceleration_iterates += solves;
         if !differenced {
             self.recent_reactions.borrow_mut().keep(at.t, lam);
