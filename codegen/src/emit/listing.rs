@@ -86,9 +86,8 @@ impl Text<'_> {
                 let mut rest = Vec::new();
                 // Added terms first, then the subtracted ones, each in the sum's
                 // order, as the Rust writes them: `b - a`, not `-a + b`.
-                let signed: Vec<(bool, (Doc, u8))> =
-                    terms.iter().map(|&t| self.signed(t)).collect();
-                let (pos, neg): (Vec<_>, Vec<_>) = signed.into_iter().partition(|(n, _)| !n);
+                let (pos, neg): (Vec<_>, Vec<_>) =
+                    terms.iter().map(|&t| self.signed(t)).partition(|(n, _)| !n);
                 for (neg, body) in pos.into_iter().chain(neg) {
                     match (&first, neg) {
                         (None, false) => first = Some(wrap(body, ADD)),
