@@ -17,6 +17,7 @@ use crate::analysis::summary_file;
 use crate::io::table::{Table, Values};
 use crate::run::simulate::Run;
 use generated::SOURCES;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Every case channel's harmonics, in total and per source.
@@ -68,9 +69,14 @@ impl Contributions {
             .filter_map(|id| run.columns.iter().position(|c| c.output == id.0))
             .collect();
         let total = columns.iter().map(|&c| table[c].clone()).collect();
+        // Each share's harmonics on any core (a run's split is some hundred of them,
+        // each over every sample, and the run waits for them); `collect` keeps the
+        // order.
         let shares = (0..columns.len())
+            .into_par_iter()
             .map(|k| {
                 (0..SOURCES.len())
+                    .into_par_iter()
                     .map(|s| lines(&run.shares.iter().map(|r| r[s][k]).collect::<Vec<_>>()))
                     .collect()
             })
