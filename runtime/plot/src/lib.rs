@@ -48,6 +48,14 @@ pub struct DrawError {
 
 const FONT: &str = "sans-serif";
 
+/// The mesh's fine and bold lines, opaque: the greys that plotters' default (black
+/// at a tenth of opacity for every line, a fifth more for the bold ones drawn over
+/// them) blends on the white background. A bitmap fills an opaque line and blends a
+/// translucent one pixel by pixel, which was an eighth of drawing and encoding a
+/// figure. Only where two lines cross is the grey lighter than the blend's.
+const LIGHT_MESH: RGBColor = RGBColor(231, 231, 231);
+const BOLD_MESH: RGBColor = RGBColor(185, 185, 185);
+
 fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
@@ -290,6 +298,8 @@ impl Figure {
         let mut mesh = chart.configure_mesh();
         mesh.x_desc(&self.x_label)
             .y_desc(&self.y_label)
+            .light_line_style(LIGHT_MESH)
+            .bold_line_style(BOLD_MESH)
             .label_style((FONT, 16))
             .axis_desc_style((FONT, 18));
         if self.integer_x {
