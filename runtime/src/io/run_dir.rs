@@ -19,9 +19,11 @@ use crate::error::Error;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 use std::time::SystemTime;
 
 /// The file that says a run directory is complete.
@@ -76,6 +78,9 @@ pub struct RunDir {
     created: bool,
     /// Held for the life of the run; the OS releases it when the process ends.
     _lock: File,
+    /// The entries of staged files digested before [`RunDir::finish`], by path
+    /// relative to the staging directory ([`RunDir::digest`]).
+    digested: Mutex<BTreeMap<String, FileEntry>>,
 }
 
 impl RunDir {
@@ -151,6 +156,7 @@ impl RunDir {
             finished: false,
             created,
             _lock: lock,
+            digested: Mutex::default(),
         })
     }
 
@@ -171,6 +177,43 @@ impl RunDir {
     /// [`Error::Io`] if the staging directory cannot be listed.
     pub fn staged(&self) -> Result<Vec<String>, Error> {
         tree(&self.staging())
+    }
+
+    /// Takes the digest of `path`, a file the run has written into
+    /// [`RunDir::staging`] and writes no more, for [`RunDir::finish`] to list
+    /// instead of reading it again then: a run's largest table (megabytes, which the
+    /// run would wait for at the end) is hashed while its other files are written.
+    /// `finish` reads a file again whose size has changed since.
+    ///
+    /// # Errors
+    /// [`Error::Io`] if the file cannot be read; [`Error::Input`] for a path outside
+    /// the staging directory.
+    pub fn digest(&self, path: &Path) -> Result<(), Error> {
+        let staging = self.staging();
+        let outside = || Error::Input {
+            path: path.to_path_buf(),
+            what: "staged file",
+            reason: format!(
+                "is not in the run's staging directory {}",
+                staging.display()
+            ),
+        };
+        let rel: Vec<String> = path
+            .strip_prefix(&staging)
+            .map_err(|_| outside())?
+            .components()
+            .map(|c| match c {
+                std::path::Component::Normal(name) => Ok(name.to_string_lossy().to_string()),
+                _ => Err(outside()),
+            })
+            .collect::<Result<_, _>>()?;
+        let rel = rel.join("/");
+        let e = entry(&staging, &rel)?;
+        self.digested
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .insert(rel, e);
+        Ok(())
     }
 
     /// Puts the run's files in place of the previous run's and writes the manifest.
@@ -202,11 +245,27 @@ impl RunDir {
             started: rfc3339(self.started),
             finished: rfc3339(SystemTime::now()),
             // Each file's digest on any core: a run's tables are megabytes, and
-            // the run waits for them.
-            files: files
-                .par_iter()
-                .map(|f| entry(&self.root, f))
-                .collect::<Result<_, _>>()?,
+            // the run waits for them. A file digested before keeps its entry if its
+            // size is the same.
+            files: {
+                let digested = std::mem::take(
+                    self.digested
+                        .get_mut()
+                        .unwrap_or_else(PoisonError::into_inner),
+                );
+                files
+                    .par_iter()
+                    .map(|f| match digested.get(f) {
+                        Some(e)
+                            if std::fs::metadata(self.root.join(f))
+                                .is_ok_and(|m| m.len() == e.bytes) =>
+                        {
+                            Ok(e.clone())
+                        }
+                        _ => entry(&self.root, f),
+                    })
+                    .collect::<Result<_, _>>()?
+            },
         };
         write_manifest(&self.root, &manifest)?;
         remove(&control.join(INCOMING))?;
@@ -524,6 +583,40 @@ pub fn rfc3339(t: SystemTime) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A staged file digested before the run finishes keeps that digest in the
+    /// manifest (a rewrite of the same size, which a run never makes, shows it); one
+    /// whose size changed since is read again; a path outside the staging directory
+    /// is refused.
+    #[test]
+    fn a_digest_taken_early_is_the_manifests() {
+        let root = std::env::temp_dir().join(format!("bentaxis-digest-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let dir = RunDir::create(&root, "simulate").unwrap();
+        let staging = dir.staging();
+        std::fs::create_dir_all(staging.join("plots")).unwrap();
+        let (same, grown) = (staging.join("plots/same.csv"), staging.join("grown.csv"));
+        std::fs::write(&same, b"before\n").unwrap();
+        std::fs::write(&grown, b"short\n").unwrap();
+        dir.digest(&same).unwrap();
+        dir.digest(&grown).unwrap();
+        std::fs::write(&same, b"after!\n").unwrap();
+        std::fs::write(&grown, b"longer now\n").unwrap();
+        let outside = root.join("elsewhere.csv");
+        assert!(matches!(dir.digest(&outside), Err(Error::Input { .. })));
+        let sha = |bytes: &[u8]| {
+            Sha256::digest(bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect::<String>()
+        };
+        let manifest = dir.finish().unwrap();
+        let of = |path: &str| manifest.files.iter().find(|f| f.path == path).unwrap();
+        assert_eq!(of("plots/same.csv").sha256, sha(b"before\n"));
+        assert_eq!(of("grown.csv").sha256, sha(b"longer now\n"));
+        assert_eq!(of("grown.csv").bytes, 11);
+        std::fs::remove_dir_all(&root).unwrap();
+    }
 
     #[test]
     fn dates_are_civil() {

@@ -262,10 +262,18 @@ pub fn simulate(
         if let Some(table) = sim.contributions_table() {
             table.write(out, "contributions", format)?;
         }
-        sim.timeseries().write(out, "timeseries", format)?;
-        sim.harmonics_table().write(out, "harmonics", format)?;
-        summary::spectra_table(run, &study.analysis).write(out, "spectra", format)?;
-        output::write_json(&out.join("summary.json"), &sim.summary.to_json())
+        let series = sim.timeseries().write(out, "timeseries", format)?;
+        // The largest file, digested on another core while the others are written.
+        let (digested, rest) = rayon::join(
+            || dir.digest(&series),
+            || -> Result<(), Error> {
+                sim.harmonics_table().write(out, "harmonics", format)?;
+                summary::spectra_table(run, &study.analysis).write(out, "spectra", format)?;
+                output::write_json(&out.join("summary.json"), &sim.summary.to_json())
+            },
+        );
+        digested?;
+        rest
     };
     let (plotted, written) = rayon::join(plots, tables);
     plotted?;
