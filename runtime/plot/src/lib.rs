@@ -48,11 +48,13 @@ pub struct DrawError {
 
 const FONT: &str = "sans-serif";
 
-/// The mesh's fine and bold lines, opaque: the greys that plotters' default (black
-/// at a tenth of opacity for every line, a fifth more for the bold ones drawn over
-/// them) blends on the white background. A bitmap fills an opaque line and blends a
-/// translucent one pixel by pixel, which was an eighth of drawing and encoding a
-/// figure. Only where two lines cross is the grey lighter than the blend's.
+/// The mesh's fine and bold lines, opaque: within one level of the greys that
+/// plotters' default (black at a tenth of opacity for every line, a fifth more for
+/// the bold ones drawn over them) blends on the white background, whose runs of
+/// eight pixels round to 230 and 184 and its single pixels to 231 and 185. A bitmap
+/// fills an opaque line and blends a translucent one pixel by pixel, which was an
+/// eighth of drawing and encoding a figure. Where two lines cross the grey is now
+/// lighter, and a vertical line reaches its two end pixels, which the blend left out.
 const LIGHT_MESH: RGBColor = RGBColor(231, 231, 231);
 const BOLD_MESH: RGBColor = RGBColor(185, 185, 185);
 

@@ -79,8 +79,9 @@ pub struct RunDir {
     /// Held for the life of the run; the OS releases it when the process ends.
     _lock: File,
     /// The entries of staged files digested before [`RunDir::finish`], by path
-    /// relative to the staging directory ([`RunDir::digest`]).
-    digested: Mutex<BTreeMap<String, FileEntry>>,
+    /// relative to the staging directory, each with the file's time of change then
+    /// ([`RunDir::digest`]).
+    digested: Mutex<BTreeMap<String, (FileEntry, SystemTime)>>,
 }
 
 impl RunDir {
@@ -183,11 +184,11 @@ impl RunDir {
     /// [`RunDir::staging`] and writes no more, for [`RunDir::finish`] to list
     /// instead of reading it again then: a run's largest table (megabytes, which the
     /// run would wait for at the end) is hashed while its other files are written.
-    /// `finish` reads a file again whose size has changed since.
+    /// `finish` reads a file again whose size or time of change has changed since.
     ///
     /// # Errors
-    /// [`Error::Io`] if the file cannot be read; [`Error::Input`] for a path outside
-    /// the staging directory.
+    /// [`Error::Io`] if the file cannot be read; [`Error::Input`] for a path that
+    /// does not name a file below the staging directory by its names alone.
     pub fn digest(&self, path: &Path) -> Result<(), Error> {
         let staging = self.staging();
         let outside = || Error::Input {
@@ -198,6 +199,7 @@ impl RunDir {
                 staging.display()
             ),
         };
+        // Names only: a `..` would leave the staging directory.
         let rel: Vec<String> = path
             .strip_prefix(&staging)
             .map_err(|_| outside())?
@@ -208,11 +210,14 @@ impl RunDir {
             })
             .collect::<Result<_, _>>()?;
         let rel = rel.join("/");
+        let changed = std::fs::metadata(path)
+            .and_then(|m| m.modified())
+            .map_err(io(path))?;
         let e = entry(&staging, &rel)?;
         self.digested
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
-            .insert(rel, e);
+            .insert(rel, (e, changed));
         Ok(())
     }
 
@@ -238,34 +243,32 @@ impl RunDir {
             }
             std::fs::rename(staging.join(f), &to).map_err(io(&to))?;
         }
+        // Each file's digest on any core: a run's tables are megabytes, and the run
+        // waits for them. A file digested before keeps its entry while its size and
+        // time of change are the same (a move keeps both).
+        let digested = std::mem::take(
+            self.digested
+                .get_mut()
+                .unwrap_or_else(PoisonError::into_inner),
+        );
+        let unchanged = |f: &str, (e, changed): &(FileEntry, SystemTime)| {
+            std::fs::metadata(self.root.join(f))
+                .is_ok_and(|m| m.len() == e.bytes && m.modified().is_ok_and(|t| t == *changed))
+        };
+        let entries = files
+            .par_iter()
+            .map(|f| match digested.get(f) {
+                Some(d) if unchanged(f, d) => Ok(d.0.clone()),
+                _ => entry(&self.root, f),
+            })
+            .collect::<Result<_, _>>()?;
         let manifest = Manifest {
             format: FORMAT.to_string(),
             command: self.command.clone(),
             bentaxis: env!("CARGO_PKG_VERSION").to_string(),
             started: rfc3339(self.started),
             finished: rfc3339(SystemTime::now()),
-            // Each file's digest on any core: a run's tables are megabytes, and
-            // the run waits for them. A file digested before keeps its entry if its
-            // size is the same.
-            files: {
-                let digested = std::mem::take(
-                    self.digested
-                        .get_mut()
-                        .unwrap_or_else(PoisonError::into_inner),
-                );
-                files
-                    .par_iter()
-                    .map(|f| match digested.get(f) {
-                        Some(e)
-                            if std::fs::metadata(self.root.join(f))
-                                .is_ok_and(|m| m.len() == e.bytes) =>
-                        {
-                            Ok(e.clone())
-                        }
-                        _ => entry(&self.root, f),
-                    })
-                    .collect::<Result<_, _>>()?
-            },
+            files: entries,
         };
         write_manifest(&self.root, &manifest)?;
         remove(&control.join(INCOMING))?;
@@ -504,6 +507,11 @@ fn tree(root: &Path) -> Result<Vec<String>, Error> {
     Ok(out)
 }
 
+/// Bytes as lower-case hex, as the manifest writes a digest.
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 fn entry(root: &Path, rel: &str) -> Result<FileEntry, Error> {
     let path = root.join(rel);
     let mut file = File::open(&path).map_err(io(&path))?;
@@ -518,11 +526,7 @@ fn entry(root: &Path, rel: &str) -> Result<FileEntry, Error> {
         hasher.update(&buf[..n]);
         bytes += n as u64;
     }
-    let sha256 = hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let sha256 = hex(&hasher.finalize());
     Ok(FileEntry {
         path: rel.to_string(),
         bytes,
@@ -585,9 +589,9 @@ mod tests {
     use super::*;
 
     /// A staged file digested before the run finishes keeps that digest in the
-    /// manifest (a rewrite of the same size, which a run never makes, shows it); one
-    /// whose size changed since is read again; a path outside the staging directory
-    /// is refused.
+    /// manifest while its size and time of change stay (a rewrite that keeps both,
+    /// which a run never makes, shows it); one whose size or time changed since is
+    /// read again; a path that is not a name below the staging directory is refused.
     #[test]
     fn a_digest_taken_early_is_the_manifests() {
         let root = std::env::temp_dir().join(format!("bentaxis-digest-{}", std::process::id()));
@@ -595,26 +599,51 @@ mod tests {
         let dir = RunDir::create(&root, "simulate").unwrap();
         let staging = dir.staging();
         std::fs::create_dir_all(staging.join("plots")).unwrap();
-        let (same, grown) = (staging.join("plots/same.csv"), staging.join("grown.csv"));
-        std::fs::write(&same, b"before\n").unwrap();
-        std::fs::write(&grown, b"short\n").unwrap();
-        dir.digest(&same).unwrap();
-        dir.digest(&grown).unwrap();
-        std::fs::write(&same, b"after!\n").unwrap();
-        std::fs::write(&grown, b"longer now\n").unwrap();
-        let outside = root.join("elsewhere.csv");
-        assert!(matches!(dir.digest(&outside), Err(Error::Input { .. })));
-        let sha = |bytes: &[u8]| {
-            Sha256::digest(bytes)
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect::<String>()
+        let same = staging.join("plots/same.csv");
+        let (grown, touched) = (staging.join("grown.csv"), staging.join("touched.csv"));
+        for (path, text) in [
+            (&same, "before\n"),
+            (&grown, "short\n"),
+            (&touched, "early\n"),
+        ] {
+            std::fs::write(path, text).unwrap();
+            dir.digest(path).unwrap();
+        }
+        let rewrite = |path: &Path, text: &str, keep_time: bool| {
+            let then = std::fs::metadata(path).unwrap().modified().unwrap();
+            std::fs::write(path, text).unwrap();
+            let at = if keep_time {
+                then
+            } else {
+                then + std::time::Duration::from_secs(1)
+            };
+            File::options()
+                .write(true)
+                .open(path)
+                .unwrap()
+                .set_modified(at)
+                .unwrap();
         };
+        rewrite(&same, "after!\n", true);
+        rewrite(&grown, "longer now\n", true);
+        rewrite(&touched, "later\n", false);
+        for outside in [
+            root.join("elsewhere.csv"),
+            staging.join("../elsewhere.csv"),
+            PathBuf::from("same.csv"),
+        ] {
+            assert!(
+                matches!(dir.digest(&outside), Err(Error::Input { .. })),
+                "{outside:?}"
+            );
+        }
+        let sha = |text: &str| hex(&Sha256::digest(text.as_bytes()));
         let manifest = dir.finish().unwrap();
         let of = |path: &str| manifest.files.iter().find(|f| f.path == path).unwrap();
-        assert_eq!(of("plots/same.csv").sha256, sha(b"before\n"));
-        assert_eq!(of("grown.csv").sha256, sha(b"longer now\n"));
+        assert_eq!(of("plots/same.csv").sha256, sha("before\n"));
+        assert_eq!(of("grown.csv").sha256, sha("longer now\n"));
         assert_eq!(of("grown.csv").bytes, 11);
+        assert_eq!(of("touched.csv").sha256, sha("later\n"));
         std::fs::remove_dir_all(&root).unwrap();
     }
 

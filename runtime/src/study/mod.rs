@@ -272,8 +272,9 @@ pub fn simulate(
                 output::write_json(&out.join("summary.json"), &sim.summary.to_json())
             },
         );
-        digested?;
-        rest
+        // The other tables' error first, as when the digest came in `finish`.
+        rest?;
+        digested
     };
     let (plotted, written) = rayon::join(plots, tables);
     plotted?;
