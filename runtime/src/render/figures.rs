@@ -9,6 +9,7 @@ use crate::error::Error;
 use crate::render::plot::{Figure, Mark, Series};
 use crate::run::simulate::Run;
 use generated::{OUTPUTS, SOURCES};
+use rayon::prelude::*;
 use std::path::Path;
 
 /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
@@ -240,7 +241,6 @@ pub fn write_run(
     })?;
     // Each channel's figures are drawn and encoded on their own core: every file
     // is its own, so the order they are written in changes nothing.
-    use rayon::prelude::*;
     generated::CASE_CHANNELS.par_iter().try_for_each(|id| {
         let Some(c) = run.columns.iter().position(|col| col.output == id.0) else {
             return Ok(());
@@ -382,16 +382,17 @@ pub fn write_transient(
         path: dir.to_path_buf(),
         source,
     })?;
-    for (name, figure) in transient(run) {
-        write(&figure, dir, &name)?;
-    }
-    for (c, sg) in sgs {
-        if !sg.time.is_empty() {
+    // Each figure on its own core, as a run's are ([`write_run`]): a whole braking
+    // event's fourteen spectrograms took half a second one after another.
+    transient(run)
+        .par_iter()
+        .try_for_each(|(name, figure)| write(figure, dir, name))?;
+    sgs.par_iter()
+        .filter(|(_, sg)| !sg.time.is_empty())
+        .try_for_each(|(c, sg)| {
             let name = format!("spectrogram_{}", run.columns[*c].name);
-            write(&spectrogram(run, *c, sg), dir, &name)?;
-        }
-    }
-    Ok(())
+            write(&spectrogram(run, *c, sg), dir, &name)
+        })
 }
 
 /// The figures of a sweep, under `dir`: each channel against yoke angle, and its
@@ -412,13 +413,17 @@ pub fn write_sweep(results: &[PointResult], dir: &Path) -> Result<(), Error> {
         .map(|r| r.point.yoke_deg)
         .filter(|&y| results.iter().filter(|r| r.point.yoke_deg == y).count() > 1)
         .fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))));
-    for (c, name) in first.columns.iter().enumerate() {
-        write(&against_yoke(results, c), dir, &format!("yoke_{name}"))?;
-        if let Some(y) = yoke {
-            write(&campbell(results, c, y), dir, &format!("campbell_{name}"))?;
-        }
-    }
-    Ok(())
+    first
+        .columns
+        .par_iter()
+        .enumerate()
+        .try_for_each(|(c, name)| {
+            write(&against_yoke(results, c), dir, &format!("yoke_{name}"))?;
+            if let Some(y) = yoke {
+                write(&campbell(results, c, y), dir, &format!("campbell_{name}"))?;
+            }
+            Ok(())
+        })
 }
 
 /// The highest order a Monte Carlo figure shows: past two piston orders of the
@@ -502,12 +507,15 @@ pub fn write_montecarlo(
         path: dir.to_path_buf(),
         source,
     })?;
-    for (c, name) in nominal.columns.iter().enumerate() {
-        write(
-            &montecarlo(nominal, samples, c),
-            dir,
-            &format!("orders_{name}"),
-        )?;
-    }
-    Ok(())
+    nominal
+        .columns
+        .par_iter()
+        .enumerate()
+        .try_for_each(|(c, name)| {
+            write(
+                &montecarlo(nominal, samples, c),
+                dir,
+                &format!("orders_{name}"),
+            )
+        })
 }
