@@ -331,7 +331,8 @@ pub fn revolutions(phi: &[f64], skip: usize) -> Option<Revolutions> {
 }
 
 /// The harmonics of orders `0..=max_order` of `x` over `rev`, with `phi` the shaft
-/// angle and `time` the sample times.
+/// angle and `time` the sample times. Channels sampled at the same angles share an
+/// [`AngleGrid`]: `AngleGrid::new(phi, rev).harmonics(time, x, …)` is this.
 pub fn harmonics(
     time: &[f64],
     phi: &[f64],
@@ -340,64 +341,109 @@ pub fn harmonics(
     max_order: usize,
     window: Window,
 ) -> Vec<Harmonic> {
-    let seconds = time[rev.start + rev.len] - time[rev.start];
-    let shaft_hz = rev.turns as f64 / seconds;
-    let samples: Vec<f64> = if rev.uniform {
-        x[rev.start..rev.start + rev.len].to_vec()
-    } else {
-        resample(phi, x, rev)
-    };
-    let per_turn = samples.len() / rev.turns;
-    // Angle-domain bins: bin k is k/turns shaft orders.
-    let s = spectrum(&samples, 1.0 / per_turn as f64, window);
-    (0..=max_order)
-        .filter_map(|order| {
-            let k = order * rev.turns;
-            (k < s.amplitude.len()).then(|| Harmonic {
-                order,
-                hz: order as f64 * shaft_hz,
-                amplitude: s.amplitude[k],
-                phase: s.phase[k],
+    AngleGrid::new(phi, rev).harmonics(time, x, max_order, window)
+}
+
+/// Uniform shaft angle over `rev`, for every channel sampled at the angles `phi`:
+/// where the samples are not uniform in angle, each point's 8-point Lagrange
+/// interpolation, its first sample and weights. The weights depend on the angles
+/// alone, and a run's columns (a hundred, each resampled at some 30,000 points for a
+/// 5 s transient) computed them again for every column, seven divisions a weight.
+pub struct AngleGrid<'r> {
+    rev: &'r Revolutions,
+    /// `None` when the samples are uniform in angle; else per point the first
+    /// sample, the number of samples (8, fewer only for a run of fewer) and their
+    /// weights.
+    points: Option<Vec<(usize, usize, [f64; 8])>>,
+}
+
+impl<'r> AngleGrid<'r> {
+    /// The grid over `rev` of samples at the shaft angles `phi`: the number of points
+    /// a revolution is the power of two at or above the samples it has, so no
+    /// content is lost.
+    pub fn new(phi: &[f64], rev: &'r Revolutions) -> Self {
+        if rev.uniform {
+            return Self { rev, points: None };
+        }
+        let per_turn = (rev.len as f64 / rev.turns as f64).ceil() as usize;
+        let per_turn = per_turn.next_power_of_two();
+        let n = per_turn * rev.turns;
+        let a0 = phi[rev.start];
+        let step = std::f64::consts::TAU / per_turn as f64;
+        let mut k = rev.start;
+        let points = (0..n)
+            .map(|j| {
+                let a = a0 + j as f64 * step;
+                while k + 1 < phi.len() && phi[k + 1] <= a {
+                    k += 1;
+                }
+                lagrange(phi, k, a)
             })
-        })
-        .collect()
+            .collect();
+        Self {
+            rev,
+            points: Some(points),
+        }
+    }
+
+    /// The harmonics of orders `0..=max_order` of `x` (sampled at this grid's angles,
+    /// at the times `time`).
+    pub fn harmonics(
+        &self,
+        time: &[f64],
+        x: &[f64],
+        max_order: usize,
+        window: Window,
+    ) -> Vec<Harmonic> {
+        let rev = self.rev;
+        let seconds = time[rev.start + rev.len] - time[rev.start];
+        let shaft_hz = rev.turns as f64 / seconds;
+        let samples: Vec<f64> = match &self.points {
+            None => x[rev.start..rev.start + rev.len].to_vec(),
+            Some(points) => points
+                .iter()
+                .map(|(lo, n, w)| {
+                    let mut total = 0.0;
+                    for (w, x) in w[..*n].iter().zip(&x[*lo..lo + n]) {
+                        total += w * x;
+                    }
+                    total
+                })
+                .collect(),
+        };
+        let per_turn = samples.len() / rev.turns;
+        // Angle-domain bins: bin k is k/turns shaft orders.
+        let s = spectrum(&samples, 1.0 / per_turn as f64, window);
+        (0..=max_order)
+            .filter_map(|order| {
+                let k = order * rev.turns;
+                (k < s.amplitude.len()).then(|| Harmonic {
+                    order,
+                    hz: order as f64 * shaft_hz,
+                    amplitude: s.amplitude[k],
+                    phase: s.phase[k],
+                })
+            })
+            .collect()
+    }
 }
 
-/// `x` at uniform shaft angle over `rev`: the number of points a revolution is
-/// the power of two at or above the samples it has, so no content is lost.
-fn resample(phi: &[f64], x: &[f64], rev: &Revolutions) -> Vec<f64> {
-    let per_turn = (rev.len as f64 / rev.turns as f64).ceil() as usize;
-    let per_turn = per_turn.next_power_of_two();
-    let n = per_turn * rev.turns;
-    let a0 = phi[rev.start];
-    let step = std::f64::consts::TAU / per_turn as f64;
-    let mut k = rev.start;
-    (0..n)
-        .map(|j| {
-            let a = a0 + j as f64 * step;
-            while k + 1 < phi.len() && phi[k + 1] <= a {
-                k += 1;
-            }
-            lagrange(phi, x, k, a)
-        })
-        .collect()
-}
-
-/// 8-point Lagrange interpolation of `x(phi)` at `a`, around sample `k`.
-fn lagrange(phi: &[f64], x: &[f64], k: usize, a: f64) -> f64 {
+/// The 8-point Lagrange interpolation at `a` around sample `k` of samples at the
+/// angles `phi`: its first sample, its number of samples and their weights.
+fn lagrange(phi: &[f64], k: usize, a: f64) -> (usize, usize, [f64; 8]) {
     let lo = k.saturating_sub(3).min(phi.len().saturating_sub(8));
     let hi = (lo + 8).min(phi.len());
-    let mut total = 0.0;
-    for i in lo..hi {
+    let mut weights = [0.0; 8];
+    for (i, out) in (lo..hi).zip(&mut weights) {
         let mut w = 1.0;
         for j in lo..hi {
             if j != i {
                 w *= (a - phi[j]) / (phi[i] - phi[j]);
             }
         }
-        total += w * x[i];
+        *out = w;
     }
-    total
+    (lo, hi - lo, weights)
 }
 
 #[cfg(test)]
@@ -457,6 +503,42 @@ mod tests {
             line.amplitude
         );
         assert!((line.mean - 0.3).abs() <= 1e-6);
+    }
+
+    /// A grid point's weights, which every channel shares, interpolate a polynomial
+    /// of degree 7 (of one less than the samples, for a run of fewer than 8) at
+    /// samples uneven in angle, at the run's start, inside and at its end.
+    #[test]
+    fn a_grid_points_weights_interpolate_polynomials_of_their_degree() {
+        for n in [40, 5] {
+            let phi: Vec<f64> = (0..n)
+                .map(|k| 0.1 * k as f64 + 0.004 * (k * k) as f64)
+                .collect();
+            let degree = (n - 1).min(7) as i32;
+            let poly = |a: f64| {
+                (0..=degree)
+                    .map(|d| (0.3 + 0.1 * d as f64) * a.powi(d))
+                    .sum::<f64>()
+            };
+            let last = phi[n - 1];
+            for a in [0.0, 0.05, 0.5 * last, 0.93 * last, last] {
+                let k = phi.iter().rposition(|&p| p <= a).unwrap();
+                let (lo, len, w) = lagrange(&phi, k, a);
+                assert_eq!(len, n.min(8));
+                assert!(
+                    lo <= k && k < lo + len,
+                    "{n} {a}: sample {k} outside {lo}..{}",
+                    lo + len
+                );
+                let got: f64 = (lo..lo + len).zip(&w).map(|(i, w)| w * poly(phi[i])).sum();
+                assert!(
+                    (got - poly(a)).abs() <= 1e-12 * poly(last),
+                    "{n} {a}: {got} against {}",
+                    poly(a)
+                );
+                assert!(w[len..].iter().all(|&w| w == 0.0));
+            }
+        }
     }
 
     /// A shaft-order line is found at its order, at constant speed directly and

@@ -60,10 +60,8 @@ impl Contributions {
         if run.shares.len() != run.time.len() || run.shares.is_empty() {
             return None;
         }
-        let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
-        let lines = |x: &[f64]| {
-            crate::analysis::spectrum::harmonics(&run.time, &phi, x, rev, a.max_order, a.window)
-        };
+        let grid = crate::analysis::summary::angle_grid(run, rev);
+        let lines = |x: &[f64]| grid.harmonics(&run.time, x, a.max_order, a.window);
         let columns: Vec<usize> = generated::CASE_CHANNELS
             .iter()
             .filter_map(|id| run.columns.iter().position(|c| c.output == id.0))

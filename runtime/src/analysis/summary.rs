@@ -381,15 +381,27 @@ pub type Harmonics = (
 /// computed once.
 pub fn column_harmonics(run: &Run, a: &Analysis) -> Option<Harmonics> {
     let rev = analysis_revolutions(run, a)?;
-    let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
-    let table = (0..run.columns.len())
-        .into_par_iter()
-        .map(|c| {
-            let x: Vec<f64> = run.values.iter().map(|r| r[c]).collect();
-            crate::analysis::spectrum::harmonics(&run.time, &phi, &x, &rev, a.max_order, a.window)
-        })
-        .collect();
+    let table = {
+        let grid = angle_grid(run, &rev);
+        (0..run.columns.len())
+            .into_par_iter()
+            .map(|c| {
+                let x: Vec<f64> = run.values.iter().map(|r| r[c]).collect();
+                grid.harmonics(&run.time, &x, a.max_order, a.window)
+            })
+            .collect()
+    };
     Some((rev, table))
+}
+
+/// Uniform shaft angle over `rev` for the run's columns and shares, all sampled at
+/// its samples' angles.
+pub fn angle_grid<'r>(
+    run: &Run,
+    rev: &'r crate::analysis::spectrum::Revolutions,
+) -> crate::analysis::spectrum::AngleGrid<'r> {
+    let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
+    crate::analysis::spectrum::AngleGrid::new(&phi, rev)
 }
 
 /// `harmonics.csv`: one row per column and shaft order, the amplitude calibrated
