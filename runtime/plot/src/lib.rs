@@ -404,13 +404,20 @@ impl Figure {
 
     /// The figure as an SVG document.
     pub fn svg(&self) -> Result<String, DrawError> {
-        register_font();
         let mut text = String::new();
-        {
-            let root = SVGBackend::with_string(&mut text, self.size()).into_drawing_area();
-            self.draw(&root).map_err(|message| self.failed(message))?;
-        }
+        self.svg_into(&mut text)?;
         Ok(text)
+    }
+
+    /// The figure as an SVG document in `text`, which is cleared first: a buffer
+    /// kept from one figure to the next keeps its memory, which the kernel would
+    /// clear again for a fresh one (a whole braking event's spectrograms are 3.4 MB
+    /// each, and their strings grew through fresh pages).
+    pub fn svg_into(&self, text: &mut String) -> Result<(), DrawError> {
+        register_font();
+        text.clear();
+        let root = SVGBackend::with_string(text, self.size()).into_drawing_area();
+        self.draw(&root).map_err(|message| self.failed(message))
     }
 
     /// The figure as a PNG image.
@@ -563,7 +570,8 @@ mod tests {
 
     /// A figure's PNG does not depend on what the thread drew before it into the
     /// pixels it keeps: a taller figure of other marks first, then a short one, is
-    /// the short one's image as a thread that drew nothing else draws it.
+    /// the short one's image as a thread that drew nothing else draws it. A figure's
+    /// SVG written into a buffer that held another is its own too.
     #[test]
     fn a_figure_is_drawn_over_whatever_came_before() {
         let line = Figure::new(
@@ -596,5 +604,11 @@ mod tests {
         .unwrap();
         assert!(bubbles.png().unwrap() != alone);
         assert_eq!(line.png().unwrap(), alone);
+        // Likewise a figure's SVG in a buffer that held a larger one, or other text.
+        let mut text = String::from("stale");
+        for f in [&line, &bubbles, &line] {
+            f.svg_into(&mut text).unwrap();
+            assert_eq!(text, f.svg().unwrap());
+        }
     }
 }

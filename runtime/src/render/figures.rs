@@ -10,15 +10,23 @@ use crate::render::plot::{Figure, Mark, Series};
 use crate::run::simulate::Run;
 use generated::{OUTPUTS, SOURCES};
 use rayon::prelude::*;
+use std::cell::RefCell;
 use std::path::Path;
 
 /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
 fn write(figure: &Figure, dir: &Path, name: &str) -> Result<(), Error> {
-    let svg = figure.svg()?;
-    let png = figure.png()?;
-    crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
-        w.write_all(svg.as_bytes())
+    thread_local! {
+        /// This thread's SVG text, kept from one figure to the next ([`Figure::svg_into`]).
+        static SVG: RefCell<String> = const { RefCell::new(String::new()) };
+    }
+    SVG.with(|svg| -> Result<(), Error> {
+        let mut svg = svg.borrow_mut();
+        figure.svg_into(&mut svg)?;
+        crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
+            w.write_all(svg.as_bytes())
+        })
     })?;
+    let png = figure.png()?;
     crate::io::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
         w.write_all(&png)
     })
