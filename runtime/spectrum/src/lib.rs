@@ -341,29 +341,38 @@ pub fn harmonics(
     max_order: usize,
     window: Window,
 ) -> Vec<Harmonic> {
-    AngleGrid::new(phi, rev).harmonics(time, x, max_order, window)
+    AngleGrid::new(phi, rev.clone()).harmonics(time, x, max_order, window)
 }
 
-/// Uniform shaft angle over `rev`, for every channel sampled at the angles `phi`:
-/// where the samples are not uniform in angle, each point's 8-point Lagrange
-/// interpolation, its first sample and weights. The weights depend on the angles
-/// alone, and a run's columns (a hundred, each resampled at some 30,000 points for a
-/// 5 s transient) computed them again for every column, seven divisions a weight.
-pub struct AngleGrid<'r> {
-    rev: &'r Revolutions,
+/// Uniform shaft angle over some revolutions, for every channel sampled at the
+/// angles `phi`: where the samples are not uniform in angle, each point's 8-point
+/// Lagrange interpolation, its first sample and weights. The weights depend on the
+/// angles alone, and a run's columns (some ninety, each resampled at some 27,000
+/// points for the 5 s braking event) computed them again for every column, seven
+/// divisions a weight. A grid holds 72 bytes a point, at most two points a sample:
+/// less than the time series' table, which is built after the harmonics.
+#[derive(Clone, Debug)]
+pub struct AngleGrid {
+    rev: Revolutions,
+    /// The samples each point interpolates: 8, fewer only for a run of fewer.
+    width: usize,
     /// `None` when the samples are uniform in angle; else per point the first
-    /// sample, the number of samples (8, fewer only for a run of fewer) and their
-    /// weights.
-    points: Option<Vec<(usize, usize, [f64; 8])>>,
+    /// sample and the weights of `width` samples from it.
+    points: Option<Vec<(usize, [f64; 8])>>,
 }
 
-impl<'r> AngleGrid<'r> {
+impl AngleGrid {
     /// The grid over `rev` of samples at the shaft angles `phi`: the number of points
     /// a revolution is the power of two at or above the samples it has, so no
     /// content is lost.
-    pub fn new(phi: &[f64], rev: &'r Revolutions) -> Self {
+    pub fn new(phi: &[f64], rev: Revolutions) -> Self {
+        let width = phi.len().min(8);
         if rev.uniform {
-            return Self { rev, points: None };
+            return Self {
+                rev,
+                width,
+                points: None,
+            };
         }
         let per_turn = (rev.len as f64 / rev.turns as f64).ceil() as usize;
         let per_turn = per_turn.next_power_of_two();
@@ -382,6 +391,7 @@ impl<'r> AngleGrid<'r> {
             .collect();
         Self {
             rev,
+            width,
             points: Some(points),
         }
     }
@@ -395,22 +405,10 @@ impl<'r> AngleGrid<'r> {
         max_order: usize,
         window: Window,
     ) -> Vec<Harmonic> {
-        let rev = self.rev;
+        let rev = &self.rev;
         let seconds = time[rev.start + rev.len] - time[rev.start];
         let shaft_hz = rev.turns as f64 / seconds;
-        let samples: Vec<f64> = match &self.points {
-            None => x[rev.start..rev.start + rev.len].to_vec(),
-            Some(points) => points
-                .iter()
-                .map(|(lo, n, w)| {
-                    let mut total = 0.0;
-                    for (w, x) in w[..*n].iter().zip(&x[*lo..lo + n]) {
-                        total += w * x;
-                    }
-                    total
-                })
-                .collect(),
-        };
+        let samples = self.samples(x);
         let per_turn = samples.len() / rev.turns;
         // Angle-domain bins: bin k is k/turns shaft orders.
         let s = spectrum(&samples, 1.0 / per_turn as f64, window);
@@ -426,11 +424,30 @@ impl<'r> AngleGrid<'r> {
             })
             .collect()
     }
+
+    /// `x` at this grid's points.
+    fn samples(&self, x: &[f64]) -> Vec<f64> {
+        let rev = &self.rev;
+        match &self.points {
+            None => x[rev.start..rev.start + rev.len].to_vec(),
+            Some(points) => points
+                .iter()
+                .map(|(lo, w)| {
+                    let mut total = 0.0;
+                    for (w, x) in w[..self.width].iter().zip(&x[*lo..lo + self.width]) {
+                        total += w * x;
+                    }
+                    total
+                })
+                .collect(),
+        }
+    }
 }
 
 /// The 8-point Lagrange interpolation at `a` around sample `k` of samples at the
-/// angles `phi`: its first sample, its number of samples and their weights.
-fn lagrange(phi: &[f64], k: usize, a: f64) -> (usize, usize, [f64; 8]) {
+/// angles `phi` (of fewer points for fewer samples): its first sample and the
+/// weights, those past the samples zero.
+fn lagrange(phi: &[f64], k: usize, a: f64) -> (usize, [f64; 8]) {
     let lo = k.saturating_sub(3).min(phi.len().saturating_sub(8));
     let hi = (lo + 8).min(phi.len());
     let mut weights = [0.0; 8];
@@ -443,7 +460,7 @@ fn lagrange(phi: &[f64], k: usize, a: f64) -> (usize, usize, [f64; 8]) {
         }
         *out = w;
     }
-    (lo, hi - lo, weights)
+    (lo, weights)
 }
 
 #[cfg(test)]
@@ -514,7 +531,8 @@ mod tests {
             let phi: Vec<f64> = (0..n)
                 .map(|k| 0.1 * k as f64 + 0.004 * (k * k) as f64)
                 .collect();
-            let degree = (n - 1).min(7) as i32;
+            let width = n.min(8);
+            let degree = width as i32 - 1;
             let poly = |a: f64| {
                 (0..=degree)
                     .map(|d| (0.3 + 0.1 * d as f64) * a.powi(d))
@@ -523,20 +541,89 @@ mod tests {
             let last = phi[n - 1];
             for a in [0.0, 0.05, 0.5 * last, 0.93 * last, last] {
                 let k = phi.iter().rposition(|&p| p <= a).unwrap();
-                let (lo, len, w) = lagrange(&phi, k, a);
-                assert_eq!(len, n.min(8));
+                let (lo, w) = lagrange(&phi, k, a);
                 assert!(
-                    lo <= k && k < lo + len,
+                    lo <= k && k < lo + width,
                     "{n} {a}: sample {k} outside {lo}..{}",
-                    lo + len
+                    lo + width
                 );
-                let got: f64 = (lo..lo + len).zip(&w).map(|(i, w)| w * poly(phi[i])).sum();
+                let terms: Vec<f64> = (lo..lo + width)
+                    .zip(&w)
+                    .map(|(i, w)| w * poly(phi[i]))
+                    .collect();
+                let largest = (lo..lo + width)
+                    .map(|i| poly(phi[i]).abs())
+                    .fold(0.0, f64::max);
+                let got: f64 = terms.iter().sum();
                 assert!(
-                    (got - poly(a)).abs() <= 1e-12 * poly(last),
+                    (got - poly(a)).abs() <= 1e-13 * largest,
                     "{n} {a}: {got} against {}",
                     poly(a)
                 );
-                assert!(w[len..].iter().all(|&w| w == 0.0));
+                assert!(w[width..].iter().all(|&w| w == 0.0));
+            }
+        }
+    }
+
+    /// The grid's samples are, to the bit, each channel's own 8-point Lagrange
+    /// interpolation at each point (the formula as it stood before the grid, written
+    /// out here), NaN, infinities and signed zeros included, for runs of fewer
+    /// samples than 8 too.
+    #[test]
+    fn a_grid_resamples_each_channel_as_its_own_interpolation_does() {
+        let own = |phi: &[f64], x: &[f64], k: usize, a: f64| {
+            let lo = k.saturating_sub(3).min(phi.len().saturating_sub(8));
+            let hi = (lo + 8).min(phi.len());
+            let mut total = 0.0;
+            for i in lo..hi {
+                let mut w = 1.0;
+                for j in lo..hi {
+                    if j != i {
+                        w *= (a - phi[j]) / (phi[i] - phi[j]);
+                    }
+                }
+                total += w * x[i];
+            }
+            total
+        };
+        for n in [5, 9, 300] {
+            let phi: Vec<f64> = (0..n)
+                .map(|k| 1.9 * k as f64 + 0.3 * (k as f64).sin() + 0.002 * (k * k) as f64)
+                .collect();
+            let rev = revolutions(&phi, 0).unwrap();
+            assert!(!rev.uniform && rev.turns >= 1, "{n}: {rev:?}");
+            let grid = AngleGrid::new(&phi, rev.clone());
+            let channels: [Vec<f64>; 3] = [
+                (0..n)
+                    .map(|k| (0.37 * k as f64).cos() * 1e3 + 1e-9 * k as f64)
+                    .collect(),
+                (0..n)
+                    .map(|k| if k % 7 == 0 { -0.0 } else { 0.0 })
+                    .collect(),
+                (0..n)
+                    .map(|k| match k % 11 {
+                        3 => f64::NAN,
+                        5 => f64::INFINITY,
+                        _ => k as f64,
+                    })
+                    .collect(),
+            ];
+            let per_turn =
+                ((rev.len as f64 / rev.turns as f64).ceil() as usize).next_power_of_two();
+            let step = std::f64::consts::TAU / per_turn as f64;
+            for x in &channels {
+                let mut k = rev.start;
+                let expected: Vec<u64> = (0..per_turn * rev.turns)
+                    .map(|j| {
+                        let a = phi[rev.start] + j as f64 * step;
+                        while k + 1 < phi.len() && phi[k + 1] <= a {
+                            k += 1;
+                        }
+                        own(&phi, x, k, a).to_bits()
+                    })
+                    .collect();
+                let got: Vec<u64> = grid.samples(x).iter().map(|v| v.to_bits()).collect();
+                assert_eq!(got, expected, "{n} samples");
             }
         }
     }

@@ -395,13 +395,14 @@ pub fn column_harmonics(run: &Run, a: &Analysis) -> Option<Harmonics> {
 }
 
 /// Uniform shaft angle over `rev` for the run's columns and shares, all sampled at
-/// its samples' angles.
-pub fn angle_grid<'r>(
+/// its samples' angles: built once for the columns' harmonics, and once again for
+/// the sources' shares, when they are split.
+pub fn angle_grid(
     run: &Run,
-    rev: &'r crate::analysis::spectrum::Revolutions,
-) -> crate::analysis::spectrum::AngleGrid<'r> {
+    rev: &crate::analysis::spectrum::Revolutions,
+) -> crate::analysis::spectrum::AngleGrid {
     let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
-    crate::analysis::spectrum::AngleGrid::new(&phi, rev)
+    crate::analysis::spectrum::AngleGrid::new(&phi, rev.clone())
 }
 
 /// `harmonics.csv`: one row per column and shaft order, the amplitude calibrated

@@ -16,20 +16,35 @@ use std::path::Path;
 /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
 fn write(figure: &Figure, dir: &Path, name: &str) -> Result<(), Error> {
     thread_local! {
-        /// This thread's SVG text, kept from one figure to the next ([`Figure::svg_into`]).
+        /// This thread's SVG text, kept from one figure to the next
+        /// ([`Figure::svg_into`]): at most the largest figure's, some 4 MB.
         static SVG: RefCell<String> = const { RefCell::new(String::new()) };
     }
-    SVG.with(|svg| -> Result<(), Error> {
-        let mut svg = svg.borrow_mut();
-        figure.svg_into(&mut svg)?;
-        crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
-            w.write_all(svg.as_bytes())
-        })
+    // Taken out while in use, so that a figure drawn in the meantime on this thread
+    // (were drawing ever to wait on other cores' work) would start from an empty one.
+    let mut svg = SVG.take();
+    figure.svg_into(&mut svg)?;
+    crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
+        w.write_all(svg.as_bytes())
     })?;
+    SVG.set(svg);
     let png = figure.png()?;
     crate::io::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
         w.write_all(&png)
     })
+}
+
+/// Draws every one of `items` with `draw`, on any core: every file is its own, so
+/// the order they are written in changes nothing, and the error told, if some fail,
+/// is the first in the items' order, as when they were drawn one after another.
+fn each<T: Send>(
+    items: impl ParallelIterator<Item = T>,
+    draw: impl Fn(T) -> Result<(), Error> + Sync + Send,
+) -> Result<(), Error> {
+    match items.map(draw).find_map_first(Result::err) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 /// `f_thrust_a3_n` → `f_thrust_a3 [N]`.
@@ -247,9 +262,8 @@ pub fn write_run(
         path: dir.to_path_buf(),
         source,
     })?;
-    // Each channel's figures are drawn and encoded on their own core: every file
-    // is its own, so the order they are written in changes nothing.
-    generated::CASE_CHANNELS.par_iter().try_for_each(|id| {
+    // Each channel's figures are drawn and encoded on their own core.
+    each(generated::CASE_CHANNELS.par_iter(), |id| {
         let Some(c) = run.columns.iter().position(|col| col.output == id.0) else {
             return Ok(());
         };
@@ -392,15 +406,16 @@ pub fn write_transient(
     })?;
     // Each figure on its own core, as a run's are ([`write_run`]): a whole braking
     // event's fourteen spectrograms took half a second one after another.
-    transient(run)
-        .par_iter()
-        .try_for_each(|(name, figure)| write(figure, dir, name))?;
-    sgs.par_iter()
-        .filter(|(_, sg)| !sg.time.is_empty())
-        .try_for_each(|(c, sg)| {
+    each(transient(run).par_iter(), |(name, figure)| {
+        write(figure, dir, name)
+    })?;
+    each(
+        sgs.par_iter().filter(|(_, sg)| !sg.time.is_empty()),
+        |(c, sg)| {
             let name = format!("spectrogram_{}", run.columns[*c].name);
             write(&spectrogram(run, *c, sg), dir, &name)
-        })
+        },
+    )
 }
 
 /// The figures of a sweep, under `dir`: each channel against yoke angle, and its
@@ -421,17 +436,13 @@ pub fn write_sweep(results: &[PointResult], dir: &Path) -> Result<(), Error> {
         .map(|r| r.point.yoke_deg)
         .filter(|&y| results.iter().filter(|r| r.point.yoke_deg == y).count() > 1)
         .fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))));
-    first
-        .columns
-        .par_iter()
-        .enumerate()
-        .try_for_each(|(c, name)| {
-            write(&against_yoke(results, c), dir, &format!("yoke_{name}"))?;
-            if let Some(y) = yoke {
-                write(&campbell(results, c, y), dir, &format!("campbell_{name}"))?;
-            }
-            Ok(())
-        })
+    each(first.columns.par_iter().enumerate(), |(c, name)| {
+        write(&against_yoke(results, c), dir, &format!("yoke_{name}"))?;
+        if let Some(y) = yoke {
+            write(&campbell(results, c, y), dir, &format!("campbell_{name}"))?;
+        }
+        Ok(())
+    })
 }
 
 /// The highest order a Monte Carlo figure shows: past two piston orders of the
@@ -515,15 +526,43 @@ pub fn write_montecarlo(
         path: dir.to_path_buf(),
         source,
     })?;
-    nominal
-        .columns
-        .par_iter()
-        .enumerate()
-        .try_for_each(|(c, name)| {
-            write(
-                &montecarlo(nominal, samples, c),
-                dir,
-                &format!("orders_{name}"),
-            )
-        })
+    each(nominal.columns.par_iter().enumerate(), |(c, name)| {
+        write(
+            &montecarlo(nominal, samples, c),
+            dir,
+            &format!("orders_{name}"),
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Of several figures that fail, the first in order is told, however the cores
+    /// took them: here the later failure comes first in time, while the core with
+    /// the earlier one is still drawing a figure before it.
+    #[test]
+    fn the_first_failure_in_order_is_told() {
+        for _ in 0..20 {
+            let told = each((0..64).into_par_iter(), |k| match k {
+                1 => {
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                    Ok(())
+                }
+                5 => Err(Error::Setting {
+                    message: "figure 5".into(),
+                }),
+                40 => Err(Error::Setting {
+                    message: "figure 40".into(),
+                }),
+                _ => Ok(()),
+            });
+            assert!(
+                matches!(&told, Err(Error::Setting { message }) if message == "figure 5"),
+                "{told:?}"
+            );
+        }
+        assert!(each((0..64).into_par_iter(), |_| Ok(())).is_ok());
+    }
 }
