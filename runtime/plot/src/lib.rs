@@ -470,11 +470,13 @@ fn with_pixels<R>(len: usize, draw: impl FnOnce(&mut [u8]) -> R) -> R {
     thread_local! {
         static PIXELS: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     }
-    PIXELS.with(|pixels| {
-        let mut pixels = pixels.borrow_mut();
-        pixels.resize(len, 0);
-        draw(&mut pixels)
-    })
+    // Taken out while in use, as the SVG text is: a figure drawn in the meantime on
+    // this thread would start from an empty buffer.
+    let mut pixels = PIXELS.take();
+    pixels.resize(len, 0);
+    let out = draw(&mut pixels);
+    PIXELS.set(pixels);
+    out
 }
 
 #[cfg(test)]

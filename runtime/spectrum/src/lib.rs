@@ -332,7 +332,7 @@ pub fn revolutions(phi: &[f64], skip: usize) -> Option<Revolutions> {
 
 /// The harmonics of orders `0..=max_order` of `x` over `rev`, with `phi` the shaft
 /// angle and `time` the sample times. Channels sampled at the same angles share an
-/// [`AngleGrid`]: `AngleGrid::new(phi, rev).harmonics(time, x, …)` is this.
+/// [`AngleGrid`]: `AngleGrid::new(phi, rev.clone()).harmonics(time, x, …)` is this.
 pub fn harmonics(
     time: &[f64],
     phi: &[f64],
@@ -349,8 +349,8 @@ pub fn harmonics(
 /// Lagrange interpolation, its first sample and weights. The weights depend on the
 /// angles alone, and a run's columns (some ninety, each resampled at some 27,000
 /// points for the 5 s braking event) computed them again for every column, seven
-/// divisions a weight. A grid holds 72 bytes a point, at most two points a sample:
-/// less than the time series' table, which is built after the harmonics.
+/// divisions a weight. A grid holds 72 bytes a point, at most two points a sample: as
+/// much as some eighteen channels' samples, for as long as the harmonics are taken.
 #[derive(Clone, Debug)]
 pub struct AngleGrid {
     rev: Revolutions,
@@ -567,8 +567,8 @@ mod tests {
 
     /// The grid's samples are, to the bit, each channel's own 8-point Lagrange
     /// interpolation at each point (the formula as it stood before the grid, written
-    /// out here), NaN, infinities and signed zeros included, for runs of fewer
-    /// samples than 8 too.
+    /// out here), for channels that hold NaN, infinities and zeros of either sign,
+    /// for runs of fewer samples than 8 too, and from a later revolution.
     #[test]
     fn a_grid_resamples_each_channel_as_its_own_interpolation_does() {
         let own = |phi: &[f64], x: &[f64], k: usize, a: f64| {
@@ -586,27 +586,29 @@ mod tests {
             }
             total
         };
-        for n in [5, 9, 300] {
+        for (n, skip) in [(5, 0), (9, 0), (300, 0), (300, 1)] {
             let phi: Vec<f64> = (0..n)
                 .map(|k| 1.9 * k as f64 + 0.3 * (k as f64).sin() + 0.002 * (k * k) as f64)
                 .collect();
-            let rev = revolutions(&phi, 0).unwrap();
+            let rev = revolutions(&phi, skip).unwrap();
             assert!(!rev.uniform && rev.turns >= 1, "{n}: {rev:?}");
+            assert_eq!(rev.start > 0, skip > 0);
             let grid = AngleGrid::new(&phi, rev.clone());
-            let channels: [Vec<f64>; 3] = [
+            let channels = [
                 (0..n)
                     .map(|k| (0.37 * k as f64).cos() * 1e3 + 1e-9 * k as f64)
                     .collect(),
                 (0..n)
                     .map(|k| if k % 7 == 0 { -0.0 } else { 0.0 })
                     .collect(),
+                vec![-0.0; n],
                 (0..n)
                     .map(|k| match k % 11 {
                         3 => f64::NAN,
                         5 => f64::INFINITY,
                         _ => k as f64,
                     })
-                    .collect(),
+                    .collect::<Vec<f64>>(),
             ];
             let per_turn =
                 ((rev.len as f64 / rev.turns as f64).ceil() as usize).next_power_of_two();
@@ -623,7 +625,7 @@ mod tests {
                     })
                     .collect();
                 let got: Vec<u64> = grid.samples(x).iter().map(|v| v.to_bits()).collect();
-                assert_eq!(got, expected, "{n} samples");
+                assert_eq!(got, expected, "{n} samples, {skip} skipped");
             }
         }
     }

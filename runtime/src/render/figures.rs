@@ -405,15 +405,25 @@ pub fn write_transient(
         source,
     })?;
     // Each figure on its own core, as a run's are ([`write_run`]): a whole braking
-    // event's fourteen spectrograms took half a second one after another.
-    each(transient(run).par_iter(), |(name, figure)| {
-        write(figure, dir, name)
-    })?;
+    // event's fourteen spectrograms took 0.4 s one after another. One iterator of
+    // both kinds, so that the spectrograms need not wait for the last of the others.
+    enum Drawing<'a> {
+        Drawn(&'a (String, Figure)),
+        Spectrogram(&'a (usize, crate::analysis::spectrum::Spectrogram)),
+    }
+    let drawn = transient(run);
+    let spectrograms = sgs.par_iter().filter(|(_, sg)| !sg.time.is_empty());
     each(
-        sgs.par_iter().filter(|(_, sg)| !sg.time.is_empty()),
-        |(c, sg)| {
-            let name = format!("spectrogram_{}", run.columns[*c].name);
-            write(&spectrogram(run, *c, sg), dir, &name)
+        drawn
+            .par_iter()
+            .map(Drawing::Drawn)
+            .chain(spectrograms.map(Drawing::Spectrogram)),
+        |drawing| match drawing {
+            Drawing::Drawn((name, figure)) => write(figure, dir, name),
+            Drawing::Spectrogram((c, sg)) => {
+                let name = format!("spectrogram_{}", run.columns[*c].name);
+                write(&spectrogram(run, *c, sg), dir, &name)
+            }
         },
     )
 }
@@ -541,28 +551,35 @@ mod tests {
 
     /// Of several figures that fail, the first in order is told, however the cores
     /// took them: here the later failure comes first in time, while the core with
-    /// the earlier one is still drawing a figure before it.
+    /// the earlier one is still drawing a figure before it (on a pool of its own, of
+    /// four threads, so that the test does not depend on the machine's cores).
     #[test]
     fn the_first_failure_in_order_is_told() {
-        for _ in 0..20 {
-            let told = each((0..64).into_par_iter(), |k| match k {
-                1 => {
-                    std::thread::sleep(std::time::Duration::from_millis(5));
-                    Ok(())
-                }
-                5 => Err(Error::Setting {
-                    message: "figure 5".into(),
-                }),
-                40 => Err(Error::Setting {
-                    message: "figure 40".into(),
-                }),
-                _ => Ok(()),
-            });
-            assert!(
-                matches!(&told, Err(Error::Setting { message }) if message == "figure 5"),
-                "{told:?}"
-            );
-        }
-        assert!(each((0..64).into_par_iter(), |_| Ok(())).is_ok());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .expect("a pool");
+        pool.install(|| {
+            for _ in 0..20 {
+                let told = each((0..64).into_par_iter(), |k| match k {
+                    1 => {
+                        std::thread::sleep(std::time::Duration::from_millis(5));
+                        Ok(())
+                    }
+                    5 => Err(Error::Setting {
+                        message: "figure 5".into(),
+                    }),
+                    40 => Err(Error::Setting {
+                        message: "figure 40".into(),
+                    }),
+                    _ => Ok(()),
+                });
+                assert!(
+                    matches!(&told, Err(Error::Setting { message }) if message == "figure 5"),
+                    "{told:?}"
+                );
+            }
+            assert!(each((0..64).into_par_iter(), |_| Ok(())).is_ok());
+        });
     }
 }
