@@ -409,11 +409,23 @@ impl Figure {
         Ok(text)
     }
 
-    /// The figure as an SVG document in `text`, which is cleared first: a buffer
-    /// kept from one figure to the next keeps its memory, which the kernel would
-    /// clear again for a fresh one (a whole braking event's spectrograms are 3.4 MB
-    /// each, and their strings grew through fresh pages).
-    pub fn svg_into(&self, text: &mut String) -> Result<(), DrawError> {
+    /// The figure as an SVG document, handed to `read` from a buffer this thread
+    /// keeps from one figure to the next, as it keeps the pixels of [`Figure::png`]:
+    /// a fresh string grows through memory the kernel clears first (a whole braking
+    /// event's spectrograms are 3.4 MB each).
+    pub fn with_svg<R>(&self, read: impl FnOnce(&str) -> R) -> Result<R, DrawError> {
+        thread_local! {
+            static TEXT: RefCell<String> = const { RefCell::new(String::new()) };
+        }
+        // Taken out while in use, as the pixels are.
+        let mut text = TEXT.take();
+        let out = self.svg_into(&mut text).map(|()| read(&text));
+        TEXT.set(text);
+        out
+    }
+
+    /// The figure as an SVG document in `text`, which is cleared first.
+    fn svg_into(&self, text: &mut String) -> Result<(), DrawError> {
         register_font();
         text.clear();
         let root = SVGBackend::with_string(text, self.size()).into_drawing_area();
@@ -470,8 +482,8 @@ fn with_pixels<R>(len: usize, draw: impl FnOnce(&mut [u8]) -> R) -> R {
     thread_local! {
         static PIXELS: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     }
-    // Taken out while in use, as the SVG text is: a figure drawn in the meantime on
-    // this thread would start from an empty buffer.
+    // Taken out while in use: a figure drawn in the meantime on this thread (were
+    // drawing ever to wait on other cores' work) would start from an empty buffer.
     let mut pixels = PIXELS.take();
     pixels.resize(len, 0);
     let out = draw(&mut pixels);
@@ -611,6 +623,7 @@ mod tests {
         for f in [&line, &bubbles, &line] {
             f.svg_into(&mut text).unwrap();
             assert_eq!(text, f.svg().unwrap());
+            assert_eq!(f.with_svg(str::to_string).unwrap(), f.svg().unwrap());
         }
     }
 }

@@ -10,24 +10,15 @@ use crate::render::plot::{Figure, Mark, Series};
 use crate::run::simulate::Run;
 use generated::{OUTPUTS, SOURCES};
 use rayon::prelude::*;
-use std::cell::RefCell;
 use std::path::Path;
 
 /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
 fn write(figure: &Figure, dir: &Path, name: &str) -> Result<(), Error> {
-    thread_local! {
-        /// This thread's SVG text, kept from one figure to the next
-        /// ([`Figure::svg_into`]): at most the largest figure's, some 4 MB.
-        static SVG: RefCell<String> = const { RefCell::new(String::new()) };
-    }
-    // Taken out while in use, so that a figure drawn in the meantime on this thread
-    // (were drawing ever to wait on other cores' work) would start from an empty one.
-    let mut svg = SVG.take();
-    figure.svg_into(&mut svg)?;
-    crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
-        w.write_all(svg.as_bytes())
-    })?;
-    SVG.set(svg);
+    figure.with_svg(|svg| {
+        crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
+            w.write_all(svg.as_bytes())
+        })
+    })??;
     let png = figure.png()?;
     crate::io::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
         w.write_all(&png)
